@@ -1,0 +1,39 @@
+cmake_minimum_required(VERSION 3.24)
+project(pbls VERSION 0.1.0 LANGUAGES CXX)
+
+# Point-based level sets (Corbett 2005) and an offline renderer built on them.
+# Every dependency comes from Debian 12 packages; .ci/quickstart installs them.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# The hot loops (MLS fits, Dolbow sums, sphere tracing) gain about 1.5x from
+# AVX2+FMA. x86-64-v3 is every x86 server CPU since 2013; set PBLS_ARCH to ""
+# for a baseline build.
+set(PBLS_ARCH "x86-64-v3" CACHE STRING "Value for -march (empty: compiler default)")
+option(PBLS_BUILD_TESTS "Build the test suite" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+# Warnings and architecture flags live on an interface target, not global flags.
+add_library(pbls_options INTERFACE)
+target_compile_options(pbls_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wno-unused-parameter)
+if(PBLS_ARCH)
+  target_compile_options(pbls_options INTERFACE -march=${PBLS_ARCH})
+endif()
+
+add_subdirectory(pbls)
+add_subdirectory(renderer)
+if(PBLS_BUILD_TESTS)
+  enable_testing()
+  find_package(doctest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,14 @@
+# pbls::core — the point-based level set library. No Embree, no renderer.
+add_library(pbls_core
+  src/accuracy.cpp
+  src/grid.cpp
+  src/level_set.cpp
+  src/mls.cpp
+  src/point_cloud.cpp
+  src/sampling.cpp
+  src/shapes.cpp
+)
+add_library(pbls::core ALIAS pbls_core)
+target_include_directories(pbls_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pbls_core PUBLIC Eigen3::Eigen TBB::tbb PRIVATE pbls_options)
+target_compile_options(pbls_core PUBLIC $<$<CONFIG:Release>:-DEIGEN_NO_DEBUG>)

@@ -1,0 +1,67 @@
+// pbls: point-based level sets, rendered. The program is a thin dispatcher:
+// every subcommand lives in its own file and throws pbls::Error on bad input;
+// only this file prints errors and chooses exit codes.
+#include "commands.h"
+
+#include "pbls/error.h"
+
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+namespace {
+
+struct Entry {
+  const char* name;
+  const char* summary;
+  int (*run)(int, char**);
+};
+
+const Entry kBenchmarks[] = {
+    {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", pbls::app::bench_core},
+};
+
+const Entry kCommands[] = {
+    {"bench", "run a benchmark and print JSON (pbls bench NAME --json)", nullptr},
+};
+
+void usage(FILE* f) {
+  std::fprintf(f, "usage: pbls COMMAND [ARGS]\n\ncommands:\n");
+  for (const auto& c : kCommands) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
+  std::fprintf(f, "\nbenchmarks (pbls bench NAME):\n");
+  for (const auto& b : kBenchmarks) std::fprintf(f, "  %-10s %s\n", b.name, b.summary);
+}
+
+int dispatch(const Entry* table, size_t n, const char* what, int argc, char** argv) {
+  if (argc < 1) {
+    usage(stderr);
+    return 2;
+  }
+  for (size_t i = 0; i < n; ++i)
+    if (std::strcmp(table[i].name, argv[0]) == 0) return table[i].run(argc - 1, argv + 1);
+  std::string valid;
+  for (size_t i = 0; i < n; ++i) valid += (valid.empty() ? "" : ", ") + std::string(table[i].name);
+  throw pbls::Error(std::string("unknown ") + what + " '" + argv[0] + "'; valid: " + valid);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
+    usage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  try {
+    const std::string cmd = argv[1];
+    if (cmd == "bench")
+      return dispatch(kBenchmarks, std::size(kBenchmarks), "benchmark", argc - 2, argv + 2);
+    return dispatch(kCommands, std::size(kCommands), "command", argc - 1, argv + 1);
+  } catch (const pbls::Error& e) {
+    std::fprintf(stderr, "pbls: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pbls: internal error: %s\n", e.what());
+    return 3;
+  }
+}
