@@ -5,6 +5,9 @@ include(doctest)
 add_library(pbls_test_main STATIC test_main.cpp)
 target_link_libraries(pbls_test_main PUBLIC doctest::doctest)
 
+# pbls_add_test_suite(NAME sources...): a doctest executable registered with
+# ctest, test names prefixed by the suite name. PBLS_SOURCE_DIR and
+# PBLS_BINARY_DIR let tests find scenes, reference images and build outputs.
 function(pbls_add_test_suite name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE pbls_test_main pbls_options)
@@ -13,11 +16,9 @@ function(pbls_add_test_suite name)
   doctest_discover_tests(${name} TEST_PREFIX "${name}: ")
 endfunction()
 
-pbls_add_test_suite(test_core
-  core/test_kernel.cpp
-  core/test_grid.cpp
-  core/test_mls.cpp
-  core/test_convergence.cpp
-  core/test_degenerate.cpp
-)
-target_link_libraries(test_core PRIVATE pbls::core)
+add_subdirectory(core)
+add_subdirectory(shading)
+add_subdirectory(imaging)
+add_subdirectory(render)
+add_subdirectory(evolution)
+add_subdirectory(mesh)

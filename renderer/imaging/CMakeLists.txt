@@ -1,0 +1,1 @@
+# Targets of renderer/imaging are declared here (see renderer/CMakeLists.txt).

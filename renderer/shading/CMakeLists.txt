@@ -1,0 +1,1 @@
+# Targets of renderer/shading are declared here (see renderer/CMakeLists.txt).

@@ -1,0 +1,1 @@
+# Targets of renderer/tracing are declared here (see renderer/CMakeLists.txt).

@@ -1,0 +1,8 @@
+pbls_add_test_suite(test_core
+  test_kernel.cpp
+  test_grid.cpp
+  test_mls.cpp
+  test_convergence.cpp
+  test_degenerate.cpp
+)
+target_link_libraries(test_core PRIVATE pbls::core)
