@@ -1,9 +1,11 @@
 # pbls::core — the point-based level set library. No Embree, no renderer.
 add_library(pbls_core
   src/accuracy.cpp
+  src/atomic_file.cpp
   src/grid.cpp
   src/level_set.cpp
   src/mls.cpp
+  src/ply.cpp
   src/point_cloud.cpp
   src/sampling.cpp
   src/shapes.cpp

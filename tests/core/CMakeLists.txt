@@ -4,5 +4,6 @@ pbls_add_test_suite(test_core
   test_mls.cpp
   test_convergence.cpp
   test_degenerate.cpp
+  test_ply.cpp
 )
 target_link_libraries(test_core PRIVATE pbls::core)

@@ -1,0 +1,124 @@
+// PLY point caches: round trips, foreign dialects, and bad files.
+#include "pbls/error.h"
+#include "pbls/ply.h"
+#include "pbls/rng.h"
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+
+using namespace pbls;
+namespace fs = std::filesystem;
+
+namespace {
+std::string temp_path(const std::string& name) {
+  const fs::path dir = fs::path(PBLS_BINARY_DIR) / "test-output" / "ply";
+  fs::create_directories(dir);
+  return (dir / name).string();
+}
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+}
+}  // namespace
+
+TEST_CASE("PLY: binary round trip keeps every array bit for bit") {
+  PointCloud<3> c;
+  c.enable_radius(0.1f);
+  c.enable_velocity();
+  Rng rng(1);
+  for (int i = 0; i < 1000; ++i)
+    c.push_back(Vec3f(rng.uniform(), rng.uniform(), rng.uniform()), rng.uniform(-1, 1), rng.uniform(0.05f, 0.1f),
+                Vec3f(rng.uniform(), rng.uniform(), rng.uniform()));
+  const std::string p = temp_path("roundtrip.ply");
+  PlyInfo info;
+  info.comments["kernel_radius"] = "0.1";
+  write_ply(p, c, info);
+  PlyInfo back_info;
+  const PointCloud<3> b = read_ply<3>(p, &back_info);
+  REQUIRE(b.size() == c.size());
+  CHECK(b.pos == c.pos);
+  CHECK(b.value == c.value);
+  CHECK(b.radius == c.radius);
+  CHECK(b.velocity == c.velocity);
+  CHECK(back_info.comments.at("kernel_radius") == "0.1");
+  CHECK(back_info.comments.at("dimension") == "3");
+  // No temporary left beside the file.
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(p).parent_path()))
+    files += e.path().filename().string().rfind(".tmp-", 0) == 0;
+  CHECK(files == 0);
+}
+
+TEST_CASE("PLY: 2D clouds round trip with z = 0") {
+  PointCloud<2> c;
+  c.push_back(Vec2f(1, 2), -0.5f);
+  c.push_back(Vec2f(3, 4), 0.25f);
+  const std::string p = temp_path("two_d.ply");
+  write_ply(p, c);
+  const PointCloud<2> b = read_ply<2>(p);
+  CHECK(b.pos == c.pos);
+  CHECK(b.value == c.value);
+  const PointCloud<3> as3 = read_ply<3>(p);
+  CHECK(as3.pos[2] == std::vector<float>{0.0f, 0.0f});
+}
+
+TEST_CASE("PLY: ascii and big-endian files, other names for the value, extra elements") {
+  const std::string a = temp_path("ascii.ply");
+  write_text(a,
+             "ply\nformat ascii 1.0\ncomment made by hand\nelement camera 1\nproperty float fov\n"
+             "element vertex 2\nproperty double x\nproperty double y\nproperty double z\n"
+             "property uchar red\nproperty float sdf\nelement face 1\nproperty list uchar int vertex_indices\n"
+             "end_header\n45\n0 0 0 255 -0.5\n1 2 3 0 0.75\n3 0 1 1\n");
+  const PointCloud<3> c = read_ply<3>(a);
+  REQUIRE(c.size() == 2);
+  CHECK(c.position(1) == Vec3f(1, 2, 3));
+  CHECK(c.value[0] == -0.5f);
+  CHECK(c.value[1] == 0.75f);
+
+  const std::string be = temp_path("big_endian.ply");
+  {
+    std::ofstream f(be, std::ios::binary);
+    f << "ply\nformat binary_big_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+         "property float z\nproperty float phi\nend_header\n";
+    for (float v : {1.0f, 2.0f, 3.0f, -4.0f}) {
+      uint32_t u;
+      std::memcpy(&u, &v, 4);
+      const unsigned char bytes[4] = {uint8_t(u >> 24), uint8_t(u >> 16), uint8_t(u >> 8), uint8_t(u)};
+      f.write(reinterpret_cast<const char*>(bytes), 4);
+    }
+  }
+  const PointCloud<3> d = read_ply<3>(be);
+  REQUIRE(d.size() == 1);
+  CHECK(d.position(0) == Vec3f(1, 2, 3));
+  CHECK(d.value[0] == -4.0f);
+}
+
+TEST_CASE("PLY: bad files say what and where") {
+  const std::string p = temp_path("bad.ply");
+  write_text(p, "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n");
+  CHECK_THROWS_WITH_AS(read_ply<3>(p), doctest::Contains("no signed distance property"), Error);
+
+  write_text(p, "ply\nformat ascii 1.0\nelement vertex 1\nproperty flot x\nend_header\n");
+  CHECK_THROWS_WITH_AS(read_ply<3>(p), doctest::Contains("bad.ply:4: unknown property type 'flot'"), Error);
+
+  write_text(p, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                "property float value\nend_header\n0 0 0 0\n1 1 1 nan\n2 2 2 0\n");
+  CHECK_THROWS_WITH_AS(read_ply<3>(p), doctest::Contains("point 1: non-finite signed distance"), Error);
+
+  write_text(p, "ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+                "property float z\nproperty float value\nend_header\n0123456789abcdef");
+  CHECK_THROWS_WITH_AS(read_ply<3>(p), doctest::Contains("truncated) at vertex 1 of 5"), Error);
+
+  write_text(p, "solid cube\n");
+  CHECK_THROWS_WITH_AS(read_ply<3>(p), doctest::Contains("not a PLY file"), Error);
+
+  CHECK_THROWS_WITH_AS(read_ply<3>(temp_path("missing.ply")), doctest::Contains("cannot open"), Error);
+
+  // A write into a directory that does not exist fails and leaves nothing.
+  PointCloud<3> c;
+  c.push_back(Vec3f::Zero(), 0.0f);
+  CHECK_THROWS_WITH_AS(write_ply(temp_path("no/such/dir/x.ply"), c), doctest::Contains("cannot open for writing"), Error);
+  CHECK_FALSE(fs::exists(temp_path("no/such/dir/x.ply")));
+}
