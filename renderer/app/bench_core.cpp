@@ -86,7 +86,9 @@ int bench_core(int argc, char** argv) {
   const double build_s = seconds_since(t0);
 
   // Query points: uniform in the band |sdf| < R, where rays and surface
-  // operations evaluate.
+  // operations evaluate. `q` is in cell order, as a ray marcher's or a
+  // surface sweep's queries are (each step lands near the previous one);
+  // `q_random` is the same set shuffled, the cache-hostile extreme.
   std::vector<Vec3f> q;
   q.reserve(size_t(nq));
   Rng rng(3, 4);
@@ -94,15 +96,19 @@ int bench_core(int argc, char** argv) {
     const Vec3f x(rng.uniform(-1.1f, 1.1f), rng.uniform(-1.1f, 1.1f), rng.uniform(-1.1f, 1.1f));
     if (std::abs(x.norm() - 1.0f) < R) q.push_back(x);
   }
+  const std::vector<Vec3f> q_random = q;
+  std::stable_sort(q.begin(), q.end(), [&](const Vec3f& a, const Vec3f& b) {
+    return ls.grid().linear(ls.grid().cell_of(a)) < ls.grid().linear(ls.grid().cell_of(b));
+  });
 
   double checksum = 0;
   auto run_fits = [&] { ls.refit(); };
-  auto run_dolbow = [&](auto need) {
+  auto run_dolbow = [&](auto need, const std::vector<Vec3f>& qs) {
     constexpr unsigned N = decltype(need)::value;
-    std::vector<float> out(q.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, q.size(), 4096), [&](const auto& r) {
+    std::vector<float> out(qs.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, qs.size(), 4096), [&](const auto& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
-        const auto d = ls.template dolbow<N>(q[i]);
+        const auto d = ls.template dolbow<N>(qs[i]);
         out[i] = d.value + d.gradient.x();
       }
     });
@@ -124,19 +130,25 @@ int bench_core(int argc, char** argv) {
   };
 
   struct Rates {
-    double fits, dolbow_vg, dolbow_v, queries;
+    double fits, dolbow_vg, dolbow_v, dolbow_vg_random, dolbow_v_random, queries;
   };
   auto measure = [&](int threads) {
     Rates r{};
     tbb::task_arena arena(threads);
     arena.execute([&] {
       const double tf = median_seconds(3, run_fits);
-      const double tvg = median_seconds(3, [&] { run_dolbow(std::integral_constant<unsigned, kValue | kGradient>{}); });
-      const double tv = median_seconds(3, [&] { run_dolbow(std::integral_constant<unsigned, kValue>{}); });
+      using VG = std::integral_constant<unsigned, kValue | kGradient>;
+      using V = std::integral_constant<unsigned, kValue>;
+      const double tvg = median_seconds(3, [&] { run_dolbow(VG{}, q); });
+      const double tv = median_seconds(3, [&] { run_dolbow(V{}, q); });
+      const double tvgr = median_seconds(3, [&] { run_dolbow(VG{}, q_random); });
+      const double tvr = median_seconds(3, [&] { run_dolbow(V{}, q_random); });
       const double tq = median_seconds(3, run_queries);
       r.fits = double(ls.size()) / tf;
       r.dolbow_vg = double(q.size()) / tvg;
       r.dolbow_v = double(q.size()) / tv;
+      r.dolbow_vg_random = double(q.size()) / tvgr;
+      r.dolbow_v_random = double(q.size()) / tvr;
       r.queries = double(q.size()) / tq;
     });
     return r;
@@ -161,6 +173,10 @@ int bench_core(int argc, char** argv) {
       {"fits_per_second_per_thread", one.fits},
       {"dolbow_evals_per_second_per_thread", one.dolbow_vg},
       {"dolbow_value_evals_per_second_per_thread", one.dolbow_v},
+      {"dolbow_evals_per_second_per_thread_random_order", one.dolbow_vg_random},
+      {"dolbow_value_evals_per_second_per_thread_random_order", one.dolbow_v_random},
+      {"dolbow_query_order", "cell order (coherent, as ray marching and surface sweeps query); *_random_order: shuffled"},
+      {"dolbow_evaluates", "value and gradient (eq. 2.9, 2.11); dolbow_value_*: value only"},
       {"neighbor_queries_per_second_per_thread", one.queries},
       {"threads", max_threads},
       {"fits_per_second_all_threads", all.fits},

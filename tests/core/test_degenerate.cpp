@@ -13,8 +13,8 @@ using namespace pbls;
 namespace {
 template <int D>
 void check_all_finite(const LevelSet<D>& ls) {
-  for (const auto& q : ls.fits())
-    for (float c : q.c) REQUIRE(std::isfinite(c));
+  for (size_t i = 0; i < ls.size(); ++i)
+    for (float c : ls.fit(i).c) REQUIRE(std::isfinite(c));
 }
 }  // namespace
 
@@ -26,7 +26,8 @@ TEST_CASE("degenerate: coincident points keep the weighted mean and no slope") {
   LevelSet<3> ls(c, lp);
   check_all_finite(ls);
   CHECK(ls.report().count(FitKind::Degenerate) == 30);
-  for (const auto& q : ls.fits()) {
+  for (size_t i = 0; i < ls.size(); ++i) {
+    const Quadratic<3> q = ls.fit(i);
     CHECK(q.constant() == doctest::Approx(0.1f).epsilon(1e-5));  // mean of 0, 0.1, 0.2
     CHECK(q.gradient0().norm() == 0.0f);
   }
@@ -49,7 +50,7 @@ TEST_CASE("degenerate: points on a plane keep their in-plane slopes") {
   check_all_finite(ls);
   CHECK(ls.report().count(FitKind::Degenerate) == ls.size());
   for (size_t i = 0; i < ls.size(); i += 13) {
-    const Vec3f g = ls.fits()[i].gradient0();
+    const Vec3f g = ls.fit(i).gradient0();
     CHECK(g.x() == doctest::Approx(0.3f).epsilon(1e-3));
     CHECK(g.y() == doctest::Approx(-0.2f).epsilon(1e-3));
     CHECK(g.z() == 0.0f);
@@ -76,7 +77,7 @@ TEST_CASE("degenerate: an isolated point and a sparse region widen, then fall ba
   for (size_t i = 0; i < ls.size(); ++i)
     if (ls.input_index()[i] == 3000) iso = i;
   CHECK(ls.fit_kinds()[iso] == FitKind::Degenerate);
-  CHECK(ls.fits()[iso].constant() == 4.5f);
+  CHECK(ls.fit(iso).constant() == 4.5f);
   const auto s = ls.dolbow<kValue | kGradient>(Vec3f(5.01f, 5, 5));
   CHECK(s.valid());
   CHECK(s.value == doctest::Approx(4.5f));
@@ -136,7 +137,7 @@ TEST_CASE("per-point kernel radii: small radii are honoured by fits and weights"
   // |x|^2 is a quadratic: reproduced at every point whatever the radius.
   for (size_t i = 0; i < ls.size(); i += 17) {
     const Vec3f p = ls.points().position(i);
-    CHECK(ls.fits()[i].constant() == doctest::Approx(p.squaredNorm()).epsilon(1e-4));
+    CHECK(ls.fit(i).constant() == doctest::Approx(p.squaredNorm()).epsilon(1e-4));
   }
   const Vec3f x(0.3f, 0.6f, 0.5f);
   CHECK(ls.value(x) == doctest::Approx(x.squaredNorm()).epsilon(1e-4));

@@ -48,7 +48,7 @@ void check_quadratic_reproduction(uint64_t seed) {
   for (size_t i = 0; i < ls.size(); i += 7) {
     const Vec<D> xf = ls.points().position(i);
     const VecD<D> x = xf.template cast<double>();
-    const Quadratic<D>& q = ls.fits()[i];
+    const Quadratic<D> q = ls.fit(i);
     CHECK(ls.fit_kinds()[i] != FitKind::Linear);
     CHECK(std::abs(double(q.constant()) - f(x)) < 1e-5);
     const VecD<D> gx = f.g + f.H * x;
@@ -96,8 +96,8 @@ TEST_CASE("MLS: the fit is invariant to the kernel radius scale (shifted and sca
     for (size_t i = 0; i < ls.size(); i += 11) {
       const Vec3d x = ls.points().position(i).cast<double>() / scale;
       const Vec3d g = (f.g + f.H * x) / scale;
-      CHECK((ls.fits()[i].gradient0().cast<double>() - g).norm() < 2e-3 * g.norm());
-      CHECK((ls.fits()[i].hessian().cast<double>() - f.H / (scale * scale)).norm() <
+      CHECK((ls.fit(i).gradient0().cast<double>() - g).norm() < 2e-3 * g.norm());
+      CHECK((ls.fit(i).hessian().cast<double>() - f.H / (scale * scale)).norm() <
             2e-2 * f.H.norm() / (scale * scale));
     }
   }

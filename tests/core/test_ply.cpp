@@ -12,8 +12,9 @@ using namespace pbls;
 namespace fs = std::filesystem;
 
 namespace {
+// Each test case writes into its own directory: ctest runs them in parallel.
 std::string temp_path(const std::string& name) {
-  const fs::path dir = fs::path(PBLS_BINARY_DIR) / "test-output" / "ply";
+  const fs::path dir = fs::path(PBLS_BINARY_DIR) / "test-output" / "ply" / fs::path(name).stem();
   fs::create_directories(dir);
   return (dir / name).string();
 }

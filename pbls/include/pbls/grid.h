@@ -73,38 +73,84 @@ class NeighborGrid {
     return b;
   }
 
-  /// Calls f(begin, end) for every contiguous range of point indices whose
-  /// cells meet the box [x - r, x + r]. Every point within r of x lies in one
-  /// of the ranges (the range is widened by a relative 1e-6 so that rounding
-  /// in the caller's distance test never puts a point outside).
-  template <class F>
-  void for_each_range(const Vec<D>& x, float r, F&& f) const {
-    if (num_points_ == 0) return;
+  /// Largest number of ranges ranges() can return for r <= cell_size():
+  /// the widened box spans up to 4 cells per axis when r equals the cell.
+  static constexpr int kMaxRanges = D == 1 ? 1 : (D == 2 ? 4 : 16);
+
+  /// Writes into out[] the contiguous ranges [begin, end) of point indices
+  /// whose cells meet the box [x - r, x + r], for r <= cell_size(), and
+  /// returns their number (at most kMaxRanges; empty ranges are skipped).
+  /// Every point within r of x lies in one of them.
+  /// Radii are widened by a relative 1e-6 so that rounding in the caller's
+  /// distance test never puts a point outside.
+  int ranges(const Vec<D>& x, float r, uint32_t (*out)[2]) const {
+    if (num_points_ == 0) return 0;
     const float rr = r * (1.0f + 1e-6f);
     Index lo, hi;
     for (int k = 0; k < D; ++k) {
       const float a = std::floor((x[k] - rr - origin_[k]) * inv_cell_);
       const float b = std::floor((x[k] + rr - origin_[k]) * inv_cell_);
-      if (!(b >= 0.0f) || !(a <= float(dims_[k] - 1))) return;  // also rejects NaN
+      if (!(b >= 0.0f) || !(a <= float(dims_[k] - 1))) return 0;  // also rejects NaN
       lo[k] = a < 0.0f ? 0 : int(a);
       hi[k] = b > float(dims_[k] - 1) ? dims_[k] - 1 : int(b);
     }
+    // Skipping rows beyond r and clipping rows to the ball's chord was
+    // measured 6-9% slower for Dolbow sums: the per-row square roots and
+    // branches cost more than the candidates they save.
+    int n = 0;
+    auto emit = [&](size_t row) {
+      const uint32_t b = cell_start_[row + size_t(lo[0])], e = cell_start_[row + size_t(hi[0]) + 1];
+      if (b != e) {
+        out[n][0] = b;
+        out[n][1] = e;
+        ++n;
+      }
+    };
     if constexpr (D == 1) {
-      f(cell_start_[size_t(lo[0])], cell_start_[size_t(hi[0]) + 1]);
+      emit(0);
     } else if constexpr (D == 2) {
-      for (int y = lo[1]; y <= hi[1]; ++y) {
-        const size_t row = size_t(y) * size_t(dims_[0]);
-        const uint32_t b = cell_start_[row + size_t(lo[0])], e = cell_start_[row + size_t(hi[0]) + 1];
-        if (b != e) f(b, e);
-      }
+      for (int y = lo[1]; y <= hi[1]; ++y) emit(size_t(y) * size_t(dims_[0]));
     } else {
-      for (int z = lo[2]; z <= hi[2]; ++z) {
-        for (int y = lo[1]; y <= hi[1]; ++y) {
-          const size_t row = (size_t(z) * size_t(dims_[1]) + size_t(y)) * size_t(dims_[0]);
-          const uint32_t b = cell_start_[row + size_t(lo[0])], e = cell_start_[row + size_t(hi[0]) + 1];
-          if (b != e) f(b, e);
-        }
+      for (int z = lo[2]; z <= hi[2]; ++z)
+        for (int y = lo[1]; y <= hi[1]; ++y) emit((size_t(z) * size_t(dims_[1]) + size_t(y)) * size_t(dims_[0]));
+    }
+    return n;
+  }
+
+  /// Calls f(begin, end) for every contiguous range of point indices whose
+  /// cells meet the box [x - r, x + r], for any r (see ranges()).
+  template <class F>
+  void for_each_range(const Vec<D>& x, float r, F&& f) const {
+    if (num_points_ == 0) return;
+    if (r <= cell_) {
+      uint32_t rg[kMaxRanges][2];
+      const int n = ranges(x, r, rg);
+      for (int i = 0; i < n; ++i) f(rg[i][0], rg[i][1]);
+      return;
+    }
+    const float rr = r * (1.0f + 1e-6f);
+    Index lo, hi;
+    for (int k = 0; k < D; ++k) {
+      const float a = std::floor((x[k] - rr - origin_[k]) * inv_cell_);
+      const float b = std::floor((x[k] + rr - origin_[k]) * inv_cell_);
+      if (!(b >= 0.0f) || !(a <= float(dims_[k] - 1))) return;
+      lo[k] = a < 0.0f ? 0 : int(a);
+      hi[k] = b > float(dims_[k] - 1) ? dims_[k] - 1 : int(b);
+    }
+    // Rows along x of the block lo..hi, each one contiguous range.
+    Index c = lo;
+    for (;;) {
+      size_t row = 0;
+      for (int k = D - 1; k >= 1; --k) row = row * size_t(dims_[k]) + size_t(c[k]);
+      row *= size_t(dims_[0]);
+      const uint32_t b = cell_start_[row + size_t(lo[0])], e = cell_start_[row + size_t(hi[0]) + 1];
+      if (b != e) f(b, e);
+      int k = 1;
+      for (; k < D; ++k) {
+        if (++c[k] <= hi[k]) break;
+        c[k] = lo[k];
       }
+      if (k >= D) break;
     }
   }
 

@@ -21,6 +21,7 @@
 #include "pbls/kernel.h"
 #include "pbls/mls.h"
 
+#include <array>
 #include <limits>
 #include <vector>
 
@@ -54,9 +55,20 @@ struct FitReport {
   size_t count(FitKind k) const { return by_kind[size_t(k)]; }
 };
 
+/// Weighted sums behind one Dolbow evaluation (before the division by W).
+template <int D>
+struct DolbowSums {
+  float W = 0.0f, P = 0.0f;
+  Vec<D> G = Vec<D>::Zero();
+  Mat<D> H = Mat<D>::Zero();
+  int count = 0;
+};
+
 template <int D>
 class LevelSet {
  public:
+  static constexpr int NC = Quadratic<D>::N;
+
   LevelSet() = default;
 
   /// Validates the cloud (pbls::Error naming the first bad point), sorts it
@@ -76,7 +88,14 @@ class LevelSet {
   const LevelSetParams& params() const { return params_; }
   const PointCloud<D>& points() const { return cloud_; }
   const NeighborGrid<D>& grid() const { return grid_; }
-  const std::vector<Quadratic<D>>& fits() const { return fits_; }
+  /// The fit of point i. Coefficients are stored one array per coefficient
+  /// (coefficients(k)[i]) so that Dolbow sums read them with vector loads.
+  Quadratic<D> fit(size_t i) const {
+    Quadratic<D> q;
+    for (int k = 0; k < NC; ++k) q.c[k] = coef_[size_t(k)][i];
+    return q;
+  }
+  const std::vector<float>& coefficients(int k) const { return coef_[size_t(k)]; }
   const std::vector<FitKind>& fit_kinds() const { return kinds_; }
   const FitReport& report() const { return report_; }
   /// input_index()[i]: index in the cloud given to the constructor of point i.
@@ -92,17 +111,25 @@ class LevelSet {
 
   float value(const Vec<D>& x) const { return dolbow<kValue>(x).value; }
 
+  /// The raw weighted sums; the 3D versions are vectorised (AVX2) in
+  /// level_set.cpp, the others are the plain loop below.
+  void sums_value(const Vec<D>& x, DolbowSums<D>& s) const;
+  void sums_gradient(const Vec<D>& x, DolbowSums<D>& s) const;
+  void sums_all(const Vec<D>& x, DolbowSums<D>& s) const;
+
   /// Approximate bytes held (points, grid, fits).
   size_t memory_bytes() const;
 
  private:
   void fit_all();
+  template <unsigned Need>
+  void sums_scalar(const Vec<D>& x, DolbowSums<D>& s) const;
 
   LevelSetParams params_;
   PointCloud<D> cloud_;
   NeighborGrid<D> grid_;
   std::vector<uint32_t> perm_;
-  std::vector<Quadratic<D>> fits_;
+  std::array<std::vector<float>, size_t(NC)> coef_;
   std::vector<FitKind> kinds_;
   FitReport report_;
   Box<D> bounds_;
@@ -111,50 +138,18 @@ class LevelSet {
 template <int D>
 template <unsigned Need>
 DolbowSample<D> LevelSet<D>::dolbow(const Vec<D>& x) const {
+  DolbowSums<D> s;
+  if constexpr ((Need & kHessian) != 0) sums_all(x, s);
+  else if constexpr ((Need & kGradient) != 0) sums_gradient(x, s);
+  else sums_value(x, s);
   DolbowSample<D> out;
-  float W = 0.0f, P = 0.0f;
-  Vec<D> G = Vec<D>::Zero();
-  Mat<D> H = Mat<D>::Zero();
-  int count = 0;
-  const bool per_point = cloud_.has_radius();
-  const float R = params_.radius;
-  const float R2 = R * R, invR = 1.0f / R;
-  const float* px[D];
-  for (int k = 0; k < D; ++k) px[k] = cloud_.pos[k].data();
-  const float* rad = cloud_.radius.data();
-  const Quadratic<D>* fits = fits_.data();
-  grid_.for_each_range(x, grid_.cell_size(), [&](uint32_t b, uint32_t e) {
-    for (uint32_t i = b; i < e; ++i) {
-      Vec<D> d;
-      float r2 = 0.0f;
-      for (int k = 0; k < D; ++k) {
-        d[k] = x[k] - px[k][i];
-        r2 += d[k] * d[k];
-      }
-      float w;
-      if (per_point) {
-        const float ri = rad[i];
-        if (r2 >= ri * ri) continue;
-        w = wendland_q(std::sqrt(r2) / ri);
-      } else {
-        if (r2 >= R2) continue;
-        w = wendland_q(std::sqrt(r2) * invR);
-      }
-      const Quadratic<D>& f = fits[i];
-      if constexpr ((Need & kValue) != 0) P += w * f.value(d);
-      if constexpr ((Need & kGradient) != 0) G += w * f.gradient(d);
-      if constexpr ((Need & kHessian) != 0) H += w * f.hessian();
-      W += w;
-      ++count;
-    }
-  });
-  out.weight = W;
-  out.count = count;
-  if (W > 0.0f) {
-    const float iw = 1.0f / W;
-    if constexpr ((Need & kValue) != 0) out.value = P * iw;
-    if constexpr ((Need & kGradient) != 0) out.gradient = G * iw;
-    if constexpr ((Need & kHessian) != 0) out.hessian = H * iw;
+  out.weight = s.W;
+  out.count = s.count;
+  if (s.W > 0.0f) {
+    const float iw = 1.0f / s.W;
+    out.value = s.P * iw;
+    if constexpr ((Need & (kGradient | kHessian)) != 0) out.gradient = s.G * iw;
+    if constexpr ((Need & kHessian) != 0) out.hessian = s.H * iw;
   }
   return out;
 }

@@ -10,9 +10,8 @@
 /// (DESIGN.md sec. 1). Coefficients are rescaled to world units afterwards.
 ///
 /// Adaptivity (sec. 2.3) and the fallback for degenerate neighbourhoods:
-///  1. fewer than min_neighbors points within r: take r from the distance of
-///     the min_neighbors-th nearest point (k-nearest search), capped at
-///     max_radius_factor times the point's radius;
+///  1. fewer than min_neighbors points within r: grow r by `growth` until
+///     there are, capped at max_radius_factor times the point's radius;
 ///  2. the quadratic system is rank deficient (a pivot of its Cholesky
 ///     factorisation falls below pivot_tolerance times its diagonal entry:
 ///     coincident, coplanar or collinear neighbours): grow r by `growth` and
@@ -73,17 +72,21 @@ class Fitter {
   FitResult<D> fit_point(uint32_t j, float r0) { return fit_at(cloud_.position(j), r0, cloud_.value.data()); }
 
  private:
+  /// Collects the points within r of x: offsets d = x_i - x, Wendland
+  /// weights and values into the scratch arrays; returns their number.
   int gather(const Vec<D>& x, float r, const float* values);
+  /// Normal equations M, b of the n gathered points in the scaled basis.
+  void assemble(int n, float r);
   bool solve(int nterms, bool all_or_nothing, double* beta, int* rank) const;
 
   const PointCloud<D>& cloud_;
   const NeighborGrid<D>& grid_;
   FitParams params_;
   int min_neighbors_;
-  std::vector<double> u_[D];   // scaled offsets of the gathered neighbours
-  std::vector<double> s_, w_;  // their values and weights
-  std::vector<uint32_t> knn_idx_;
-  std::vector<float> knn_d2_;
+  // Gathered neighbours, one array per quantity, padded with zero-weight
+  // entries to a multiple of 8 so vector loops need no remainder.
+  std::vector<float> d_[D];    // offsets x_i - x
+  std::vector<float> s_, w_;   // values and Wendland weights
   double M_[quadratic_size(D)][quadratic_size(D)];
   double b_[quadratic_size(D)];
 };
