@@ -141,27 +141,36 @@ inline __m256i tail_mask(uint32_t n) {
   return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTail + 8 - n));
 }
 
-// Dolbow sums in 3D, eight candidate points per step. Every candidate of a
-// row range is evaluated; lanes outside the kernel support get weight 0.
-// This branch-free form beats filtering first because the candidates of a
-// row are contiguous and the fits are stored one array per coefficient.
-// Quadratic layout (quadratic.h): a, g0..g2, H00, H11, H22, H01, H12, H02.
-template <bool kGrad, bool kHess>
-void sums3_avx2(const PointCloud<3>& cloud, const NeighborGrid<3>& grid,
-                const std::array<std::vector<float>, 10>& coef, float R, const Vec3f& x, DolbowSums<3>& s) {
+// Dolbow sums in 2D and 3D, eight candidate points per step. Every
+// candidate of a row range is evaluated; lanes outside the kernel support
+// get weight 0. This branch-free form beats filtering first because the
+// candidates of a row are contiguous and the fits are stored one array per
+// coefficient. Quadratic layout (quadratic.h): a, g_k, H_kk, then the
+// off-diagonal H_ab in the order off_a/off_b give.
+template <int D, bool kGrad, bool kHess>
+void sums_avx2(const PointCloud<D>& cloud, const NeighborGrid<D>& grid,
+               const std::array<std::vector<float>, size_t(quadratic_size(D))>& coef, float R, const Vec<D>& x,
+               DolbowSums<D>& s) {
+  constexpr int NC = quadratic_size(D);
+  constexpr int NOFF = sym_size(D) - D;
+  using Q = Quadratic<D>;
   const bool per_point = cloud.has_radius();
-  const __m256 X = _mm256_set1_ps(x[0]), Y = _mm256_set1_ps(x[1]), Z = _mm256_set1_ps(x[2]);
+  __m256 X[D];
+  for (int k = 0; k < D; ++k) X[k] = _mm256_set1_ps(x[k]);
   const __m256 R2 = _mm256_set1_ps(R * R), invR = _mm256_set1_ps(1.0f / R);
   const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f), half = _mm256_set1_ps(0.5f);
-  __m256 W = _mm256_setzero_ps(), P = W, Gx = W, Gy = W, Gz = W;
-  __m256 Hxx = W, Hyy = W, Hzz = W, Hxy = W, Hyz = W, Hxz = W;
+  const __m256 zero = _mm256_setzero_ps();
+  __m256 W = zero, P = zero, G[D], H[NC];
+  for (auto& g : G) g = zero;
+  for (auto& h : H) h = zero;
   int count = 0;
-  const float *px = cloud.pos[0].data(), *py = cloud.pos[1].data(), *pz = cloud.pos[2].data();
+  const float* px[D];
+  for (int k = 0; k < D; ++k) px[k] = cloud.pos[size_t(k)].data();
   const float* rad = cloud.radius.data();
-  const float* c[10];
-  for (int k = 0; k < 10; ++k) c[k] = coef[size_t(k)].data();
+  const float* c[NC];
+  for (int k = 0; k < NC; ++k) c[k] = coef[size_t(k)].data();
 
-  uint32_t rg[NeighborGrid<3>::kMaxRanges][2];
+  uint32_t rg[NeighborGrid<D>::kMaxRanges][2];
   const int nr = grid.ranges(x, grid.cell_size(), rg);
   for (int r = 0; r < nr; ++r) {
     const uint32_t e = rg[r][1];
@@ -170,16 +179,18 @@ void sums3_avx2(const PointCloud<3>& cloud, const NeighborGrid<3>& grid,
       const bool full = n >= 8;
       const __m256i lanes = full ? _mm256_set1_epi32(-1) : tail_mask(n);
       auto load = [&](const float* a) { return full ? _mm256_loadu_ps(a + i) : _mm256_maskload_ps(a + i, lanes); };
-      const __m256 dx = _mm256_sub_ps(X, load(px));
-      const __m256 dy = _mm256_sub_ps(Y, load(py));
-      const __m256 dz = _mm256_sub_ps(Z, load(pz));
-      const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+      __m256 d[D];
+      __m256 r2 = zero;
+#pragma GCC unroll 3
+      for (int k = 0; k < D; ++k) {
+        d[k] = _mm256_sub_ps(X[k], load(px[k]));
+        r2 = _mm256_fmadd_ps(d[k], d[k], r2);
+      }
       __m256 in, q;
       if (per_point) {
         // Masked-out lanes load radius 0 and fail r2 < 0.
         const __m256 ri = load(rad);
-        in = _mm256_cmp_ps(r2, _mm256_mul_ps(ri, ri), _CMP_LT_OQ);
-        in = _mm256_and_ps(in, _mm256_castsi256_ps(lanes));
+        in = _mm256_and_ps(_mm256_cmp_ps(r2, _mm256_mul_ps(ri, ri), _CMP_LT_OQ), _mm256_castsi256_ps(lanes));
         const int m = _mm256_movemask_ps(in);
         if (m == 0) continue;
         count += __builtin_popcount(unsigned(m));
@@ -196,51 +207,53 @@ void sums3_avx2(const PointCloud<3>& cloud, const NeighborGrid<3>& grid,
       const __m256 a2 = _mm256_mul_ps(a, a);
       const __m256 w = _mm256_and_ps(in, _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one)));
 
-      const __m256 c0 = load(c[0]), gx = load(c[1]), gy = load(c[2]), gz = load(c[3]);
-      const __m256 hxx = load(c[4]), hyy = load(c[5]), hzz = load(c[6]);
-      const __m256 hxy = load(c[7]), hyz = load(c[8]), hxz = load(c[9]);
-      // S(d) = a + d.(g + 1/2 H d), with the off-diagonal terms split so
-      // each appears once: dx (gx + hxx dx/2 + hxy dy + hxz dz)
-      //                  + dy (gy + hyy dy/2 + hyz dz) + dz (gz + hzz dz/2).
-      const __m256 hdx = _mm256_mul_ps(half, dx), hdy = _mm256_mul_ps(half, dy), hdz = _mm256_mul_ps(half, dz);
-      const __m256 tx = _mm256_fmadd_ps(hxz, dz, _mm256_fmadd_ps(hxy, dy, _mm256_fmadd_ps(hxx, hdx, gx)));
-      const __m256 ty = _mm256_fmadd_ps(hyz, dz, _mm256_fmadd_ps(hyy, hdy, gy));
-      const __m256 tz = _mm256_fmadd_ps(hzz, hdz, gz);
-      const __m256 S = _mm256_fmadd_ps(dz, tz, _mm256_fmadd_ps(dy, ty, _mm256_fmadd_ps(dx, tx, c0)));
-      // Masked-out lanes may hold garbage S (even inf from far points): the
-      // weight is an exact 0 there, but 0 * inf = NaN, so select, not multiply.
+      __m256 cf[NC];
+#pragma GCC unroll 10
+      for (int k = 0; k < NC; ++k) cf[k] = load(c[k]);
+      // S(d) = a + sum_k d_k (g_k + H_kk d_k / 2) + sum_{a<b} H_ab d_a d_b.
+      __m256 S = cf[0];
+#pragma GCC unroll 3
+      for (int k = 0; k < D; ++k)
+        S = _mm256_fmadd_ps(d[k], _mm256_fmadd_ps(cf[1 + D + k], _mm256_mul_ps(half, d[k]), cf[1 + k]), S);
+#pragma GCC unroll 3
+      for (int m = 0; m < NOFF; ++m)
+        S = _mm256_fmadd_ps(cf[1 + 2 * D + m], _mm256_mul_ps(d[Q::off_a(m)], d[Q::off_b(m)]), S);
+      // Masked-out lanes may hold garbage S (from far points): the weight is
+      // an exact 0 there, but select rather than trust 0 * S.
       P = _mm256_add_ps(P, _mm256_and_ps(in, _mm256_mul_ps(w, S)));
       W = _mm256_add_ps(W, w);
       if constexpr (kGrad || kHess) {
         // grad S(d) = g + H d.
-        const __m256 sx = _mm256_fmadd_ps(hxz, dz, _mm256_fmadd_ps(hxy, dy, _mm256_fmadd_ps(hxx, dx, gx)));
-        const __m256 sy = _mm256_fmadd_ps(hyz, dz, _mm256_fmadd_ps(hyy, dy, _mm256_fmadd_ps(hxy, dx, gy)));
-        const __m256 sz = _mm256_fmadd_ps(hzz, dz, _mm256_fmadd_ps(hyz, dy, _mm256_fmadd_ps(hxz, dx, gz)));
-        Gx = _mm256_add_ps(Gx, _mm256_and_ps(in, _mm256_mul_ps(w, sx)));
-        Gy = _mm256_add_ps(Gy, _mm256_and_ps(in, _mm256_mul_ps(w, sy)));
-        Gz = _mm256_add_ps(Gz, _mm256_and_ps(in, _mm256_mul_ps(w, sz)));
+        __m256 gs[D];
+#pragma GCC unroll 3
+        for (int k = 0; k < D; ++k) gs[k] = _mm256_fmadd_ps(cf[1 + D + k], d[k], cf[1 + k]);
+#pragma GCC unroll 3
+        for (int m = 0; m < NOFF; ++m) {
+          const __m256 h = cf[1 + 2 * D + m];
+          gs[Q::off_a(m)] = _mm256_fmadd_ps(h, d[Q::off_b(m)], gs[Q::off_a(m)]);
+          gs[Q::off_b(m)] = _mm256_fmadd_ps(h, d[Q::off_a(m)], gs[Q::off_b(m)]);
+        }
+#pragma GCC unroll 3
+        for (int k = 0; k < D; ++k) G[k] = _mm256_add_ps(G[k], _mm256_and_ps(in, _mm256_mul_ps(w, gs[k])));
       }
       if constexpr (kHess) {
-        Hxx = _mm256_fmadd_ps(w, hxx, Hxx);
-        Hyy = _mm256_fmadd_ps(w, hyy, Hyy);
-        Hzz = _mm256_fmadd_ps(w, hzz, Hzz);
-        Hxy = _mm256_fmadd_ps(w, hxy, Hxy);
-        Hyz = _mm256_fmadd_ps(w, hyz, Hyz);
-        Hxz = _mm256_fmadd_ps(w, hxz, Hxz);
+#pragma GCC unroll 6
+        for (int k = 1 + D; k < NC; ++k) H[k] = _mm256_fmadd_ps(w, cf[k], H[k]);
       }
     }
   }
   s.W = hsum(W);
   s.P = hsum(P);
   s.count = count;
-  if constexpr (kGrad || kHess) s.G = Vec3f(hsum(Gx), hsum(Gy), hsum(Gz));
+  if constexpr (kGrad || kHess)
+    for (int k = 0; k < D; ++k) s.G[k] = hsum(G[k]);
   if constexpr (kHess) {
-    s.H(0, 0) = hsum(Hxx);
-    s.H(1, 1) = hsum(Hyy);
-    s.H(2, 2) = hsum(Hzz);
-    s.H(0, 1) = s.H(1, 0) = hsum(Hxy);
-    s.H(1, 2) = s.H(2, 1) = hsum(Hyz);
-    s.H(0, 2) = s.H(2, 0) = hsum(Hxz);
+    for (int k = 0; k < D; ++k) s.H(k, k) = hsum(H[1 + D + k]);
+    for (int m = 0; m < NOFF; ++m) {
+      const float h = hsum(H[1 + 2 * D + m]);
+      s.H(Q::off_a(m), Q::off_b(m)) = h;
+      s.H(Q::off_b(m), Q::off_a(m)) = h;
+    }
   }
 }
 
@@ -250,7 +263,7 @@ void sums3_avx2(const PointCloud<3>& cloud, const NeighborGrid<3>& grid,
 template <int D>
 void LevelSet<D>::sums_value(const Vec<D>& x, DolbowSums<D>& s) const {
 #ifdef PBLS_DOLBOW_AVX2
-  if constexpr (D == 3) return sums3_avx2<false, false>(cloud_, grid_, coef_, params_.radius, x, s);
+  if constexpr (D >= 2) return sums_avx2<D, false, false>(cloud_, grid_, coef_, params_.radius, x, s);
 #endif
   sums_scalar<kValue>(x, s);
 }
@@ -258,7 +271,7 @@ void LevelSet<D>::sums_value(const Vec<D>& x, DolbowSums<D>& s) const {
 template <int D>
 void LevelSet<D>::sums_gradient(const Vec<D>& x, DolbowSums<D>& s) const {
 #ifdef PBLS_DOLBOW_AVX2
-  if constexpr (D == 3) return sums3_avx2<true, false>(cloud_, grid_, coef_, params_.radius, x, s);
+  if constexpr (D >= 2) return sums_avx2<D, true, false>(cloud_, grid_, coef_, params_.radius, x, s);
 #endif
   sums_scalar<kValue | kGradient>(x, s);
 }
@@ -266,7 +279,7 @@ void LevelSet<D>::sums_gradient(const Vec<D>& x, DolbowSums<D>& s) const {
 template <int D>
 void LevelSet<D>::sums_all(const Vec<D>& x, DolbowSums<D>& s) const {
 #ifdef PBLS_DOLBOW_AVX2
-  if constexpr (D == 3) return sums3_avx2<true, true>(cloud_, grid_, coef_, params_.radius, x, s);
+  if constexpr (D >= 2) return sums_avx2<D, true, true>(cloud_, grid_, coef_, params_.radius, x, s);
 #endif
   sums_scalar<kValue | kGradient | kHessian>(x, s);
 }

@@ -65,13 +65,13 @@ int Fitter<D>::gather(const Vec<D>& x, float r, const float* values) {
     }
   };
 #if defined(__AVX2__) && defined(__FMA__)
-  if constexpr (D == 3) {
+  if constexpr (D >= 2) {
     // Eight candidates per step: distance test, Wendland weight, and the
     // selected lanes compressed to the front of the scratch arrays.
-    const __m256 X = _mm256_set1_ps(x[0]), Y = _mm256_set1_ps(x[1]), Z = _mm256_set1_ps(x[2]);
+    __m256 X[D];
+    for (int k = 0; k < D; ++k) X[k] = _mm256_set1_ps(x[k]);
     const __m256 R2 = _mm256_set1_ps(r2), IR = _mm256_set1_ps(inv_r);
     const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
-    const float *px = cloud_.pos[0].data(), *py = cloud_.pos[1].data(), *pz = cloud_.pos[2].data();
     alignas(32) static const int32_t tail[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
     grid_.for_each_range(x, r, [&](uint32_t b, uint32_t e) {
       reserve(int(e - b) + 8);
@@ -82,9 +82,13 @@ int Fitter<D>::gather(const Vec<D>& x, float r, const float* values) {
                                    : _mm256_loadu_si256(reinterpret_cast<const __m256i*>(tail + 8 - left));
         auto load = [&](const float* a) { return full ? _mm256_loadu_ps(a + i) : _mm256_maskload_ps(a + i, lanes); };
         // d = x_i - x (neighbour minus centre), as the scaled basis expects.
-        const __m256 dx = _mm256_sub_ps(load(px), X), dy = _mm256_sub_ps(load(py), Y),
-                     dz = _mm256_sub_ps(load(pz), Z);
-        const __m256 d2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+        __m256 d[D];
+        __m256 d2 = _mm256_setzero_ps();
+#pragma GCC unroll 3
+        for (int k = 0; k < D; ++k) {
+          d[k] = _mm256_sub_ps(load(cloud_.pos[size_t(k)].data()), X[k]);
+          d2 = _mm256_fmadd_ps(d[k], d[k], d2);
+        }
         const __m256 in = _mm256_and_ps(_mm256_cmp_ps(d2, R2, _CMP_LT_OQ), _mm256_castsi256_ps(lanes));
         const int m = _mm256_movemask_ps(in);
         if (m == 0) continue;
@@ -93,9 +97,8 @@ int Fitter<D>::gather(const Vec<D>& x, float r, const float* values) {
         const __m256 a2 = _mm256_mul_ps(a, a);
         const __m256 w = _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one));
         const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.perm[m]));
-        _mm256_storeu_ps(d_[0].data() + n, _mm256_permutevar8x32_ps(dx, perm));
-        _mm256_storeu_ps(d_[1].data() + n, _mm256_permutevar8x32_ps(dy, perm));
-        _mm256_storeu_ps(d_[2].data() + n, _mm256_permutevar8x32_ps(dz, perm));
+#pragma GCC unroll 3
+        for (int k = 0; k < D; ++k) _mm256_storeu_ps(d_[k].data() + n, _mm256_permutevar8x32_ps(d[k], perm));
         _mm256_storeu_ps(w_.data() + n, _mm256_permutevar8x32_ps(w, perm));
         _mm256_storeu_ps(s_.data() + n, _mm256_permutevar8x32_ps(load(values), perm));
         n += __builtin_popcount(unsigned(m));
