@@ -21,6 +21,14 @@ option(PBLS_BUILD_TESTS "Build the test suite" ON)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(PkgConfig REQUIRED)
+find_package(assimp REQUIRED)
+
+# OpenVDB's FindOpenVDB.cmake ships in a directory find_package does not
+# search on Debian 12, needs libboost-iostreams-dev, and sets
+# BUILD_SHARED_LIBS ON for the whole project as a side effect: undo that.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED COMPONENTS openvdb)
+set(BUILD_SHARED_LIBS OFF)
 
 # Warnings and architecture flags live on an interface target, not global flags.
 add_library(pbls_options INTERFACE)

@@ -1,5 +1,5 @@
 # pbls::core — the point-based level set library. No Embree, no renderer.
-add_library(pbls_core
+add_library(pbls_core STATIC
   src/accuracy.cpp
   src/atomic_file.cpp
   src/grid.cpp
@@ -14,3 +14,9 @@ add_library(pbls::core ALIAS pbls_core)
 target_include_directories(pbls_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_core PUBLIC Eigen3::Eigen TBB::tbb PRIVATE pbls_options)
 target_compile_options(pbls_core PUBLIC $<$<CONFIG:Release>:-DEIGEN_NO_DEBUG>)
+
+# pbls::vdb — interchange with OpenVDB (level-set grids in and out, meshing
+# of the zero set through OpenVDB's mesher, mesh files through assimp).
+add_library(pbls_vdb STATIC src/vdb.cpp)
+add_library(pbls::vdb ALIAS pbls_vdb)
+target_link_libraries(pbls_vdb PUBLIC pbls_core PRIVATE OpenVDB::openvdb assimp::assimp pbls_options)

@@ -1,6 +1,7 @@
 #include "cli.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 
@@ -25,8 +26,10 @@ Args::Args(std::string command, int argc, char** argv, const std::vector<std::st
   };
   for (int i = 0; i < argc; ++i) {
     std::string a = argv[i];
-    if (a.size() > 2 && a.rfind("--", 0) == 0) {
-      std::string name = a.substr(2), value;
+    // One-letter options may also be written with one dash: -o OUT.
+    const bool short_opt = a.size() == 2 && a[0] == '-' && a[1] != '-' && !std::isdigit(static_cast<unsigned char>(a[1]));
+    if ((a.size() > 2 && a.rfind("--", 0) == 0) || short_opt) {
+      std::string name = a.substr(short_opt ? 1 : 2), value;
       bool inline_value = false;
       if (auto eq = name.find('='); eq != std::string::npos) {
         value = name.substr(eq + 1);

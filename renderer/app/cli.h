@@ -1,8 +1,8 @@
 /// @file cli.h
 /// @brief A small command-line option parser shared by the subcommands.
 ///
-/// Options are `--name value` or `--name=value`, flags are `--name`; anything
-/// else is positional. Every option a command accepts is declared first, so
+/// Options are `--name value` or `--name=value` (one-letter ones also
+/// `-n value`), flags are `--name`; anything else is positional. Every option a command accepts is declared first, so
 /// an unknown or misspelt option is an error that lists the valid ones.
 #pragma once
 

@@ -7,5 +7,7 @@
 namespace pbls::app {
 
 int bench_core(int argc, char** argv);
+int import_command(int argc, char** argv);
+int export_command(int argc, char** argv);
 
 }  // namespace pbls::app

@@ -1,0 +1,123 @@
+// pbls import / pbls export: OpenVDB level-set grids and polygon meshes in
+// and out of point-based level sets.
+#include "cli.h"
+#include "commands.h"
+
+#include "pbls/ply.h"
+#include "pbls/vdb.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+namespace pbls::app {
+
+namespace {
+
+std::string lower_ext(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  for (auto& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// A point cloud and its kernel radius from a PLY point cache or a .vdb grid.
+struct LoadedCloud {
+  PointCloud<3> cloud;
+  float radius = 0.0f;
+  double spacing = 0.0;  // lattice spacing when known (a .vdb's voxel size)
+};
+
+LoadedCloud load_cloud(const std::string& in, const Args& args) {
+  LoadedCloud out;
+  const auto r = args.get_double("radius", 1e-9, 1e9);
+  const std::string ext = lower_ext(in);
+  if (ext == ".vdb") {
+    VdbGridInfo info;
+    out.cloud = read_vdb_level_set(in, args.get_or("grid", ""), &info);
+    out.spacing = info.voxel_size;
+    // Two voxels: every point then has about 33 neighbours in the band
+    // (4/3 pi 2^3), well above the 20 a quadratic fit needs.
+    out.radius = r ? float(*r) : float(2.0 * info.voxel_size);
+  } else if (ext == ".ply") {
+    PlyInfo info;
+    out.cloud = read_ply<3>(in, &info);
+    if (r) {
+      out.radius = float(*r);
+    } else if (auto it = info.comments.find("kernel_radius"); it != info.comments.end()) {
+      out.radius = std::stof(it->second);
+    } else {
+      throw Error(in + ": the header has no 'comment kernel_radius R'; give the kernel radius with --radius");
+    }
+  } else {
+    throw Error(in + ": unknown input type '" + ext + "'; expected a .ply point cache or a .vdb level set");
+  }
+  return out;
+}
+
+}  // namespace
+
+int import_command(int argc, char** argv) {
+  Args args("pbls import", argc, argv, {"o", "out", "grid", "radius"}, {"quiet"});
+  if (args.positional().size() != 1) throw Error("usage: pbls import IN.vdb -o OUT.ply [--grid NAME] [--radius R]");
+  const std::string in = args.positional()[0];
+  const auto out = args.get("o") ? args.get("o") : args.get("out");
+  if (!out) throw Error("pbls import: give the output point cache with -o OUT.ply");
+  if (lower_ext(*out) != ".ply") throw Error("pbls import: the output must be a .ply point cache, got " + *out);
+  const auto t0 = std::chrono::steady_clock::now();
+  const LoadedCloud c = load_cloud(in, args);
+  PlyInfo info;
+  info.comments["kernel_radius"] = std::to_string(c.radius);
+  info.comments["source"] = std::filesystem::path(in).filename().string();
+  write_ply(*out, c.cloud, info);
+  if (!args.flag("quiet"))
+    std::printf("pbls import: %zu points from %s (voxel %g, kernel radius %g) -> %s in %.2f s\n", c.cloud.size(),
+                in.c_str(), c.spacing, double(c.radius), out->c_str(), seconds_since(t0));
+  return 0;
+}
+
+int export_command(int argc, char** argv) {
+  Args args("pbls export", argc, argv, {"o", "out", "voxel", "half-width", "adaptivity", "grid", "radius", "name"},
+            {"quiet"});
+  if (args.positional().size() != 1)
+    throw Error("usage: pbls export IN.ply|IN.vdb -o OUT.vdb|OUT.obj|OUT.ply|OUT.stl [--voxel H] [--half-width N] "
+                "[--adaptivity A]");
+  const std::string in = args.positional()[0];
+  const auto out = args.get("o") ? args.get("o") : args.get("out");
+  if (!out) throw Error("pbls export: give the output with -o OUT.vdb|OUT.obj|OUT.ply|OUT.stl");
+  const std::string oext = lower_ext(*out);
+  if (oext != ".vdb" && oext != ".obj" && oext != ".ply" && oext != ".stl")
+    throw Error("pbls export: unknown output type '" + oext + "'; use .vdb (level-set grid) or .obj, .ply, .stl (mesh)");
+  if (*out == in) throw Error("pbls export: the output would overwrite the input " + in);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  LoadedCloud c = load_cloud(in, args);
+  LevelSetParams lp;
+  lp.radius = c.radius;
+  const LevelSet<3> ls(std::move(c.cloud), lp);
+  VdbExportParams vp;
+  // Default voxel: half the kernel radius, the spacing our samplers use
+  // for R = 2h, so the grid has about one voxel per point.
+  vp.voxel_size = args.get_double("voxel", 1e-9, 1e9).value_or(c.spacing > 0 ? c.spacing : 0.5 * c.radius);
+  vp.half_width = int(args.get_int("half-width", 1, 64).value_or(3));
+  vp.grid_name = args.get_or("name", "level_set");
+  if (oext == ".vdb") {
+    const size_t n = write_vdb_level_set(*out, ls, vp);
+    if (!args.flag("quiet"))
+      std::printf("pbls export: %zu points -> %zu active voxels (voxel %g, half-width %d) -> %s in %.2f s\n", ls.size(),
+                  n, vp.voxel_size, vp.half_width, out->c_str(), seconds_since(t0));
+  } else {
+    const double adaptivity = args.get_double("adaptivity", 0.0, 1.0).value_or(0.0);
+    const PolygonMesh m = zero_set_mesh(ls, vp, adaptivity);
+    write_mesh(*out, m);
+    if (!args.flag("quiet"))
+      std::printf("pbls export: %zu points -> mesh of %zu vertices, %zu faces (voxel %g) -> %s in %.2f s\n", ls.size(),
+                  m.vertices.size(), m.faces.size(), vp.voxel_size, out->c_str(), seconds_since(t0));
+  }
+  return 0;
+}
+
+}  // namespace pbls::app
