@@ -1,0 +1,130 @@
+// Atomic writes (atomic_file.h): a failed or interrupted write never leaves
+// a partial file under the final name, nor a temporary behind.
+#include "render/atomic_file.h"
+#include "render/color.h"
+#include "render/image.h"
+#include "test_util.h"
+
+#include "pbls/error.h"
+
+#include <doctest/doctest.h>
+
+#include <sys/stat.h>
+
+#include <fstream>
+#include <iterator>
+
+using namespace pbls;
+using namespace pbls::render;
+
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+RenderLayers small_layers() {
+  RenderLayers l;
+  l.color = test::pattern(16, 8);
+  l.variance = Image(16, 8, 3, 0.01f);
+  return l;
+}
+
+// Clears the hook however the test case ends.
+struct HookGuard {
+  ~HookGuard() { detail::set_atomic_write_hook({}); }
+};
+
+}  // namespace
+
+TEST_CASE("atomic write: success renames the temporary over the target") {
+  test::TempDir dir("atomic-ok");
+  const std::string path = dir.file("frame.exr");
+  std::ofstream(path) << "old";
+  HookGuard guard;
+  std::string seen_tmp;
+  detail::set_atomic_write_hook([&](const std::string& tmp) {
+    // While the new file is being committed, the target still holds the old
+    // content and the temporary is complete, beside it.
+    seen_tmp = tmp;
+    CHECK(slurp(path) == "old");
+    CHECK(std::filesystem::path(tmp).parent_path() == dir.path());
+    CHECK(std::filesystem::file_size(tmp) > 1000);
+  });
+  write_exr(path, small_layers());
+  CHECK(!seen_tmp.empty());
+  CHECK(dir.entries() == std::vector<std::string>{"frame.exr"});
+  CHECK(read_layers(path).color.data() == small_layers().color.data());
+  // A new file gets the usual permissions (0666 minus the umask), not the
+  // 0600 of mkstemp.
+  const mode_t mask = ::umask(022);
+  ::umask(mask);
+  struct stat st {};
+  REQUIRE(::stat(path.c_str(), &st) == 0);
+  CHECK((st.st_mode & 0777) == (0666 & ~mask));
+}
+
+TEST_CASE("atomic write: failures leave the old file and no temporary") {
+  SUBCASE("a failure just before the rename") {
+    test::TempDir dir("atomic-fail");
+    const std::string exr = dir.file("frame.exr"), png = dir.file("frame.png");
+    std::ofstream(exr) << "previous frame";
+    std::ofstream(png) << "previous png";
+    HookGuard guard;
+    detail::set_atomic_write_hook([](const std::string&) { throw Error("forced failure"); });
+    try {
+      write_exr(exr, small_layers());
+      FAIL("no error");
+    } catch (const Error& e) {
+      CHECK(std::string(e.what()).find(exr) != std::string::npos);
+      CHECK(std::string(e.what()).find("forced failure") != std::string::npos);
+    }
+    CHECK_THROWS_AS(write_display_png(png, test::pattern(4, 4), {}), Error);
+    CHECK(slurp(exr) == "previous frame");
+    CHECK(slurp(png) == "previous png");
+    CHECK(dir.entries() == std::vector<std::string>{"frame.exr", "frame.png"});
+    // No old file: nothing at all appears.
+    CHECK_THROWS_AS(write_exr(dir.file("new.exr"), small_layers()), Error);
+    CHECK(dir.entries() == std::vector<std::string>{"frame.exr", "frame.png"});
+  }
+  SUBCASE("a writer interrupted half-way") {
+    test::TempDir dir("atomic-partial");
+    const std::string path = dir.file("data.bin");
+    std::ofstream(path) << "complete old file";
+    try {
+      write_file_atomically(path, [](const std::string& tmp) {
+        std::ofstream(tmp) << "half of the new";
+        throw std::runtime_error("disk full");
+      });
+      FAIL("no error");
+    } catch (const Error& e) {
+      CHECK(std::string(e.what()).find("data.bin") != std::string::npos);
+      CHECK(std::string(e.what()).find("disk full") != std::string::npos);
+    }
+    CHECK(slurp(path) == "complete old file");
+    CHECK(dir.entries() == std::vector<std::string>{"data.bin"});
+  }
+}
+
+TEST_CASE("atomic write: real failures (missing directory, target is a directory) name the path") {
+  test::TempDir dir("atomic-real");
+  const std::string missing = dir.file("no/such/dir/frame.exr");
+  try {
+    write_exr(missing, small_layers());
+    FAIL("no error");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find(missing) != std::string::npos);
+  }
+  // The EXR is written completely and only the rename fails (EISDIR): the
+  // temporary must still go.
+  std::filesystem::create_directory(dir.path() / "taken");
+  std::ofstream(dir.file("taken/keep")) << "x";
+  try {
+    write_exr(dir.file("taken"), small_layers());
+    FAIL("no error");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find("rename") != std::string::npos);
+  }
+  CHECK(dir.entries() == std::vector<std::string>{"taken"});
+}
