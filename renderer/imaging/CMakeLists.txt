@@ -19,6 +19,9 @@ add_library(pbls_imaging STATIC
   atomic_file.cpp
   image_io.cpp
   color.cpp
+  statistics.cpp
+  image_diff.cpp
+  diff_image.cpp
   ${PBLS_OCIO_CONFIG_CPP}
 )
 add_library(pbls::imaging ALIAS pbls_imaging)

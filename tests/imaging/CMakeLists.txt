@@ -3,6 +3,8 @@ pbls_add_test_suite(test_imaging
   test_exr_io.cpp
   test_display.cpp
   test_atomic_write.cpp
+  test_statistics.cpp
+  test_diff.cpp
 )
 # OpenImageIO directly: the tests look at the files themselves (channel
 # names, raw 8-bit values), not only through the library. pkg-config's
