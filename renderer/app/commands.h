@@ -4,8 +4,23 @@
 /// as pbls::Error and printed by main.
 #pragma once
 
+#include "pbls/error.h"
+
 namespace pbls::app {
 
+/// An error whose command needs an exit code other than main's 1 for
+/// pbls::Error (pbls diff exits 1 for "images differ", so its errors exit 2).
+class CommandError : public Error {
+ public:
+  CommandError(const std::string& what, int exit_code) : Error(what), exit_code_(exit_code) {}
+  int exit_code() const { return exit_code_; }
+
+ private:
+  int exit_code_;
+};
+
 int bench_core(int argc, char** argv);
+/// pbls diff RENDER REFERENCE: exit 0 pass, 1 fail, 2 usage or input errors.
+int diff(int argc, char** argv);
 
 }  // namespace pbls::app

@@ -24,6 +24,7 @@ const Entry kBenchmarks[] = {
 
 const Entry kCommands[] = {
     {"bench", "run a benchmark and print JSON (pbls bench NAME --json)", nullptr},
+    {"diff", "noise-aware image comparison (exit 0 same, 1 different, 2 trouble)", pbls::app::diff},
 };
 
 void usage(FILE* f) {
@@ -57,6 +58,9 @@ int main(int argc, char** argv) {
     if (cmd == "bench")
       return dispatch(kBenchmarks, std::size(kBenchmarks), "benchmark", argc - 2, argv + 2);
     return dispatch(kCommands, std::size(kCommands), "command", argc - 1, argv + 1);
+  } catch (const pbls::app::CommandError& e) {
+    std::fprintf(stderr, "pbls: error: %s\n", e.what());
+    return e.exit_code();
   } catch (const pbls::Error& e) {
     std::fprintf(stderr, "pbls: error: %s\n", e.what());
     return 1;
