@@ -48,7 +48,7 @@ TEST_CASE("PLY: binary round trip keeps every array bit for bit") {
   // No temporary left beside the file.
   int files = 0;
   for (const auto& e : fs::directory_iterator(fs::path(p).parent_path()))
-    files += e.path().filename().string().rfind(".tmp-", 0) == 0;
+    files += e.path().filename().string().find("pbls-tmp") != std::string::npos;
   CHECK(files == 0);
 }
 
@@ -120,6 +120,6 @@ TEST_CASE("PLY: bad files say what and where") {
   // A write into a directory that does not exist fails and leaves nothing.
   PointCloud<3> c;
   c.push_back(Vec3f::Zero(), 0.0f);
-  CHECK_THROWS_WITH_AS(write_ply(temp_path("no/such/dir/x.ply"), c), doctest::Contains("cannot open for writing"), Error);
+  CHECK_THROWS_WITH_AS(write_ply(temp_path("no/such/dir/x.ply"), c), doctest::Contains("cannot create a temporary file"), Error);
   CHECK_FALSE(fs::exists(temp_path("no/such/dir/x.ply")));
 }
