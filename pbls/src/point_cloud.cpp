@@ -19,6 +19,7 @@ void PointCloud<D>::clear() {
   value.clear();
   radius.clear();
   for (auto& a : velocity) a.clear();
+  radius_enabled = velocity_enabled = false;
 }
 
 template <int D>
@@ -33,12 +34,14 @@ void PointCloud<D>::push_back(const Vec<D>& p, float s, float r, const Vec<D>& v
 template <int D>
 void PointCloud<D>::enable_radius(float r) {
   if (!has_radius()) radius.assign(size(), r);
+  radius_enabled = true;
 }
 
 template <int D>
 void PointCloud<D>::enable_velocity() {
   if (!has_velocity())
     for (auto& a : velocity) a.assign(size(), 0.0f);
+  velocity_enabled = true;
 }
 
 template <int D>
@@ -88,7 +91,7 @@ void PointCloud<D>::validate(const std::string& what) const {
     if (pos[k].size() != n) throw Error(what + ": position and value arrays differ in length");
   if (has_radius() && radius.size() != n) throw Error(what + ": radius array has the wrong length");
   for (int k = 0; k < D; ++k)
-    if (!velocity[k].empty() && velocity[k].size() != n)
+    if ((has_velocity() || !velocity[k].empty()) && velocity[k].size() != n)
       throw Error(what + ": velocity array has the wrong length");
   static const char* axis = "xyz";
   for (size_t i = 0; i < n; ++i) {

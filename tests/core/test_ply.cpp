@@ -39,6 +39,10 @@ TEST_CASE("PLY: binary round trip keeps every array bit for bit") {
   PlyInfo back_info;
   const PointCloud<3> b = read_ply<3>(p, &back_info);
   REQUIRE(b.size() == c.size());
+  REQUIRE(c.radius.size() == c.size());
+  REQUIRE(c.velocity[2].size() == c.size());
+  REQUIRE(b.has_radius());
+  REQUIRE(b.has_velocity());
   CHECK(b.pos == c.pos);
   CHECK(b.value == c.value);
   CHECK(b.radius == c.radius);

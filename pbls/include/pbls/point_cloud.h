@@ -4,8 +4,11 @@
 /// A point-based level set (thesis ch. 2) is a cloud of points x_j carrying
 /// signed distance samples s_j, negative inside. Positions are kept one array
 /// per coordinate so that neighbour searches read them with SIMD loads.
-/// Per-point kernel radius and velocity are optional: an empty array means
-/// "not present" (the level set's default radius; no velocity).
+/// Per-point kernel radius and velocity are optional. They are present when
+/// enabled (enable_radius(), enable_velocity(), which also works on an empty
+/// cloud that is filled by push_back() later) or when their arrays were
+/// assigned whole; absent, the level set uses its default radius and there
+/// is no velocity.
 #pragma once
 
 #include "pbls/types.h"
@@ -23,10 +26,13 @@ struct PointCloud {
   std::vector<float> radius;                    ///< optional per-point kernel radius
   std::array<std::vector<float>, D> velocity;   ///< optional, all D arrays or none
 
+  bool radius_enabled = false;
+  bool velocity_enabled = false;
+
   size_t size() const { return value.size(); }
   bool empty() const { return value.empty(); }
-  bool has_radius() const { return !radius.empty(); }
-  bool has_velocity() const { return !velocity[0].empty(); }
+  bool has_radius() const { return radius_enabled || !radius.empty(); }
+  bool has_velocity() const { return velocity_enabled || !velocity[0].empty(); }
 
   Vec<D> position(size_t i) const {
     Vec<D> p;
@@ -48,6 +54,7 @@ struct PointCloud {
   void push_back(const Vec<D>& p, float s, float r = 0.0f, const Vec<D>& v = Vec<D>::Zero());
   /// Adds a per-point radius array filled with r (no-op if present).
   void enable_radius(float r);
+  /// Adds velocity arrays filled with zero (no-op if present).
   void enable_velocity();
   /// Appends every point of another cloud. Optional arrays present in either
   /// cloud are kept; the missing side is filled with `default_radius` / zero.

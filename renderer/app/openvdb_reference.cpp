@@ -1,0 +1,175 @@
+#include "openvdb_reference.h"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetAdvect.h>
+#include <openvdb/tools/LevelSetMeasure.h>
+#include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/RayIntersector.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+namespace pbls::app {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+void init() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+// Traces every ray with one intersector per thread (they hold accessors and
+// are not thread-safe) and keeps the median time over the repetitions.
+VdbTraceResult trace(const openvdb::FloatGrid& grid, const std::vector<BenchRay>& rays, int threads, int reps) {
+  using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid>;
+  VdbTraceResult res;
+  res.active_voxels = size_t(grid.activeVoxelCount());
+  res.bytes = size_t(grid.memUsage());
+  res.t.assign(rays.size(), std::numeric_limits<float>::infinity());
+  const Intersector proto(grid);
+  std::vector<double> times;
+  tbb::task_arena arena(threads);
+  for (int rep = 0; rep < std::max(1, reps); ++rep) {
+    tbb::enumerable_thread_specific<Intersector> isects(proto);
+    const auto t0 = Clock::now();
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+        Intersector& isect = isects.local();
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          const BenchRay& br = rays[i];
+          const openvdb::Vec3R eye(br.o[0], br.o[1], br.o[2]), dir(br.d[0], br.d[1], br.d[2]);
+          const openvdb::math::Ray<double> ray(eye, dir);
+          openvdb::Vec3R hit;
+          double t = 0.0;
+          if (isect.intersectsWS(ray, hit, t)) res.t[i] = float(t);
+        }
+      });
+    });
+    times.push_back(since(t0));
+  }
+  std::sort(times.begin(), times.end());
+  res.trace_seconds = times[times.size() / 2];
+  res.rays_per_second = double(rays.size()) / res.trace_seconds;
+  return res;
+}
+
+}  // namespace
+
+VdbTraceResult openvdb_trace_torus(double R, double r, double h, int half_width, const std::vector<BenchRay>& rays,
+                                   int threads, int repetitions) {
+  init();
+  const auto t0 = Clock::now();
+  const float band = float(half_width * h);
+  auto grid = openvdb::FloatGrid::create(band);
+  grid->setTransform(openvdb::math::Transform::createLinearTransform(h));
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  // Exact distances at the voxel centres of the band, visited in blocks of
+  // 8^3 that are skipped when the distance at their centre proves them out.
+  const int ext_xy = int(std::ceil((R + r + band) / h)) + 1, ext_z = int(std::ceil((r + band) / h)) + 1;
+  auto sdf = [&](double x, double y, double z) { return std::hypot(std::hypot(x, y) - R, z) - r; };
+  const double block_reach = std::sqrt(3.0) * 4.0 * h;
+  auto acc = grid->getAccessor();
+  for (int bz = -ext_z; bz <= ext_z; bz += 8)
+    for (int by = -ext_xy; by <= ext_xy; by += 8)
+      for (int bx = -ext_xy; bx <= ext_xy; bx += 8) {
+        if (std::abs(sdf((bx + 3.5) * h, (by + 3.5) * h, (bz + 3.5) * h)) > band + block_reach) continue;
+        for (int z = bz; z < bz + 8; ++z)
+          for (int y = by; y < by + 8; ++y)
+            for (int x = bx; x < bx + 8; ++x) {
+              const double d = sdf(x * h, y * h, z * h);
+              if (std::abs(d) < band) acc.setValue(openvdb::Coord(x, y, z), float(d));
+            }
+      }
+  openvdb::tools::signedFloodFill(grid->tree());
+  const double build = since(t0);
+  VdbTraceResult res = trace(*grid, rays, threads, repetitions);
+  res.build_seconds = build;
+  return res;
+}
+
+VdbTraceResult openvdb_trace_mesh(const BenchMesh& mesh, double h, int half_width, const std::vector<BenchRay>& rays,
+                                  int threads, int repetitions) {
+  init();
+  const auto t0 = Clock::now();
+  const auto xform = openvdb::math::Transform::createLinearTransform(h);
+  std::vector<openvdb::Vec3s> points;
+  points.reserve(mesh.vertices.size());
+  for (const auto& v : mesh.vertices) points.push_back(xform->worldToIndex(openvdb::Vec3d(v[0], v[1], v[2])));
+  std::vector<openvdb::Vec3I> tris;
+  tris.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles) tris.emplace_back(t[0], t[1], t[2]);
+  openvdb::FloatGrid::Ptr grid;
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xform, points, tris, float(half_width));
+  });
+  const double build = since(t0);
+  VdbTraceResult res = trace(*grid, rays, threads, repetitions);
+  res.build_seconds = build;
+  return res;
+}
+
+VdbEnrightResult openvdb_enright(double h, int threads) {
+  init();
+  VdbEnrightResult res;
+  res.voxel_size = h;
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    const openvdb::Vec3f c(0.35f, 0.35f, 0.35f);
+    const float radius = 0.15f;
+    auto grid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(radius, c, float(h));
+    res.active_voxels_t0 = size_t(grid->activeVoxelCount());
+    res.bytes_t0 = size_t(grid->memUsage());
+    res.volume_t0 = openvdb::tools::levelSetVolume(*grid);
+    openvdb::tools::EnrightField<float> field;
+    openvdb::tools::LevelSetAdvection<openvdb::FloatGrid, openvdb::tools::EnrightField<float>> adv(*grid, field);
+    adv.setSpatialScheme(openvdb::math::HJWENO5_BIAS);
+    adv.setTemporalScheme(openvdb::math::TVD_RK3);
+    adv.setTrackerSpatialScheme(openvdb::math::HJWENO5_BIAS);
+    adv.setTrackerTemporalScheme(openvdb::math::TVD_RK1);
+    const auto t0 = Clock::now();
+    // Frames of 0.05; advect() takes CFL-limited sub-steps inside each.
+    double t = 0.0;
+    for (int f = 0; f < 60; ++f) {
+      res.steps += int(adv.advect(t, t + 0.05));
+      t += 0.05;
+      if (f == 29) res.volume_loss_t1_5 = 1.0 - openvdb::tools::levelSetVolume(*grid) / res.volume_t0;
+    }
+    res.seconds = since(t0);
+    res.volume_loss_t3 = 1.0 - openvdb::tools::levelSetVolume(*grid) / res.volume_t0;
+    // Shape error, both ways (a Hausdorff distance): the final zero set's
+    // mesh vertices against the initial sphere, and points of the initial
+    // sphere against the final zero set (|phi| there; where the band does
+    // not reach, the band's half-width, a lower bound).
+    std::vector<openvdb::Vec3s> pts;
+    std::vector<openvdb::Vec4I> quads;
+    openvdb::tools::volumeToMesh(*grid, pts, quads, 0.0);
+    for (const auto& p : pts)
+      res.shape_error_t3 = std::max(res.shape_error_t3, std::abs(double((p - c).length()) - double(radius)));
+    openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sampler(*grid);
+    const int n = 20000;
+    for (int i = 0; i < n; ++i) {
+      // Fibonacci sphere: evenly spread directions.
+      const double z = 1.0 - 2.0 * (i + 0.5) / n, rho = std::sqrt(1.0 - z * z);
+      const double phi = i * 2.399963229728653;  // golden angle
+      const openvdb::Vec3d p = openvdb::Vec3d(c) + radius * openvdb::Vec3d(rho * std::cos(phi), rho * std::sin(phi), z);
+      res.shape_error_t3 = std::max(res.shape_error_t3, std::abs(double(sampler.wsSample(p))));
+    }
+  });
+  return res;
+}
+
+}  // namespace pbls::app
