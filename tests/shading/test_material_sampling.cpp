@@ -1,0 +1,97 @@
+// Chi-square tests of every material's sample() against its pdf(), and of
+// the delta lobes' probabilities against the Fresnel reflectance.
+#include "material_util.h"
+#include "render/fresnel.h"
+#include "render/materials.h"
+
+#include <doctest/doctest.h>
+
+using namespace pbls::render;
+using namespace pbls::render::test;
+using pbls::Rng;
+
+namespace {
+
+// Polar angles of wo: normal, oblique, grazing (degrees).
+constexpr double kAngles[] = {5.0, 45.0, 80.0, 89.0};
+
+Vec3f wo_at(double deg) { return spherical(deg * M_PI / 180.0, 0.7); }
+
+// Delta samples are filed as discrete outcome 0 (reflection) or 1
+// (refraction) with the given probabilities; non-delta ones on the sphere.
+// Each case draws from its own random stream (seeded by a counter), so that
+// the cases' statistics are independent as the Sidak correction assumes.
+Chi2Result material_chi2(const Material& m, const Vec3f& wo, std::vector<double> delta_probabilities = {}) {
+  static uint64_t case_seed = 100;
+  Chi2Setup s = sphere_setup([&](const Vec3f& wi) { return m.pdf(wo, wi); });
+  s.seed = ++case_seed;
+  s.discrete_probabilities = std::move(delta_probabilities);
+  return chi2_test(s, [&](Rng& rng) {
+    const float ul = rng.uniform();
+    const float u0 = rng.uniform();
+    const std::optional<BsdfSample> b = m.sample(wo, ul, Vec2f(u0, rng.uniform()));
+    if (!b) return Draw::miss();
+    if (b->delta) return Draw::discrete(b->wi.z() * wo.z() > 0.0f ? 0 : 1);
+    return sphere_draw(b->wi);
+  });
+}
+
+void check(const Chi2Result& r, const std::string& what) {
+  INFO(what << ": " << r.summary);
+  CHECK(!r.support_violation);
+  CHECK(r.p_value > chi2_significance());
+}
+
+}  // namespace
+
+TEST_CASE("chi-square: diffuse") {
+  const Diffuse m({Spectrum(0.8f, 0.5f, 0.2f)});
+  for (double a : {5.0, 45.0, 89.0}) check(material_chi2(m, wo_at(a)), "diffuse, theta_o = " + std::to_string(a));
+}
+
+TEST_CASE("chi-square: rough conductor, isotropic and anisotropic") {
+  struct Case {
+    float ru, rv;
+  };
+  for (const Case c : {Case{0.3f, 0.3f}, Case{0.6f, 0.6f}, Case{1.0f, 1.0f}, Case{0.3f, 0.8f}}) {
+    ConductorParams p;
+    p.ior = conductor_preset("gold");
+    p.roughness = c.ru;
+    p.roughness_v = c.rv;
+    const Conductor m(p);
+    for (double a : kAngles) {
+      check(material_chi2(m, wo_at(a)),
+            "conductor " + std::to_string(c.ru) + "/" + std::to_string(c.rv) + ", theta_o = " + std::to_string(a));
+    }
+  }
+}
+
+TEST_CASE("chi-square: smooth plastic, with the delta coat's probability") {
+  const Plastic m({Spectrum(0.7f, 0.4f, 0.2f), 1.5f, 0.0f});
+  for (double a : {5.0, 60.0, 85.0}) {
+    const Vec3f wo = wo_at(a);
+    check(material_chi2(m, wo, {m.specular_probability(wo.z())}), "smooth plastic, theta_o = " + std::to_string(a));
+  }
+}
+
+TEST_CASE("chi-square: rough plastic") {
+  const Plastic m({Spectrum(0.7f, 0.4f, 0.2f), 1.5f, 0.4f});
+  for (double a : kAngles) check(material_chi2(m, wo_at(a)), "rough plastic, theta_o = " + std::to_string(a));
+}
+
+TEST_CASE("chi-square: smooth dielectric lobe choice is Fresnel, from both sides") {
+  const Dielectric m({1.5f, Spectrum::Ones()});
+  // Outside at normal and grazing incidence, inside below and above the
+  // critical angle (41.8 degrees): F = 1 there.
+  struct Case {
+    double deg;
+    bool inside;
+  };
+  for (const Case c : {Case{5.0, false}, Case{80.0, false}, Case{30.0, true}, Case{50.0, true}}) {
+    Vec3f wo = wo_at(c.deg);
+    if (c.inside) wo.z() = -wo.z();
+    const double f = reference_fresnel(std::abs(wo.z()), c.inside ? 1.0 / 1.5 : 1.5);
+    check(material_chi2(m, wo, {f, 1.0 - f}), "dielectric, theta_o = " + std::to_string(c.deg) +
+                                                  (c.inside ? " inside" : " outside"));
+  }
+}
