@@ -9,5 +9,8 @@ pbls_add_test_suite(test_shading
   test_warp.cpp
   test_material_sampling.cpp
   test_material_properties.cpp
+  test_lights.cpp
+  test_environment_map.cpp
+  test_parameters.cpp
 )
 target_link_libraries(test_shading PRIVATE pbls::shading PkgConfig::OIIO)

@@ -30,6 +30,15 @@ namespace pbls::render::test {
 constexpr int kChi2Cases = 48;
 double chi2_significance();
 
+/// A seed from a test case's description (64-bit FNV-1a), so that a case
+/// draws the same numbers whether it runs alone or with the whole suite, and
+/// different cases draw independent streams.
+inline uint64_t seed_from(const std::string& text) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (const char c : text) h = (h ^ static_cast<unsigned char>(c)) * 0x100000001b3ull;
+  return h;
+}
+
 /// The unit vector at polar angle theta from +z and azimuth phi.
 inline Vec3f spherical(double theta, double phi) {
   return Vec3f(static_cast<float>(std::sin(theta) * std::cos(phi)),

@@ -107,7 +107,7 @@ TEST_CASE("white furnace: diffuse albedo 1 reflects exactly 1") {
   }
 }
 
-TEST_CASE("white furnace: conductors never exceed 1; a smooth F = 1 mirror reflects exactly 1") {
+TEST_CASE("white furnace: conductors never exceed 1, a smooth F = 1 mirror reflects exactly 1") {
   ConductorParams p;
   p.color = Spectrum::Ones();
   for (float r : {0.2f, 0.5f, 1.0f}) {

@@ -19,12 +19,13 @@ Vec3f wo_at(double deg) { return spherical(deg * M_PI / 180.0, 0.7); }
 
 // Delta samples are filed as discrete outcome 0 (reflection) or 1
 // (refraction) with the given probabilities; non-delta ones on the sphere.
-// Each case draws from its own random stream (seeded by a counter), so that
-// the cases' statistics are independent as the Sidak correction assumes.
-Chi2Result material_chi2(const Material& m, const Vec3f& wo, std::vector<double> delta_probabilities = {}) {
-  static uint64_t case_seed = 100;
+// Each case draws from its own random stream, seeded by its description,
+// so that the cases' statistics are independent as the Sidak correction
+// assumes, and reproducible.
+Chi2Result material_chi2(const std::string& what, const Material& m, const Vec3f& wo,
+                         std::vector<double> delta_probabilities = {}) {
   Chi2Setup s = sphere_setup([&](const Vec3f& wi) { return m.pdf(wo, wi); });
-  s.seed = ++case_seed;
+  s.seed = seed_from(what);
   s.discrete_probabilities = std::move(delta_probabilities);
   return chi2_test(s, [&](Rng& rng) {
     const float ul = rng.uniform();
@@ -36,7 +37,8 @@ Chi2Result material_chi2(const Material& m, const Vec3f& wo, std::vector<double>
   });
 }
 
-void check(const Chi2Result& r, const std::string& what) {
+void check(const std::string& what, const Material& m, const Vec3f& wo, std::vector<double> delta_probabilities = {}) {
+  const Chi2Result r = material_chi2(what, m, wo, std::move(delta_probabilities));
   INFO(what << ": " << r.summary);
   CHECK(!r.support_violation);
   CHECK(r.p_value > chi2_significance());
@@ -46,7 +48,7 @@ void check(const Chi2Result& r, const std::string& what) {
 
 TEST_CASE("chi-square: diffuse") {
   const Diffuse m({Spectrum(0.8f, 0.5f, 0.2f)});
-  for (double a : {5.0, 45.0, 89.0}) check(material_chi2(m, wo_at(a)), "diffuse, theta_o = " + std::to_string(a));
+  for (double a : {5.0, 45.0, 89.0}) check("diffuse, theta_o = " + std::to_string(a), m, wo_at(a));
 }
 
 TEST_CASE("chi-square: rough conductor, isotropic and anisotropic") {
@@ -60,8 +62,8 @@ TEST_CASE("chi-square: rough conductor, isotropic and anisotropic") {
     p.roughness_v = c.rv;
     const Conductor m(p);
     for (double a : kAngles) {
-      check(material_chi2(m, wo_at(a)),
-            "conductor " + std::to_string(c.ru) + "/" + std::to_string(c.rv) + ", theta_o = " + std::to_string(a));
+      check("conductor " + std::to_string(c.ru) + "/" + std::to_string(c.rv) + ", theta_o = " + std::to_string(a), m,
+            wo_at(a));
     }
   }
 }
@@ -70,13 +72,13 @@ TEST_CASE("chi-square: smooth plastic, with the delta coat's probability") {
   const Plastic m({Spectrum(0.7f, 0.4f, 0.2f), 1.5f, 0.0f});
   for (double a : {5.0, 60.0, 85.0}) {
     const Vec3f wo = wo_at(a);
-    check(material_chi2(m, wo, {m.specular_probability(wo.z())}), "smooth plastic, theta_o = " + std::to_string(a));
+    check("smooth plastic, theta_o = " + std::to_string(a), m, wo, {m.specular_probability(wo.z())});
   }
 }
 
 TEST_CASE("chi-square: rough plastic") {
   const Plastic m({Spectrum(0.7f, 0.4f, 0.2f), 1.5f, 0.4f});
-  for (double a : kAngles) check(material_chi2(m, wo_at(a)), "rough plastic, theta_o = " + std::to_string(a));
+  for (double a : kAngles) check("rough plastic, theta_o = " + std::to_string(a), m, wo_at(a));
 }
 
 TEST_CASE("chi-square: smooth dielectric lobe choice is Fresnel, from both sides") {
@@ -91,7 +93,6 @@ TEST_CASE("chi-square: smooth dielectric lobe choice is Fresnel, from both sides
     Vec3f wo = wo_at(c.deg);
     if (c.inside) wo.z() = -wo.z();
     const double f = reference_fresnel(std::abs(wo.z()), c.inside ? 1.0 / 1.5 : 1.5);
-    check(material_chi2(m, wo, {f, 1.0 - f}), "dielectric, theta_o = " + std::to_string(c.deg) +
-                                                  (c.inside ? " inside" : " outside"));
+    check("dielectric, theta_o = " + std::to_string(c.deg) + (c.inside ? " inside" : " outside"), m, wo, {f, 1.0 - f});
   }
 }

@@ -170,7 +170,7 @@ TEST_CASE("Sampler: pixels and dimensions are decorrelated") {
   CHECK(equal < 4);
 }
 
-TEST_CASE("Sampler: deep dimensions fall back to a hashed stream, still deterministic and in [0,1)") {
+TEST_CASE("Sampler: deep dimensions fall back to a hashed stream, still deterministic, in the unit interval") {
   Sampler s(3, 16);
   std::vector<float> first;
   for (int pass = 0; pass < 2; ++pass) {

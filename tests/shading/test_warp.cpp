@@ -19,7 +19,8 @@ Vec2f uniform2(Rng& rng) {
 
 void check_sphere_warp(const char* name, const std::function<Vec3f(const Vec2f&)>& warp,
                        const std::function<double(const Vec3f&)>& pdf) {
-  const Chi2Result r = chi2_sphere([&](Rng& rng) { return std::optional<Vec3f>(warp(uniform2(rng))); }, pdf);
+  const Chi2Result r = chi2_sphere([&](Rng& rng) { return std::optional<Vec3f>(warp(uniform2(rng))); }, pdf,
+                                   Frame(), 20, 40, 200000, seed_from(name));
   INFO(name << ": " << r.summary);
   CHECK(!r.support_violation);
   CHECK(r.p_value > chi2_significance());
@@ -63,6 +64,7 @@ TEST_CASE("chi-square: uniform cone") {
   s.x0 = 1.0 - omc;
   s.x1 = 1.0;
   s.y1 = 2.0 * M_PI;
+  s.seed = seed_from("cone");
   s.density = [&](double, double) { return uniform_cone_pdf(omc); };
   const Chi2Result r = chi2_test(s, [&](Rng& rng) {
     const Vec3f w = square_to_uniform_cone(uniform2(rng), omc);
@@ -88,6 +90,7 @@ TEST_CASE("chi-square: concentric disk and uniform triangle") {
     // density (1 / pi) / 2 per unit of r^2 and radian.
     Chi2Setup s;
     s.y1 = 2.0 * M_PI;
+    s.seed = seed_from("disk");
     s.density = [](double, double) { return 0.5 * kInvPi; };
     const Chi2Result r = chi2_test(s, [](Rng& rng) {
       const Vec2f d = square_to_concentric_disk(uniform2(rng));
@@ -101,6 +104,7 @@ TEST_CASE("chi-square: concentric disk and uniform triangle") {
     // Coordinates (b0, b1 / (1 - b0)) in the unit square; area density 2 on
     // the unit triangle becomes 2 (1 - b0).
     Chi2Setup s;
+    s.seed = seed_from("triangle");
     s.density = [](double b0, double) { return 2.0 * (1.0 - b0); };
     const Chi2Result r = chi2_test(s, [](Rng& rng) {
       const Vec2f b = square_to_uniform_triangle(uniform2(rng));
@@ -127,6 +131,7 @@ TEST_CASE("Distribution1D and Distribution2D sample their densities") {
     Chi2Setup s;
     s.nx = 8;
     s.ny = 1;
+    s.seed = seed_from("distribution 1D");
     s.density = [&](double x, double) { return d.pdf(static_cast<float>(x)); };
     const Chi2Result r = chi2_test(s, [&](Rng& g) { return Draw::point(d.sample(g.uniform()).x, 0.5); });
     INFO("1D: " << r.summary);
@@ -140,6 +145,7 @@ TEST_CASE("Distribution1D and Distribution2D sample their densities") {
   Chi2Setup s;
   s.nx = 6;
   s.ny = 4;
+  s.seed = seed_from("distribution 2D");
   s.density = [&](double x, double y) { return d2.pdf(Vec2f(float(x), float(y))); };
   const Chi2Result r = chi2_test(s, [&](Rng& r2) {
     const auto smp = d2.sample(uniform2(r2));
