@@ -174,6 +174,29 @@ TEST_CASE("white furnace: plastic conserves energy (exactly 1 for a white base) 
       }
     }
   }
+  // The internal reflections: for the smooth coat the directional albedo is
+  // F(mu) + (1 - F(mu)) rho (1 - Fdr_int) / (1 - rho Fdr_int) in closed
+  // form, with Fdr_int = 1 - (1 - Fdr_ext) / eta^2 and Fdr_ext integrated
+  // here from the reference Fresnel (midpoint rule, 1e5 intervals).
+  for (float ior : {1.33f, 1.5f, 2.0f}) {
+    double fdr_ext = 0.0;
+    constexpr int kN = 100000;
+    for (int i = 0; i < kN; ++i) {
+      const double mu = (i + 0.5) / kN;
+      fdr_ext += 2.0 * reference_fresnel(mu, ior) * mu / kN;
+    }
+    const double fdr_int = 1.0 - (1.0 - fdr_ext) / (ior * ior);
+    for (float rho : {0.2f, 0.5f, 0.9f}) {
+      const Plastic m({Spectrum::Constant(rho), ior, 0.0f});
+      for (double deg : {0.0, 50.0, 80.0}) {
+        const Vec3f wo = spherical(deg * M_PI / 180.0, 0.4);
+        const double f = reference_fresnel(wo.z(), ior);
+        const double expected = (1.0 - f) * rho * (1.0 - fdr_int) / (1.0 - rho * fdr_int);
+        INFO("ior " << ior << ", rho " << rho << ", theta_o " << deg);
+        CHECK(directional_albedo(m, wo, 1e-8)[0] == doctest::Approx(expected).epsilon(1e-4));
+      }
+    }
+  }
   // The delta coat's sample weight times its probability is F.
   const Plastic m({Spectrum::Constant(0.3f), 1.5f, 0.0f});
   for (double deg : {10.0, 50.0, 85.0}) {

@@ -186,8 +186,10 @@ TEST_CASE("Sampler: deep dimensions fall back to a hashed stream, still determin
       }
     }
   }
-  // The fallback stream differs between sample indices.
+  // The fallback stream differs between sample indices: the same layout
+  // of draws for index 12 shares no value with index 11 beyond chance.
   s.start(Vec2i(5, 9), 12);
-  for (int k = 0; k < 150; ++k) s.get_1d();
-  CHECK(s.get_1d() != first[150]);
+  int equal = 0;
+  for (int k = 0; k < 200; ++k) equal += ((k % 2) ? s.get_1d() : s.get_2d().y()) == first[k];
+  CHECK(equal < 4);
 }

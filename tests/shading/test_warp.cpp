@@ -68,6 +68,9 @@ TEST_CASE("chi-square: uniform cone") {
   s.density = [&](double, double) { return uniform_cone_pdf(omc); };
   const Chi2Result r = chi2_test(s, [&](Rng& rng) {
     const Vec3f w = square_to_uniform_cone(uniform2(rng), omc);
+    // The histogram reads only z and phi: a wrong sin(theta) shows as a
+    // vector off the unit sphere.
+    if (std::abs(w.norm() - 1.0f) > 1e-5f) return Draw::miss();
     double phi = std::atan2(w.y(), w.x());
     return Draw::point(w.z(), phi < 0 ? phi + 2 * M_PI : phi);
   });
