@@ -58,7 +58,8 @@ Spectrum Conductor::eval(const Vec3f& wo, const Vec3f& wi) const {
 float Conductor::pdf(const Vec3f& wo, const Vec3f& wi) const {
   if (delta_ || wo.z() <= 0.0f || wi.z() <= 0.0f) return 0.0f;
   const Vec3f h = (wo + wi).normalized();
-  // D_wo(h) / (4 wo.h), the Jacobian of reflection (Walter et al. 2007 eq. 14).
+  // D_wo(h) / (4 wo.h): the Jacobian of the reflection map h -> wi
+  // (Walter et al. 2007).
   const float c = wo.dot(h);
   return c > 0.0f ? ggx_.d_visible(wo, h) / (4.0f * c) : 0.0f;
 }

@@ -18,7 +18,7 @@ using Vec3d = Eigen::Vector3d;
 // sampling is uniform in solid angle to within the rectangle's angular size.
 constexpr double kMinSolidAngle = 1e-6;
 
-// Urena et al. 2013, sec. 3: the rectangle in a frame (x, y along its
+// Urena et al. 2013: the rectangle in a frame (x, y along its
 // edges, z along its normal, oriented so the rectangle lies at z0 < 0) with
 // the shading point at the origin. The four planes through the origin and
 // each edge have inner normals n0..n3; the solid angle is the spherical
@@ -62,7 +62,7 @@ std::optional<SphericalRectangle> spherical_rectangle(const Vec3f& p, const Quad
   return r;
 }
 
-// Urena et al. 2013, sec. 4 (eqs. 9 to 16): invert the solid angle of the
+// Urena et al. 2013: invert the solid angle of the
 // sub-rectangle [x0, xu] for xu, then the cosine-weighted height for yv.
 Vec3d sample_spherical_rectangle(const SphericalRectangle& r, const Vec2f& u) {
   const double au = u.x() * r.solid_angle + r.k;

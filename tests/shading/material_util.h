@@ -9,7 +9,7 @@
 namespace pbls::render::test {
 
 /// Independent reference for the dielectric Fresnel reflectance, in the
-/// angle form of Fresnel's equations (Born and Wolf eq. 1.5.21):
+/// angle form of Fresnel's equations (Born and Wolf, sec. 1.5.2):
 /// R = (sin^2(ti - tt) / sin^2(ti + tt) + tan^2(ti - tt) / tan^2(ti + tt)) / 2,
 /// in double; eta = eta_t / eta_i.
 inline double reference_fresnel(double cos_i, double eta) {

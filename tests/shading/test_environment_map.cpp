@@ -15,6 +15,7 @@
 
 using namespace pbls::render;
 using namespace pbls::render::test;
+using doctest::Contains;
 using pbls::Rng;
 
 namespace {
@@ -185,4 +186,15 @@ TEST_CASE("environment map: missing, unreadable or non-finite files fail naming 
   CHECK_THROWS_WITH_AS(EnvironmentMap({nan_file}), doctest::Contains("pixel (1, 1) is not finite"), pbls::Error);
   CHECK_THROWS_WITH_AS(EnvironmentMap(4, 2, std::vector<Spectrum>(7)), doctest::Contains("do not fill 4 x 2"),
                        pbls::Error);
+}
+
+TEST_CASE("environment map rejects bad parameters") {
+  const std::vector<Spectrum> t(8, Spectrum::Ones());
+  CHECK_THROWS_WITH_AS(EnvironmentMap(4, 2, t, -1.0f), "environment map: scale must be finite and >= 0, got -1",
+                       pbls::Error);
+  CHECK_THROWS_WITH_AS(EnvironmentMap(4, 2, t, 1.0f, Mat3f::Identity() * 2.0f),
+                       Contains("environment map: to_world must be a rotation"), pbls::Error);
+  Mat3f mirror = Mat3f::Identity();
+  mirror(0, 0) = -1.0f;
+  CHECK_THROWS_WITH_AS(EnvironmentMap(4, 2, t, 1.0f, mirror), Contains("to_world must be a rotation"), pbls::Error);
 }

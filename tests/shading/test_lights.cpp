@@ -45,7 +45,8 @@ void check_estimate(const Estimate& e, double exact, const std::string& what) {
   CHECK(std::abs(e.mean - exact) <= 4.0 * e.error + 1e-5 * exact);
 }
 
-// Lambert's polygon formula (Lambert 1760; Arvo 1995, eq. 10): the
+// Lambert's polygon formula (Lambert 1760; Arvo 1995, "Applications of
+// Irradiance Tensors"): the
 // irradiance at p with normal n from a polygon of uniform radiance L lying
 // wholly above p's horizon is E = L / 2 |sum_i gamma_i n . u_i|, gamma_i the
 // angle between the unit vectors to consecutive vertices and u_i their

@@ -78,13 +78,5 @@ TEST_CASE("lights reject bad parameters") {
   CHECK_THROWS_WITH_AS(SunLight({Vec3f(0, 1, 0), Spectrum(-1, 1, 1)}), Contains("sun: irradiance"), pbls::Error);
   CHECK_THROWS_WITH_AS(ConstantEnvironment(Spectrum(1, 1, kNaN)), Contains("constant environment: radiance"),
                        pbls::Error);
-  const std::vector<Spectrum> t(8, Spectrum::Ones());
-  CHECK_THROWS_WITH_AS(EnvironmentMap(4, 2, t, -1.0f), "environment map: scale must be finite and >= 0, got -1",
-                       pbls::Error);
-  CHECK_THROWS_WITH_AS(EnvironmentMap(4, 2, t, 1.0f, Mat3f::Identity() * 2.0f),
-                       Contains("environment map: to_world must be a rotation"), pbls::Error);
-  Mat3f mirror = Mat3f::Identity();
-  mirror(0, 0) = -1.0f;
-  CHECK_THROWS_WITH_AS(EnvironmentMap(4, 2, t, 1.0f, mirror), Contains("to_world must be a rotation"), pbls::Error);
   CHECK_THROWS_WITH_AS(Sampler(0, 0), "sampler: samples_per_pixel must be at least 1, got 0", pbls::Error);
 }

@@ -6,7 +6,9 @@
 /// the sun is given by its irradiance on a surface facing it (W / m^2).
 /// Area lights emit on the side of their outward normal only, unless
 /// two_sided. pdf() returns exactly the density sample() would have given
-/// the same direction (both are computed by the same code).
+/// the same direction (both are computed by the same code). As light.h
+/// says, the area lights' pdf() assumes that wi does reach the light at
+/// on_light: it does not intersect the light again.
 #pragma once
 
 #include "render/distribution.h"

@@ -4,16 +4,17 @@
 ///
 /// Local frame, z = macro-normal, x/y the axes of alpha_x/alpha_y.
 /// - D(m) = 1 / (pi ax ay (mx^2/ax^2 + my^2/ay^2 + mz^2)^2) (Walter et al.
-///   2007 eq. 33; Heitz 2014, "Understanding the Masking-Shadowing Function",
-///   eq. 85 for the anisotropic form).
+///   2007, "Microfacet Models for Refraction through Rough Surfaces"; Heitz
+///   2014, "Understanding the Masking-Shadowing Function in Microfacet-Based
+///   BRDFs", JCGT 3(2), for the anisotropic form).
 /// - Smith Lambda(w) = (sqrt(1 + (ax^2 wx^2 + ay^2 wy^2) / wz^2) - 1) / 2
-///   (Heitz 2014 eq. 86); G1 = 1 / (1 + Lambda).
+///   (Heitz 2014); G1 = 1 / (1 + Lambda).
 /// - Masking-shadowing is the height-correlated Smith form
-///   G2 = 1 / (1 + Lambda(wo) + Lambda(wi)) (Heitz 2014 eq. 99), which is
+///   G2 = 1 / (1 + Lambda(wo) + Lambda(wi)) (Heitz 2014), which is
 ///   what the microfacet model implies for uncorrelated heights and slopes
 ///   and is never above the separable product G1 G1.
-/// - Visible normals D_wo(m) = G1(wo) max(0, wo.m) D(m) / wo.z (Heitz 2014
-///   eq. 38) are sampled exactly with Heitz 2018, "Sampling the GGX
+/// - Visible normals D_wo(m) = G1(wo) max(0, wo.m) D(m) / wo.z (Heitz 2014)
+///   are sampled exactly with Heitz 2018, "Sampling the GGX
 ///   Distribution of Visible Normals", JCGT 7(4).
 #pragma once
 
@@ -55,7 +56,7 @@ class Ggx {
     return g1(wo) * c * d(m) / wo.z();
   }
 
-  /// Heitz 2018, listing 1: stretch wo to the configuration of a unit
+  /// Heitz 2018: stretch wo to the configuration of a unit
   /// roughness hemisphere, sample the projected area of the visible
   /// hemisphere (a disk, half of it warped by the foreshortening of the
   /// visible half-disk), lift to the hemisphere, unstretch. wo.z > 0.

@@ -14,7 +14,7 @@
 /// in base 2, so every aligned block of 2^m points is a (0,m,2)-net. Higher
 /// dimensions are obtained by padding independently shuffled and scrambled
 /// copies of this 2D sequence (Burley 2020, "Practical Hash-based Owen
-/// Scrambling", JCGT 9(4), sec. 4), see Sampler.
+/// Scrambling", JCGT 9(4)), see Sampler.
 #pragma once
 
 #include <array>
@@ -77,8 +77,7 @@ constexpr uint32_t reverse_bits(uint32_t x) {
   return (x >> 16) | (x << 16);
 }
 
-/// Laine-Karras style permutation with the constants of Burley 2020
-/// (listing 2): each output bit depends only on the input bits below it
+/// Laine-Karras style permutation with the constants of Burley 2020: each output bit depends only on the input bits below it
 /// (additions and multiplications by even numbers carry upwards only), so
 /// applied to bit-reversed values it is a nested uniform (Owen) scramble.
 constexpr uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
@@ -91,7 +90,7 @@ constexpr uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
 }
 
 /// Owen scrambling of a 32-bit fraction: bit k (from the top) is flipped by
-/// a hash of the bits above it and the seed (Burley 2020, eq. 3).
+/// a hash of the bits above it and the seed (Burley 2020).
 constexpr uint32_t owen_scramble(uint32_t x, uint32_t seed) {
   return reverse_bits(laine_karras_permutation(reverse_bits(x), seed));
 }

@@ -80,7 +80,7 @@ inline float uniform_cone_pdf(float one_minus_cos_max) {
 
 /// Uniform on a triangle, as barycentric coordinates (b0, b1) of the first
 /// two vertices (b2 = 1 - b0 - b1): the square-root map of Osada et al. 2002,
-/// "Shape Distributions", eq. 1. The area density is 1 / (triangle area).
+/// "Shape Distributions". The area density is 1 / (triangle area).
 inline Vec2f square_to_uniform_triangle(const Vec2f& u) {
   const float s = std::sqrt(u.x());
   return Vec2f(1.0f - s, u.y() * s);
