@@ -241,9 +241,12 @@ PointCloud<D> read_ply(const std::string& path, PlyInfo* info) {
   for (size_t i = 0; i < vi; ++i) rd.skip_element(elems[i]);
   PointCloud<D> cloud;
   cloud.reserve(ve.count);
-  if (ir >= 0) cloud.enable_radius(1.0f);
+  // Optional arrays are filled beside the cloud and moved in at the end: on
+  // an empty cloud enable_radius() and enable_velocity() make empty arrays,
+  // which mean "absent", and push_back() would then drop the values.
   const bool vel = ivx >= 0 && ivy >= 0 && (D == 2 || ivz >= 0);
-  if (vel) cloud.enable_velocity();
+  std::vector<float> radius;
+  std::array<std::vector<float>, D> velocity;
   std::vector<double> row(ve.props.size());
   for (size_t n = 0; n < ve.count; ++n) {
     for (size_t k = 0; k < ve.props.size(); ++k) {
@@ -260,17 +263,20 @@ PointCloud<D> read_ply(const std::string& path, PlyInfo* info) {
         }
       }
     }
-    Vec<D> pos, v = Vec<D>::Zero();
+    Vec<D> pos;
     pos[0] = float(row[size_t(ix)]);
     pos[1] = float(row[size_t(iy)]);
     if constexpr (D == 3) pos[2] = float(row[size_t(iz)]);
     if (vel) {
-      v[0] = float(row[size_t(ivx)]);
-      v[1] = float(row[size_t(ivy)]);
-      if constexpr (D == 3) v[2] = float(row[size_t(ivz)]);
+      velocity[0].push_back(float(row[size_t(ivx)]));
+      velocity[1].push_back(float(row[size_t(ivy)]));
+      if constexpr (D == 3) velocity[2].push_back(float(row[size_t(ivz)]));
     }
-    cloud.push_back(pos, float(row[size_t(iv)]), ir >= 0 ? float(row[size_t(ir)]) : 0.0f, v);
+    if (ir >= 0) radius.push_back(float(row[size_t(ir)]));
+    cloud.push_back(pos, float(row[size_t(iv)]));
   }
+  if (ir >= 0) cloud.radius = std::move(radius);
+  if (vel) cloud.velocity = std::move(velocity);
   cloud.validate(path);
   if (info) *info = std::move(local);
   return cloud;
