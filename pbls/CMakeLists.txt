@@ -14,3 +14,21 @@ add_library(pbls::core ALIAS pbls_core)
 target_include_directories(pbls_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_core PUBLIC Eigen3::Eigen TBB::tbb PRIVATE pbls_options)
 target_compile_options(pbls_core PUBLIC $<$<CONFIG:Release>:-DEIGEN_NO_DEBUG>)
+
+# pbls::mesh — triangle meshes to point-based level sets (thesis ch. 5):
+# loading (assimp), repair, BVH, winding numbers, adaptive sampling.
+find_package(assimp REQUIRED)
+add_library(pbls_mesh
+  src/mesh.cpp
+  src/mesh_accuracy.cpp
+  src/mesh_bvh.cpp
+  src/mesh_convert.cpp
+  src/mesh_distance.cpp
+  src/mesh_generate.cpp
+  src/mesh_repair.cpp
+  src/mesh_sampling.cpp
+  src/mesh_sizing.cpp
+  src/winding.cpp
+)
+add_library(pbls::mesh ALIAS pbls_mesh)
+target_link_libraries(pbls_mesh PUBLIC pbls_core PRIVATE assimp::assimp pbls_options)
