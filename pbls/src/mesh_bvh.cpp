@@ -104,13 +104,14 @@ TriangleBvh::TriangleBvh(const TriangleMesh& mesh, int leaf_size) {
     for (int k = 0; k < 3; ++k) tri_[3 * t + size_t(k)] = mesh.corner(order[t], k);
 }
 
-TriangleBvh::Closest TriangleBvh::closest(const Vec3d& q) const {
+TriangleBvh::Closest TriangleBvh::closest(const Vec3d& q, double max_dist2) const {
   Closest best;
+  best.dist2 = max_dist2;
   struct Item {
     uint32_t node;
     double d2;
   };
-  Item stack[2 * 64 + 2];  // two entries per level at most; depth <= 64
+  Item stack[2 * 64 + 2];  // each level adds one entry net; depth <= 64
   int sp = 0;
   stack[sp++] = {0, box_distance2(q, nodes_[0].lo, nodes_[0].hi)};
   while (sp > 0) {
@@ -142,6 +143,7 @@ TriangleBvh::Closest TriangleBvh::closest(const Vec3d& q) const {
       if (dr < best.dist2) stack[sp++] = {r, dr};
     }
   }
+  if (!(best.dist2 < max_dist2)) best = Closest{};
   return best;
 }
 

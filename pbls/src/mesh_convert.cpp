@@ -183,8 +183,24 @@ MeshConversion convert_mesh(const TriangleMesh& mesh, const MeshConvertParams& p
   };
   const size_t chunk = 2048, nchunks = (total + chunk - 1) / chunk;
   std::vector<Part> parts(nchunks);
+  const bool reuse_signs = params.sign == SignMethod::Winding && md.integer_winding();
   tbb::parallel_for(size_t(0), nchunks, [&](size_t c) {
     Part& part = parts[c];
+    // Consecutive points are near each other (sample and offsets, octree
+    // order), so the previous distance plus the gap bounds the next one,
+    // and on a mesh with integer winding numbers a point inside a recent
+    // point's empty ball has its sign (MeshDistance::integer_winding). Both
+    // shortcuts give exactly what the full queries would; chunks are fixed,
+    // so the work done does not depend on the threads either.
+    constexpr int kRecent = 8;
+    struct Known {
+      Vec3d p;
+      double d;
+      bool inside;
+    } recent[kRecent];
+    int n_recent = 0, next = 0;
+    Vec3d prev_p = Vec3d::Zero();
+    double prev_d = -1.0;
     for (size_t i = c * chunk; i < std::min(total, (c + 1) * chunk); ++i) {
       const MeshSamples& src = i < ns ? s.surface : s.band;
       const size_t j = i < ns ? i : i - ns;
@@ -194,12 +210,31 @@ MeshConversion convert_mesh(const TriangleMesh& mesh, const MeshConvertParams& p
       if (kind == SampleKind::Offset || kind == SampleKind::Band) {
         // The distance of the stored (float) position, so value and position agree.
         const Vec3d p = pf.cast<double>();
-        const TriangleBvh::Closest cl = md.closest(p);
+        TriangleBvh::Closest cl;
+        if (prev_d >= 0.0) {
+          // Widened by a relative 1e-9 so that rounding cannot exclude the answer.
+          const double bound = (prev_d + (p - prev_p).norm()) * (1.0 + 1e-9) + 1e-300;
+          cl = md.closest(p, bound * bound);
+        }
+        if (!(cl.dist2 < std::numeric_limits<double>::infinity())) cl = md.closest(p);
         const double d = cl.distance();
+        prev_p = p;
+        prev_d = d;
         if (kind == SampleKind::Band && band_test && !(d < W)) continue;
         if (d > 0.0) {
-          const bool inside =
-              params.sign == SignMethod::Winding ? md.winding_number(p) > 0.5 : md.inside_by_pseudo_normal(p, cl);
+          int known = -1;
+          if (reuse_signs)
+            for (int r = 0; r < n_recent && known < 0; ++r)
+              if ((p - recent[r].p).norm() < 0.999 * std::max(recent[r].d, d)) known = r;
+          bool inside;
+          if (known >= 0) {
+            inside = recent[known].inside;
+          } else {
+            inside = params.sign == SignMethod::Winding ? md.winding_number(p) > 0.5 : md.inside_by_pseudo_normal(p, cl);
+            recent[next] = {p, d, inside};
+            next = (next + 1) % kRecent;
+            n_recent = std::min(n_recent + 1, kRecent);
+          }
           value = float(inside ? -d : d);
         }
       }
@@ -289,6 +324,7 @@ LevelSet<3> level_set_from_mesh(const std::string& path, const MeshConvertParams
         info->stats.points = n;
         info->times.level_set = seconds_since(t0);
         info->level_set_params = lp;
+        info->cached = true;
       }
       return ls;
     }

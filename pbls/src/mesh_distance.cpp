@@ -2,6 +2,7 @@
 
 #include "pbls/mesh_repair.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace pbls {
@@ -35,6 +36,24 @@ MeshDistance::MeshDistance(const TriangleMesh& mesh, const WindingParams& windin
   for (Vec3d& n : vertex_normal_) {
     const double len = n.norm();
     if (len > 0.0) n /= len;
+  }
+  // Net traversal count of every undirected edge (+1 from the lower vertex
+  // index to the higher, -1 back): all zero for a closed 2-cycle.
+  std::vector<std::pair<uint64_t, int>> uses;
+  uses.reserve(3 * nf);
+  for (const Face& t : mesh.faces)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = t[size_t(k)], b = t[size_t((k + 1) % 3)];
+      uses.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), a < b ? 1 : -1});
+    }
+  std::sort(uses.begin(), uses.end());
+  integer_winding_ = true;
+  for (size_t i = 0; i < uses.size() && integer_winding_;) {
+    int net = 0;
+    size_t j = i;
+    for (; j < uses.size() && uses[j].first == uses[i].first; ++j) net += uses[j].second;
+    integer_winding_ = net == 0;
+    i = j;
   }
   const FaceAdjacency adj = face_adjacency(mesh);
   for (size_t f = 0; f < nf; ++f)

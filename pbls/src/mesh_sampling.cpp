@@ -174,7 +174,6 @@ MeshSamples sample_surface(const TriangleMesh& mesh, const FaceAdjacency& adj, c
   }));
 
   // Face interiors: a quadtree per face in the plane of the face.
-  const int levels = sizing.levels();
   out.append(parallel_chunks(nf, 256, [&](size_t b, size_t e, MeshSamples& part) {
     for (size_t f = b; f < e; ++f) {
       if (fn[f].squaredNorm() == 0.0) continue;
@@ -207,7 +206,7 @@ MeshSamples sample_surface(const TriangleMesh& mesh, const FaceAdjacency& adj, c
         BoxD cell_box;
         for (int corner = 0; corner < 4; ++corner)
           cell_box.extend(p0 + (x0 + s * (corner & 1)) * u + (y0 + s * (corner >> 1)) * v);
-        if (level < levels && sizing.level_of(sizing.min_over_box(cell_box.min(), cell_box.max())) > level) {
+        if (sizing.needs_finer(cell_box.min(), cell_box.max(), level)) {
           const double t = 0.5 * s;
           self(self, x0, y0, t, level + 1);
           self(self, x0 + t, y0, t, level + 1);
@@ -248,7 +247,6 @@ MeshSamples band_candidates(const TriangleMesh& mesh, const TriangleBvh& bvh, co
   const Eigen::Matrix<int64_t, 3, 1> nb = (n.array() + (B - 1)) / B;
   const size_t nblocks = size_t(nb[0] * nb[1] * nb[2]);
   const double block_reach = std::sqrt(3.0) * 0.5 * B * H, cell_reach = std::sqrt(3.0) * 0.5 * H;
-  const int levels = sizing.levels();
   const double jitter = params.jitter;
   const uint64_t seed = params.seed;
 
@@ -272,12 +270,10 @@ MeshSamples band_candidates(const TriangleMesh& mesh, const TriangleBvh& bvh, co
             auto visit = [&](auto&& self, int64_t ci, int64_t cj, int64_t ck, int level) -> void {
               const double s = H / double(int64_t(1) << level);
               const Vec3d lo = origin + s * Vec3d(double(ci), double(cj), double(ck));
-              if (level < levels) {
-                if (sizing.level_of(sizing.min_over_box(lo, lo + Vec3d::Constant(s))) > level) {
-                  for (int c = 0; c < 8; ++c)
-                    self(self, 2 * ci + (c & 1), 2 * cj + ((c >> 1) & 1), 2 * ck + (c >> 2), level + 1);
-                  return;
-                }
+              if (sizing.needs_finer(lo, lo + Vec3d::Constant(s), level)) {
+                for (int c = 0; c < 8; ++c)
+                  self(self, 2 * ci + (c & 1), 2 * cj + ((c >> 1) & 1), 2 * ck + (c >> 2), level + 1);
+                return;
               }
               uint64_t key = splitmix64(seed ^ (uint64_t(level) << 58));
               key = splitmix64(key ^ uint64_t(ci));

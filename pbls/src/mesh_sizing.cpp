@@ -211,7 +211,16 @@ uint64_t SizingField::cell_key(const Eigen::Vector3i& c) const {
   return (uint64_t(c[0] + 1) << (2 * kCellBits)) | (uint64_t(c[1] + 1) << kCellBits) | uint64_t(c[2] + 1);
 }
 
-double SizingField::min_over_box(const Vec3d& lo, const Vec3d& hi) const {
+double SizingField::min_over_box(const Vec3d& lo, const Vec3d& hi) const { return scan_box(lo, hi, 0.0); }
+
+bool SizingField::needs_finer(const Vec3d& lo, const Vec3d& hi, int level) const {
+  if (level >= params_.levels || cells_.empty()) return false;
+  // level_of(h) > level exactly when log2(H / h) + 1/2 >= level + 1.
+  const double threshold = coarse_ / std::exp2(double(level) + 0.5);
+  return scan_box(lo, hi, threshold) <= threshold;
+}
+
+double SizingField::scan_box(const Vec3d& lo, const Vec3d& hi, double stop_below) const {
   if (cells_.empty()) return coarse_;
   double h = coarse_;
   const Eigen::Vector3i c0 = cell_of(lo), c1 = cell_of(hi);
@@ -234,6 +243,7 @@ double SizingField::min_over_box(const Vec3d& lo, const Vec3d& hi) const {
           const Source& s = sources_[i];
           if (s.h >= h) continue;
           h = std::min(h, s.h + g * std::sqrt(box_distance2(s.p, lo, hi)));
+          if (h <= stop_below) return std::max(h, finest_);
         }
       }
   return std::max(h, finest_);

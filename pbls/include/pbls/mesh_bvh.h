@@ -62,7 +62,11 @@ class TriangleBvh {
 
   /// Closest point of the mesh to q. Among equally near triangles the first
   /// one met in traversal order wins, so the answer is deterministic.
-  Closest closest(const Vec3d& q) const;
+  /// Triangles at max_dist2 or farther are not looked at: given an upper
+  /// bound on the distance (a neighbour's distance plus the gap to it, say)
+  /// the search prunes from the start; if nothing lies within it, dist2 is
+  /// infinite. A bound never changes a result that lies within it.
+  Closest closest(const Vec3d& q, double max_dist2 = std::numeric_limits<double>::infinity()) const;
 
   const std::vector<Node>& nodes() const { return nodes_; }
   size_t num_triangles() const { return face_.size(); }

@@ -69,6 +69,7 @@ struct MeshConversion {
   ConversionStats stats;
   ConversionTimes times;
   LevelSetParams level_set_params;  ///< radius = kernel radius; the fit parameters
+  bool cached = false;              ///< level_set_from_mesh read the cloud from its cache
   /// Header comments for write_ply: kernel_radius, spacing, finest_spacing,
   /// points, sign, and the source when known.
   PlyInfo ply_info() const;

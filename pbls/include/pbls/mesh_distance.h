@@ -37,11 +37,20 @@ class MeshDistance {
   MeshDistance& operator=(const MeshDistance&) = delete;
 
   TriangleBvh::Closest closest(const Vec3d& q) const { return bvh_.closest(q); }
+  /// With an upper bound on the squared distance (TriangleBvh::closest).
+  TriangleBvh::Closest closest(const Vec3d& q, double max_dist2) const { return bvh_.closest(q, max_dist2); }
   double winding_number(const Vec3d& q) const { return winding_(q); }
   /// Inside by the pseudo-normal of the closest feature (closed meshes only).
   bool inside_by_pseudo_normal(const Vec3d& q, const TriangleBvh::Closest& c) const;
   /// Signed distance, negative inside.
   double signed_distance(const Vec3d& q, SignMethod method = SignMethod::Winding) const;
+
+  /// True when every edge is traversed as often in one direction as in the
+  /// other (closed, consistently oriented, manifold or not): the winding
+  /// number is then an integer off the surface, constant in any region the
+  /// surface does not cross, so two points whose segment stays inside one's
+  /// empty ball (radius: its distance to the mesh) have the same sign.
+  bool integer_winding() const { return integer_winding_; }
 
   const TriangleMesh& mesh() const { return mesh_; }
   const TriangleBvh& bvh() const { return bvh_; }
@@ -57,6 +66,7 @@ class MeshDistance {
   TriangleBvh bvh_;
   FastWinding winding_;
   std::vector<Vec3d> face_normal_, vertex_normal_, edge_normal_;
+  bool integer_winding_ = false;
 };
 
 }  // namespace pbls

@@ -68,6 +68,10 @@ class SizingField {
   /// dist(p_i, box)), exact for the source set; what the sampling octrees
   /// test to decide whether a cell needs a finer level.
   double min_over_box(const Vec3d& lo, const Vec3d& hi) const;
+  /// Whether the box needs a lattice finer than `level`: some h in it is
+  /// below the spacing that level_of() rounds to level + 1. Stops at the
+  /// first source that shows it.
+  bool needs_finer(const Vec3d& lo, const Vec3d& hi, int level) const;
   /// No source: h is H everywhere.
   bool uniform() const { return cells_.empty(); }
   double coarse() const { return coarse_; }
@@ -84,6 +88,8 @@ class SizingField {
     Vec3d p;
     double h;
   };
+  // Smallest h over the box, or as soon as it is found below stop_below.
+  double scan_box(const Vec3d& lo, const Vec3d& hi, double stop_below) const;
   uint64_t cell_key(const Eigen::Vector3i& c) const;
   Eigen::Vector3i cell_of(const Vec3d& x) const;
 

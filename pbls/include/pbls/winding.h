@@ -25,9 +25,11 @@
 /// where a_t is the triangle's area vector, c_t its centroid and C_t the
 /// area-normalised second moment (1/12)(sum_v y_v y_v^T + (sum_v y_v)(sum_v y_v)^T),
 /// y_v = v - p. Nearer nodes are opened; leaves are summed exactly. The
-/// error falls like (1 / beta)^(order + 2) per node; with order 2 and
-/// beta = 2 it is at most about 6e-3 on the meshes of the tests (1e-4 to
-/// 1e-3 typically), far below the 1/2 the sign needs.
+/// error falls like (1 / beta)^(order + 2) per node. Barill et al. use
+/// beta = 2 for an accurate w; the conversion only thresholds w at 1/2, so
+/// the default here is beta = 1.5, about 1.4x faster, with largest errors of
+/// 2e-2 measured on fandisk, armadillo and elephant-with-holes (6e-3 with
+/// beta = 2), still 25 times below what could change a sign.
 #pragma once
 
 #include "pbls/mesh_bvh.h"
@@ -53,7 +55,7 @@ double winding_number_brute_force(const TriangleMesh& mesh, const Vec3d& q);
 
 struct WindingParams {
   int order = 2;       ///< 0, 1 or 2: terms of the far-field expansion
-  double beta = 2.0;   ///< open a node when |q - p| <= beta r_n; +inf evaluates exactly
+  double beta = 1.5;   ///< open a node when |q - p| <= beta r_n; +inf evaluates exactly
 };
 
 /// Per-query work, for benchmarks and tests.
