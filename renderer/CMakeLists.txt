@@ -18,6 +18,11 @@ add_executable(pbls
   app/main.cpp
   app/cli.cpp
   app/bench_core.cpp
+  app/bench_convert.cpp
+  app/convert.cpp
 )
 target_include_directories(pbls PRIVATE app)
-target_link_libraries(pbls PRIVATE pbls::core nlohmann_json::nlohmann_json pbls_options)
+# Where the mesh tests keep the fetched CGAL meshes; `pbls bench convert` uses
+# the armadillo from there when present.
+target_compile_definitions(pbls PRIVATE PBLS_MESH_DATA_DIR="${PROJECT_BINARY_DIR}/test-data/cgal-meshes")
+target_link_libraries(pbls PRIVATE pbls::core pbls::mesh nlohmann_json::nlohmann_json pbls_options)

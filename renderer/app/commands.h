@@ -7,5 +7,7 @@
 namespace pbls::app {
 
 int bench_core(int argc, char** argv);
+int bench_convert(int argc, char** argv);
+int convert(int argc, char** argv);
 
 }  // namespace pbls::app

@@ -20,10 +20,12 @@ struct Entry {
 
 const Entry kBenchmarks[] = {
     {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", pbls::app::bench_core},
+    {"convert", "mesh conversion throughput and stage shares, 1 and all threads", pbls::app::bench_convert},
 };
 
 const Entry kCommands[] = {
     {"bench", "run a benchmark and print JSON (pbls bench NAME --json)", nullptr},
+    {"convert", "triangle mesh to a level-set point cache (PLY)", pbls::app::convert},
 };
 
 void usage(FILE* f) {
