@@ -62,7 +62,7 @@ size_t count_points(const TriangleMesh& mesh, const FaceAdjacency& adj, const Me
   std::vector<size_t> kept(nchunks, 0);
   tbb::parallel_for(size_t(0), nchunks, [&](size_t c) {
     for (size_t i = c * chunk; i < std::min(s.band.size(), (c + 1) * chunk); ++i)
-      kept[c] += md.closest(s.band.pos[i].cast<double>()).dist2 < W2;
+      kept[c] += md.closest(s.band.pos[i].cast<double>(), W2).dist2 < W2;
   });
   size_t n = s.surface.size();
   for (size_t k : kept) n += k;
@@ -192,6 +192,8 @@ MeshConversion convert_mesh(const TriangleMesh& mesh, const MeshConvertParams& p
     // point's empty ball has its sign (MeshDistance::integer_winding). Both
     // shortcuts give exactly what the full queries would; chunks are fixed,
     // so the work done does not depend on the threads either.
+    // Eight: a sample and its two offsets, or the few leaves of an octree
+    // cell, are the neighbours worth trying; more costs more than it saves.
     constexpr int kRecent = 8;
     struct Known {
       Vec3d p;
@@ -210,17 +212,25 @@ MeshConversion convert_mesh(const TriangleMesh& mesh, const MeshConvertParams& p
       if (kind == SampleKind::Offset || kind == SampleKind::Band) {
         // The distance of the stored (float) position, so value and position agree.
         const Vec3d p = pf.cast<double>();
-        TriangleBvh::Closest cl;
+        // Upper bounds on the squared distance: the previous point's plus the
+        // gap (widened by a relative 1e-9 so rounding cannot exclude the
+        // answer), and for a band point the band itself, beyond which it is
+        // dropped anyway.
+        double neighbour2 = std::numeric_limits<double>::infinity();
         if (prev_d >= 0.0) {
-          // Widened by a relative 1e-9 so that rounding cannot exclude the answer.
           const double bound = (prev_d + (p - prev_p).norm()) * (1.0 + 1e-9) + 1e-300;
-          cl = md.closest(p, bound * bound);
+          neighbour2 = bound * bound;
         }
-        if (!(cl.dist2 < std::numeric_limits<double>::infinity())) cl = md.closest(p);
+        const bool band_point = kind == SampleKind::Band && band_test;
+        TriangleBvh::Closest cl = md.closest(p, band_point ? std::min(neighbour2, W * W) : neighbour2);
+        if (!(cl.dist2 < std::numeric_limits<double>::infinity())) {
+          if (band_point && !(neighbour2 < W * W)) continue;  // nothing within the band
+          cl = md.closest(p);
+        }
         const double d = cl.distance();
         prev_p = p;
         prev_d = d;
-        if (kind == SampleKind::Band && band_test && !(d < W)) continue;
+        if (band_point && !(d < W)) continue;
         if (d > 0.0) {
           int known = -1;
           if (reuse_signs)

@@ -104,10 +104,12 @@ MeshSamples sample_surface(const TriangleMesh& mesh, const FaceAdjacency& adj, c
     std::vector<char> used(nv, 0);
     for (const Face& t : mesh.faces)
       for (uint32_t v : t) used[v] = 1;
+    std::vector<double> spacing(nv);
+    tbb::parallel_for(size_t(0), nv, [&](size_t v) { spacing[v] = snapped_spacing(sizing, sizing(mesh.vertices[v])); });
     for (uint32_t v = 0; v < nv; ++v) {
       if (!used[v]) continue;
       const Vec3d& p = mesh.vertices[v];
-      const double s = snapped_spacing(sizing, sizing(p));
+      const double s = spacing[v];
       if (params.thin_vertices) {
         const double r2 = 0.25 * s * s;
         bool near = false;

@@ -139,6 +139,7 @@ int convert(int argc, char** argv) {
         {"feature_edges", st.sizing.feature_edges},
         {"curved_vertices", st.sizing.curved_vertices},
         {"budget_iterations", st.budget_iterations},
+        {"encloses_volume", st.inside > 0},
         {"sign", to_string(params.sign)},
         {"seconds",
          {{"load", tm.load},
@@ -178,9 +179,12 @@ int convert(int argc, char** argv) {
   for (int l = 0; l <= params.sizing.levels; ++l) std::printf(" %zu at H/%d", st.by_level[l], 1 << l);
   std::printf(" (%zu feature edges, %zu curved vertices)\n", st.sizing.feature_edges, st.sizing.curved_vertices);
   std::printf("  seconds    load %.3f, validate %.3f, bvh %.3f, sizing %.3f, surface %.3f, band %.3f, "
-              "distance+sign %.3f, %swrite %.3f\n",
-              tm.load, tm.validate, tm.bvh, tm.sizing, tm.surface, tm.band, tm.distance,
-              check ? ("level set " + std::to_string(tm.level_set).substr(0, 5) + ", ").c_str() : "", t_write);
+              "distance+sign %.3f, write %.3f",
+              tm.load, tm.validate, tm.bvh, tm.sizing, tm.surface, tm.band, tm.distance, t_write);
+  if (check) std::printf(", level set %.3f", tm.level_set);
+  std::printf("\n");
+  if (st.inside == 0)
+    std::printf("  warning    no point is inside: the mesh encloses no volume (an open sheet?)\n");
   if (check)
     std::printf("  accuracy   zero set to mesh: max %.3f H, p99 %.3f H, mean %.4f H (%zu of %zu seeds, %zu near holes);"
                 " mesh to zero set: max %.3f H, mean %.4f H\n",

@@ -6,6 +6,7 @@
 #include "pbls/mesh_accuracy.h"
 #include "pbls/mesh_convert.h"
 #include "pbls/mesh_generate.h"
+#include "pbls/rng.h"
 
 #include <doctest/doctest.h>
 #include <tbb/task_arena.h>
@@ -162,6 +163,58 @@ TEST_CASE("sharp edges: fig. 5.2's failure (offsets across an acute edge) does n
   MESSAGE(offsets << " offset samples: thesis-style signs wrong for " << thesis_wrong << ", ours for " << wrong);
   CHECK(thesis_wrong > 10);
   CHECK(wrong == 0);
+}
+
+TEST_CASE("convert: the band reaches its width on both sides and phi follows the distance across it") {
+  const TriangleMesh m = make_torus_mesh(Vec3d::Zero(), 1.0, 0.45, 64, 32);
+  MeshConvertParams p;
+  p.spacing = 0.05;
+  const MeshConversion conv = convert_mesh(m, p);
+  const double H = conv.stats.spacing, W = p.sampling.band * H, R = conv.stats.kernel_radius;
+  const auto [lo, hi] = std::minmax_element(conv.cloud.value.begin(), conv.cloud.value.end());
+  // Band points lie within W; the farthest ones come within a spacing of it.
+  CHECK(*hi < W);
+  CHECK(*hi > W - H);
+  CHECK(*lo > -W);
+  CHECK(*lo < -(W - H));
+  // Inside the band, less one kernel radius, the level set is the distance:
+  // MLS of an exact distance field, off by a few percent of H.
+  const LevelSet<3> ls(conv.cloud, conv.level_set_params);
+  const MeshDistance md(m);
+  Rng rng(9);
+  double worst = 0.0;
+  int probes = 0;
+  while (probes < 2000) {
+    const Vec3d x(rng.uniform(-1.6f, 1.6f), rng.uniform(-1.6f, 1.6f), rng.uniform(-0.6f, 0.6f));
+    const double sdf = md.signed_distance(x);
+    if (std::abs(sdf) > W - R) continue;
+    ++probes;
+    const DolbowSample<3> d = ls.dolbow<kValue>(x.cast<float>());
+    REQUIRE(d.valid());
+    worst = std::max(worst, std::abs(double(d.value) - sdf));
+  }
+  MESSAGE("largest |phi - sdf| within W - R of the torus: " << worst / H << " H");
+  CHECK(worst < 0.1 * H);
+}
+
+TEST_CASE("convert: a volume fill gives the distance deep inside and far outside") {
+  const TriangleMesh m = make_sphere_mesh(Vec3d::Zero(), 1.0, 12);
+  MeshConvertParams p;
+  p.spacing = 0.05;
+  p.sampling.volume = true;
+  const MeshConversion conv = convert_mesh(m, p);
+  const LevelSet<3> ls(conv.cloud, conv.level_set_params);
+  const MeshDistance md(m);
+  // Half way to the centre (whose kink, the medial point, any quadratic
+  // fit smooths) and half a radius outside, two kernel radii or more from
+  // the edge of the filled box: all farther from the surface than the band
+  // (0.2) and a kernel radius (0.1).
+  for (const Vec3d& x : {Vec3d(0.5, 0, 0), Vec3d(0.1, -0.3, 0.4), Vec3d(-0.2, 0.1, -0.45), Vec3d(0.95, 0.95, 0.6)}) {
+    const DolbowSample<3> d = ls.dolbow<kValue>(x.cast<float>());
+    REQUIRE(d.valid());
+    CHECK(std::abs(double(d.value) - md.signed_distance(x)) < 0.1 * p.spacing);
+  }
+  CHECK(conv.stats.inside > conv.stats.points / 10);
 }
 
 TEST_CASE("convert: the cloud is identical for 1 and 2 threads") {

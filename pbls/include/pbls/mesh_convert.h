@@ -11,7 +11,11 @@
 ///   band       octree band (or volume) candidates
 ///   distance   exact unsigned distance (BVH closest point) of every
 ///              candidate and offset, the band test, and the sign by winding
-///              number (or pseudo-normal); surface samples are 0
+///              number (or pseudo-normal); surface samples are 0. Two exact
+///              shortcuts: a neighbour's distance plus the gap bounds each
+///              closest-point search, and on meshes with integer winding
+///              numbers a point inside a recent point's empty ball takes its
+///              sign (MeshDistance::integer_winding)
 ///   level_set  LevelSet<3>: sort into cell order, MLS fit of every point
 /// The thesis assigns offset samples the value of their offset and marches
 /// the rest (sec. 3.2); here every value is the distance to the mesh itself,
