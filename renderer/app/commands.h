@@ -24,5 +24,7 @@ int import_command(int argc, char** argv);
 int export_command(int argc, char** argv);
 /// pbls diff RENDER REFERENCE: exit 0 pass, 1 fail, 2 usage or input errors.
 int diff(int argc, char** argv);
+int bench_convert(int argc, char** argv);
+int convert(int argc, char** argv);
 
 }  // namespace pbls::app

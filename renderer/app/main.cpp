@@ -20,6 +20,7 @@ struct Entry {
 
 const Entry kBenchmarks[] = {
     {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", pbls::app::bench_core},
+    {"convert", "mesh conversion throughput and stage shares, 1 and all threads", pbls::app::bench_convert},
 };
 
 const Entry kCommands[] = {
@@ -27,6 +28,7 @@ const Entry kCommands[] = {
     {"import", "OpenVDB level set (.vdb) -> point cache (.ply)", pbls::app::import_command},
     {"export", "point cache or .vdb -> OpenVDB level set (.vdb) or mesh (.obj, .ply, .stl)", pbls::app::export_command},
     {"diff", "noise-aware image comparison (exit 0 same, 1 different, 2 trouble)", pbls::app::diff},
+    {"convert", "triangle mesh to a level-set point cache (PLY)", pbls::app::convert},
 };
 
 void usage(FILE* f) {
