@@ -1,1 +1,5 @@
-# Test suite of this module (pbls_add_test_suite, see tests/CMakeLists.txt).
+# Test suite of the renderer proper (pbls_add_test_suite, see tests/CMakeLists.txt).
+pbls_add_test_suite(test_render
+  test_intersection.cpp
+)
+target_link_libraries(test_render PRIVATE pbls::render pbls::core)

@@ -1,0 +1,525 @@
+// Embree 3 glue: device, geometry, the user-geometry callbacks of spheres
+// and level sets, and ray queries. The only translation unit of pbls_render
+// that includes Embree's headers. DESIGN.md sec. 4 lists the pitfalls of
+// Embree 3.13.5 that this file works around; each is marked "Embree:".
+#include "render/scene.h"
+
+#include "pbls/error.h"
+
+#include <embree3/rtcore.h>
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <mutex>
+
+namespace pbls::render {
+
+const char* to_string(GeometryKind k) {
+  switch (k) {
+    case GeometryKind::Mesh: return "mesh";
+    case GeometryKind::Quad: return "quad";
+    case GeometryKind::Sphere: return "sphere";
+    case GeometryKind::LevelSet: return "level_set";
+  }
+  return "?";
+}
+
+namespace {
+
+// The context handed to rtcIntersect1/rtcOccluded1. Embree passes the same
+// pointer to user-geometry callbacks, also inside instances, so extra
+// per-query data may follow the RTCIntersectContext it starts with.
+struct QueryContext {
+  RTCIntersectContext rtc;
+  MarchCounters* counters;
+};
+
+struct SphereData {
+  Vec3f center = Vec3f::Zero();
+  float radius = 1.0f;
+};
+
+struct Geom {
+  GeometryKind kind = GeometryKind::Mesh;
+  int material = -1, emitter = -1;
+  std::shared_ptr<const TriangleMesh> mesh;         // Mesh: normals and uvs
+  Vec3f normal = Vec3f(0, 0, 1);                    // Quad: front normal
+  SphereData sphere;                                // Sphere
+  std::shared_ptr<const LevelSetGeometry> level_set;  // LevelSet
+  Mat3f normal_matrix = Mat3f::Identity();          // LevelSet: object-to-world normals
+  float offset = 0.0f;                              // LevelSet: spawn offset, world units
+};
+
+void fill_ray(const Ray& r, RTCRay& out) {
+  out.org_x = r.o.x();
+  out.org_y = r.o.y();
+  out.org_z = r.o.z();
+  out.dir_x = r.d.x();
+  out.dir_y = r.d.y();
+  out.dir_z = r.d.z();
+  out.tnear = r.tmin;
+  out.tfar = r.tmax;
+  out.time = r.time;
+  out.mask = 0xFFFFFFFFu;  // Embree: masks are enabled; mask 0 hits nothing
+  out.id = 0;
+  out.flags = 0;
+}
+
+// --- spheres -------------------------------------------------------------
+
+void sphere_bounds(const RTCBoundsFunctionArguments* args) {
+  const auto* s = static_cast<const SphereData*>(args->geometryUserPtr);
+  const float pad = 1e-6f * (s->center.cwiseAbs().maxCoeff() + s->radius);
+  RTCBounds* b = args->bounds_o;
+  b->lower_x = s->center.x() - s->radius - pad;
+  b->lower_y = s->center.y() - s->radius - pad;
+  b->lower_z = s->center.z() - s->radius - pad;
+  b->upper_x = s->center.x() + s->radius + pad;
+  b->upper_y = s->center.y() + s->radius + pad;
+  b->upper_z = s->center.z() + s->radius + pad;
+}
+
+// Roots of |o + t d - c| = r. The discriminant is formed from the distance
+// of the centre to the ray's line, which loses no digits when the sphere is
+// small and far away (Haines et al. 2019, "Precision Improvements for
+// Ray/Sphere Intersection", Ray Tracing Gems ch. 7); the roots use the
+// cancellation-free pair q / a and c / q.
+bool sphere_roots(const SphereData& s, const Vec3f& o, const Vec3f& d, float* t0, float* t1) {
+  const Vec3f f = o - s.center;
+  const float a = d.squaredNorm();
+  if (!(a > 0.0f)) return false;
+  const float b = f.dot(d);  // half of the usual b
+  const Vec3f l = f - (b / a) * d;
+  const float disc = a * (s.radius * s.radius - l.squaredNorm());
+  if (disc < 0.0f) return false;
+  const float c = f.squaredNorm() - s.radius * s.radius;
+  const float q = -b - std::copysign(std::sqrt(disc), b);
+  float r0 = q / a, r1 = q != 0.0f ? c / q : -r0;
+  if (r0 > r1) std::swap(r0, r1);
+  *t0 = r0;
+  *t1 = r1;
+  return true;
+}
+
+template <bool Occlusion, class Args>
+void sphere_query(const Args* args) {
+  const auto* s = static_cast<const SphereData*>(args->geometryUserPtr);
+  RTCRayN* ray;
+  RTCHitN* hit = nullptr;
+  if constexpr (Occlusion) {
+    ray = args->ray;
+  } else {
+    ray = RTCRayHitN_RayN(args->rayhit, args->N);
+    hit = RTCRayHitN_HitN(args->rayhit, args->N);
+  }
+  const unsigned N = args->N;
+  for (unsigned i = 0; i < N; ++i) {
+    if (args->valid[i] != -1) continue;
+    const Vec3f o(RTCRayN_org_x(ray, N, i), RTCRayN_org_y(ray, N, i), RTCRayN_org_z(ray, N, i));
+    const Vec3f d(RTCRayN_dir_x(ray, N, i), RTCRayN_dir_y(ray, N, i), RTCRayN_dir_z(ray, N, i));
+    const float tnear = RTCRayN_tnear(ray, N, i);
+    float& tfar = RTCRayN_tfar(ray, N, i);
+    float t0, t1;
+    if (!sphere_roots(*s, o, d, &t0, &t1)) continue;
+    const float t = (t0 > tnear && t0 < tfar) ? t0 : ((t1 > tnear && t1 < tfar) ? t1 : kInf);
+    if (!(t < kInf)) continue;
+    if constexpr (Occlusion) {
+      tfar = -kInf;  // Embree: the occlusion callback reports a hit this way
+    } else {
+      tfar = t;
+      const Vec3f n = (o + t * d - s->center) / s->radius;
+      RTCHitN_Ng_x(hit, N, i) = n.x();
+      RTCHitN_Ng_y(hit, N, i) = n.y();
+      RTCHitN_Ng_z(hit, N, i) = n.z();
+      RTCHitN_u(hit, N, i) = 0.0f;
+      RTCHitN_v(hit, N, i) = 0.0f;
+      RTCHitN_primID(hit, N, i) = args->primID;
+      RTCHitN_geomID(hit, N, i) = args->geomID;
+      RTCHitN_instID(hit, N, i, 0) = args->context->instID[0];  // Embree: not filled in for us
+    }
+  }
+}
+
+void sphere_intersect(const RTCIntersectFunctionNArguments* args) { sphere_query<false>(args); }
+void sphere_occluded(const RTCOccludedFunctionNArguments* args) { sphere_query<true>(args); }
+
+// --- level sets ------------------------------------------------------------
+
+void level_set_bounds(const RTCBoundsFunctionArguments* args) {
+  // Embree: the userPtr of rtcSetGeometryBoundsFunction is not passed here;
+  // geometryUserPtr (rtcSetGeometryUserData) is.
+  const auto* g = static_cast<const LevelSetGeometry*>(args->geometryUserPtr);
+  const Box<3> b = g->brick_bounds(args->primID);
+  RTCBounds* o = args->bounds_o;
+  o->lower_x = b.lo.x();
+  o->lower_y = b.lo.y();
+  o->lower_z = b.lo.z();
+  o->upper_x = b.hi.x();
+  o->upper_y = b.hi.y();
+  o->upper_z = b.hi.z();
+}
+
+template <bool Occlusion, class Args>
+void level_set_query(const Args* args) {
+  const auto* g = static_cast<const LevelSetGeometry*>(args->geometryUserPtr);
+  MarchCounters* counters = reinterpret_cast<const QueryContext*>(args->context)->counters;
+  RTCRayN* ray;
+  RTCHitN* hit = nullptr;
+  if constexpr (Occlusion) {
+    ray = args->ray;
+  } else {
+    ray = RTCRayHitN_RayN(args->rayhit, args->N);
+    hit = RTCRayHitN_HitN(args->rayhit, args->N);
+  }
+  const unsigned N = args->N;
+  for (unsigned i = 0; i < N; ++i) {
+    if (args->valid[i] != -1) continue;
+    // Embree: the ray arrives whole, with the current tfar, and bricks come
+    // in no particular order; intersect_brick clips to the brick and
+    // accepts only tnear < t < tfar, so the closest hit wins in the end.
+    const Vec3f o(RTCRayN_org_x(ray, N, i), RTCRayN_org_y(ray, N, i), RTCRayN_org_z(ray, N, i));
+    const Vec3f d(RTCRayN_dir_x(ray, N, i), RTCRayN_dir_y(ray, N, i), RTCRayN_dir_z(ray, N, i));
+    const float tnear = RTCRayN_tnear(ray, N, i);
+    float& tfar = RTCRayN_tfar(ray, N, i);
+    float t;
+    if (!g->intersect_brick(args->primID, o, d, tnear, tfar, &t, counters)) continue;
+    if constexpr (Occlusion) {
+      tfar = -kInf;
+    } else {
+      tfar = t;
+      const Vec3f n = g->normal(o + t * d, -d.normalized());
+      RTCHitN_Ng_x(hit, N, i) = n.x();
+      RTCHitN_Ng_y(hit, N, i) = n.y();
+      RTCHitN_Ng_z(hit, N, i) = n.z();
+      RTCHitN_u(hit, N, i) = 0.0f;
+      RTCHitN_v(hit, N, i) = 0.0f;
+      RTCHitN_primID(hit, N, i) = args->primID;
+      RTCHitN_geomID(hit, N, i) = args->geomID;
+      RTCHitN_instID(hit, N, i, 0) = args->context->instID[0];
+    }
+  }
+}
+
+void level_set_intersect(const RTCIntersectFunctionNArguments* args) { level_set_query<false>(args); }
+void level_set_occluded(const RTCOccludedFunctionNArguments* args) { level_set_query<true>(args); }
+
+// Waechter and Binder 2019 (Ray Tracing Gems ch. 6): move p off the surface
+// along n by a fixed number of float steps, or by a fixed distance near the
+// origin where float steps are tiny.
+Vec3f offset_origin(const Vec3f& p, const Vec3f& n) {
+  constexpr float kOrigin = 1.0f / 32.0f, kFloatScale = 1.0f / 65536.0f, kIntScale = 256.0f;
+  Vec3f out;
+  for (int k = 0; k < 3; ++k) {
+    const int of = int(kIntScale * n[k]);
+    const float moved = std::bit_cast<float>(std::bit_cast<int32_t>(p[k]) + (p[k] < 0.0f ? -of : of));
+    out[k] = std::abs(p[k]) < kOrigin ? p[k] + kFloatScale * n[k] : moved;
+  }
+  return out;
+}
+
+}  // namespace
+
+struct Scene::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  std::vector<Geom> geoms;
+  std::vector<std::unique_ptr<SphereData>> sphere_data;  // stable addresses for Embree
+  std::map<const LevelSetGeometry*, RTCScene> level_set_scenes;
+  std::mutex error_mutex;
+  std::string errors;
+  bool committed = false;
+
+  static void on_error(void* user, RTCError code, const char* str) {
+    auto* self = static_cast<Impl*>(user);
+    std::lock_guard<std::mutex> lock(self->error_mutex);
+    if (!self->errors.empty()) self->errors += "; ";
+    self->errors += std::string(str ? str : "unknown error") + " (code " + std::to_string(int(code)) + ")";
+  }
+  // Embree: errors come through a C callback, which must not throw; they
+  // are collected there and thrown here, after the call that raised them.
+  void check(const char* what) {
+    std::string e;
+    {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      e.swap(errors);
+    }
+    const RTCError code = rtcGetDeviceError(device);
+    if (e.empty() && code != RTC_ERROR_NONE) e = "error code " + std::to_string(int(code));
+    if (!e.empty()) throw Error(std::string("Embree: ") + what + ": " + e);
+  }
+  uint32_t attach(RTCGeometry g, Geom info, const char* what) {
+    const uint32_t id = uint32_t(geoms.size());
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(scene, g, id);
+    rtcReleaseGeometry(g);
+    check(what);
+    geoms.push_back(std::move(info));
+    committed = false;
+    return id;
+  }
+};
+
+Scene::Scene(int threads) : impl_(std::make_unique<Impl>()) {
+  const std::string config = threads > 0 ? "threads=" + std::to_string(threads) : "";
+  impl_->device = rtcNewDevice(config.c_str());
+  if (!impl_->device)
+    throw Error("Embree: cannot create a device (error code " + std::to_string(int(rtcGetDeviceError(nullptr))) +
+                ")");
+  rtcSetDeviceErrorFunction(impl_->device, &Impl::on_error, impl_.get());
+  impl_->scene = rtcNewScene(impl_->device);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+  // Watertight triangle and quad edges; user geometry ignores the flag.
+  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  impl_->check("creating the scene");
+}
+
+Scene::~Scene() {
+  for (auto& [ptr, s] : impl_->level_set_scenes) rtcReleaseScene(s);
+  if (impl_->scene) rtcReleaseScene(impl_->scene);
+  if (impl_->device) rtcReleaseDevice(impl_->device);
+}
+
+int Scene::add_material(MaterialPtr material) {
+  if (!material) throw Error("scene: null material");
+  materials_.push_back(std::move(material));
+  return int(materials_.size()) - 1;
+}
+
+int Scene::add_light(LightPtr light) {
+  if (!light) throw Error("scene: null light");
+  lights_.push_back(std::move(light));
+  return int(lights_.size()) - 1;
+}
+
+uint32_t Scene::add_mesh(const TriangleMesh& mesh, int material, int emitter) {
+  if (mesh.indices.empty() || mesh.indices.size() % 3 != 0) throw Error("scene: a mesh needs whole triangles");
+  for (uint32_t i : mesh.indices)
+    if (i >= mesh.positions.size()) throw Error("scene: a mesh index is out of range");
+  RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                        3 * sizeof(float), mesh.positions.size()));
+  auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                             3 * sizeof(uint32_t), mesh.num_triangles()));
+  impl_->check("allocating a triangle mesh");
+  for (size_t i = 0; i < mesh.positions.size(); ++i)
+    for (int k = 0; k < 3; ++k) v[3 * i + size_t(k)] = mesh.positions[i][k];
+  std::memcpy(idx, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
+  Geom info;
+  info.kind = GeometryKind::Mesh;
+  info.material = material;
+  info.emitter = emitter;
+  if (!mesh.normals.empty() || !mesh.uvs.empty()) {
+    auto m = std::make_shared<TriangleMesh>();
+    m->normals = mesh.normals;
+    m->uvs = mesh.uvs;
+    m->indices = mesh.indices;
+    info.mesh = std::move(m);
+  }
+  stats_.triangles += mesh.num_triangles();
+  return impl_->attach(g, std::move(info), "adding a triangle mesh");
+}
+
+uint32_t Scene::add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v, int material, int emitter) {
+  const Vec3f n = edge_u.cross(edge_v);
+  if (!(n.norm() > 0.0f) || !corner.allFinite() || !n.allFinite()) throw Error("scene: degenerate quad");
+  RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_QUAD);
+  auto* v = static_cast<float*>(
+      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4));
+  auto* idx = static_cast<uint32_t*>(
+      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(uint32_t), 1));
+  impl_->check("allocating a quad");
+  const Vec3f p[4] = {corner, corner + edge_u, corner + edge_u + edge_v, corner + edge_v};
+  for (int i = 0; i < 4; ++i)
+    for (int k = 0; k < 3; ++k) v[3 * i + k] = p[i][k];
+  for (uint32_t i = 0; i < 4; ++i) idx[i] = i;
+  Geom info;
+  info.kind = GeometryKind::Quad;
+  info.material = material;
+  info.emitter = emitter;
+  info.normal = n.normalized();
+  return impl_->attach(g, std::move(info), "adding a quad");
+}
+
+uint32_t Scene::add_sphere(const Vec3f& center, float radius, int material, int emitter) {
+  if (!(radius > 0.0f) || !std::isfinite(radius) || !center.allFinite())
+    throw Error("scene: a sphere needs a finite centre and a positive radius");
+  impl_->sphere_data.push_back(std::make_unique<SphereData>(SphereData{center, radius}));
+  RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_USER);
+  rtcSetGeometryUserPrimitiveCount(g, 1);
+  rtcSetGeometryUserData(g, impl_->sphere_data.back().get());
+  rtcSetGeometryBoundsFunction(g, sphere_bounds, nullptr);
+  rtcSetGeometryIntersectFunction(g, sphere_intersect);
+  rtcSetGeometryOccludedFunction(g, sphere_occluded);
+  Geom info;
+  info.kind = GeometryKind::Sphere;
+  info.material = material;
+  info.emitter = emitter;
+  info.sphere = SphereData{center, radius};
+  return impl_->attach(g, std::move(info), "adding a sphere");
+}
+
+uint32_t Scene::add_level_set(std::shared_ptr<const LevelSetGeometry> geometry, const Transform& object_to_world,
+                              int material, int emitter) {
+  if (!geometry) throw Error("scene: null level-set geometry");
+  const float det = object_to_world.linear.determinant();
+  if (!std::isfinite(det) || std::abs(det) < 1e-12f || !object_to_world.translation.allFinite())
+    throw Error("scene: a level set's transform must be finite and invertible");
+  if (geometry->num_bricks() == 0) throw Error("scene: the level set's zero set is empty (no brick holds a sign change)");
+  RTCScene& child = impl_->level_set_scenes[geometry.get()];
+  if (!child) {
+    child = rtcNewScene(impl_->device);
+    rtcSetSceneBuildQuality(child, RTC_BUILD_QUALITY_HIGH);
+    RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_USER);
+    rtcSetGeometryUserPrimitiveCount(g, unsigned(geometry->num_bricks()));
+    rtcSetGeometryUserData(g, const_cast<LevelSetGeometry*>(geometry.get()));
+    rtcSetGeometryBoundsFunction(g, level_set_bounds, nullptr);
+    rtcSetGeometryIntersectFunction(g, level_set_intersect);
+    rtcSetGeometryOccludedFunction(g, level_set_occluded);
+    rtcCommitGeometry(g);
+    rtcAttachGeometry(child, g);
+    rtcReleaseGeometry(g);
+    rtcCommitScene(child);
+    impl_->check("building a level set's bricks");
+    stats_.level_sets += 1;
+    stats_.level_set_points += geometry->level_set().size();
+    stats_.bricks += geometry->num_bricks();
+    stats_.level_set_build_seconds += geometry->build_seconds();
+  }
+  RTCGeometry inst = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_INSTANCE);
+  rtcSetGeometryInstancedScene(inst, child);
+  float xfm[12];  // 3x4 column major
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r) xfm[3 * c + r] = object_to_world.linear(r, c);
+  for (int r = 0; r < 3; ++r) xfm[9 + r] = object_to_world.translation[r];
+  rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+  Geom info;
+  info.kind = GeometryKind::LevelSet;
+  info.material = material;
+  info.emitter = emitter;
+  info.level_set = geometry;
+  info.normal_matrix = object_to_world.linear.inverse().transpose();
+  // Four secant tolerances: a hit lies within one of the zero set, so the
+  // new origin is at least three away on the side the ray goes (the
+  // Frobenius norm bounds how far the transform stretches object lengths).
+  const float stretch = object_to_world.linear.norm();
+  info.offset = 4.0f * geometry->tolerance() * stretch;
+  return impl_->attach(inst, std::move(info), "adding a level-set instance");
+}
+
+void Scene::commit() {
+  rtcCommitScene(impl_->scene);
+  impl_->check("building the BVH");
+  impl_->committed = true;
+}
+
+GeometryKind Scene::kind(uint32_t geom_id) const {
+  if (geom_id >= impl_->geoms.size()) throw Error("scene: no geometry " + std::to_string(geom_id));
+  return impl_->geoms[geom_id].kind;
+}
+
+Box<3> Scene::bounds() const {
+  Box<3> b;
+  if (!impl_->committed || impl_->geoms.empty()) return b;
+  RTCBounds rb;
+  rtcGetSceneBounds(impl_->scene, &rb);
+  b.lo = Vec3f(rb.lower_x, rb.lower_y, rb.lower_z);
+  b.hi = Vec3f(rb.upper_x, rb.upper_y, rb.upper_z);
+  return b;
+}
+
+bool Scene::intersect(const Ray& ray, SurfaceHit* hit, MarchCounters* counters) const {
+  QueryContext ctx;
+  rtcInitIntersectContext(&ctx.rtc);
+  ctx.counters = counters;
+  RTCRayHit rh;
+  fill_ray(ray, rh.ray);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;  // Embree: not reset by rtcIntersect1
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx.rtc, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  const uint32_t id = rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0] : rh.hit.geomID;
+  const Geom& g = impl_->geoms[id];
+  SurfaceHit& h = *hit;
+  h.t = rh.ray.tfar;
+  h.p = ray.at(h.t);
+  h.uv = Vec2f(rh.hit.u, rh.hit.v);
+  h.geom_id = id;
+  h.prim_id = rh.hit.primID;
+  h.material = g.material;
+  h.emitter = g.emitter;
+  const Vec3f ng_raw(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+  switch (g.kind) {
+    case GeometryKind::Mesh: {
+      h.ng = ng_raw.normalized();
+      h.ns = h.ng;
+      if (g.mesh) {
+        const uint32_t* tri = g.mesh->indices.data() + 3 * size_t(h.prim_id);
+        const float u = rh.hit.u, v = rh.hit.v, w = 1.0f - u - v;
+        if (!g.mesh->normals.empty()) {
+          const Vec3f n = w * g.mesh->normals[tri[0]] + u * g.mesh->normals[tri[1]] + v * g.mesh->normals[tri[2]];
+          const float len = n.norm();
+          if (len > 0.0f) h.ns = n / len;
+          // The file's normals say where outside is; the winding may not.
+          if (h.ng.dot(h.ns) < 0.0f) h.ng = -h.ng;
+        }
+        if (!g.mesh->uvs.empty())
+          h.uv = w * g.mesh->uvs[tri[0]] + u * g.mesh->uvs[tri[1]] + v * g.mesh->uvs[tri[2]];
+      }
+      break;
+    }
+    case GeometryKind::Quad:
+      h.ng = h.ns = g.normal;
+      break;
+    case GeometryKind::Sphere:
+      h.ng = h.ns = ((h.p - g.sphere.center) / g.sphere.radius).normalized();
+      break;
+    case GeometryKind::LevelSet: {
+      // The callback wrote the object-space Dolbow normal.
+      const Vec3f n = g.normal_matrix * ng_raw;
+      const float len = n.norm();
+      h.ng = h.ns = len > 0.0f ? Vec3f(n / len) : Vec3f(-ray.d.normalized());
+      break;
+    }
+  }
+  return true;
+}
+
+bool Scene::occluded(const Ray& ray, MarchCounters* counters) const {
+  QueryContext ctx;
+  rtcInitIntersectContext(&ctx.rtc);
+  ctx.counters = counters;
+  RTCRay r;
+  fill_ray(ray, r);
+  rtcOccluded1(impl_->scene, &ctx.rtc, &r);
+  return r.tfar == -kInf;
+}
+
+Ray Scene::spawn_ray(const SurfaceHit& hit, const Vec3f& w) const {
+  const Geom& g = impl_->geoms[hit.geom_id];
+  const Vec3f n = w.dot(hit.ng) >= 0.0f ? hit.ng : Vec3f(-hit.ng);
+  Vec3f o = offset_origin(hit.p, n);
+  if (g.kind == GeometryKind::LevelSet) o = offset_origin(hit.p + g.offset * n, n);
+  Ray r;
+  r.o = o;
+  r.d = w;
+  r.tmin = 0.0f;
+  r.tmax = kInf;
+  return r;
+}
+
+Ray Scene::spawn_ray_to(const SurfaceHit& hit, const Vec3f& target) const {
+  const Vec3f to = target - hit.p;
+  Ray r = spawn_ray(hit, to.normalized());
+  const Vec3f d = target - r.o;
+  const float dist = d.norm();
+  r.d = d / dist;
+  // Stop a relative 1e-4 short, so a light's own surface is not a blocker.
+  r.tmax = dist * (1.0f - 1e-4f);
+  return r;
+}
+
+}  // namespace pbls::render
