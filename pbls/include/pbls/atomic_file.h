@@ -1,6 +1,12 @@
 /// @file atomic_file.h
-/// @brief Write a file under a temporary name, then rename it into place, so
-/// that readers never see a partial file under the final name.
+/// @brief Replacing a file so that a reader sees either the old file or the
+/// complete new one, never a truncated mix.
+///
+/// The content goes to a fresh temporary file in the target's directory (a
+/// rename is atomic only within one file system, POSIX rename(2)); the
+/// temporary is fsynced, renamed over the target, and the directory is
+/// fsynced so the rename survives a crash. Point caches, OpenVDB grids,
+/// meshes, EXR and PNG images all write this way.
 #pragma once
 
 #include <functional>
@@ -8,9 +14,22 @@
 
 namespace pbls {
 
-/// Calls write(temp_path), then renames temp_path to path. If write throws
-/// or the rename fails, the temporary is removed and pbls::Error (or the
-/// original exception) propagates; nothing appears under `path`.
-void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write);
+/// Calls `write(tmp_path)`, which must write the whole file at `tmp_path`,
+/// then commits it under `path`. The temporary is named
+/// `.<name>.pbls-tmp.<pid>.<n>` beside `path` and created exclusively
+/// (O_EXCL) with mode 0666 minus the umask, as any new file. On any failure
+/// (`write` throws, fsync or rename fails) the temporary is removed and
+/// pbls::Error naming `path` is thrown; an existing file at `path` is then
+/// left as it was. A symbolic link at `path` is replaced, not written
+/// through.
+void write_atomically(const std::string& path, const std::function<void(const std::string& tmp_path)>& write);
+
+namespace detail {
+/// Test seam: when set, called with the temporary's path after `write`
+/// returned and before the fsync and rename, so a test can inspect the
+/// temporary or force a late failure by throwing. Set it only while no write
+/// runs; an empty function clears it.
+void set_atomic_write_hook(std::function<void(const std::string& tmp_path)> hook);
+}  // namespace detail
 
 }  // namespace pbls
