@@ -20,6 +20,8 @@ add_executable(pbls
   app/bench_core.cpp
   app/diff.cpp
   app/interchange.cpp
+  app/bench_render.cpp
 )
 target_include_directories(pbls PRIVATE app)
-target_link_libraries(pbls PRIVATE pbls::core pbls::vdb pbls::imaging nlohmann_json::nlohmann_json pbls_options)
+target_link_libraries(pbls PRIVATE pbls::core pbls::vdb pbls::render pbls::imaging nlohmann_json::nlohmann_json TBB::tbb
+  pbls_options)

@@ -20,6 +20,7 @@ struct Entry {
 
 const Entry kBenchmarks[] = {
     {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", pbls::app::bench_core},
+    {"render", "primary rays: level set against Embree triangles on a torus", pbls::app::bench_render},
 };
 
 const Entry kCommands[] = {

@@ -45,6 +45,7 @@ struct SphereData {
 struct Geom {
   GeometryKind kind = GeometryKind::Mesh;
   int material = -1, emitter = -1;
+  bool two_sided = false;
   std::shared_ptr<const TriangleMesh> mesh;         // Mesh: normals and uvs
   Vec3f normal = Vec3f(0, 0, 1);                    // Quad: front normal
   SphereData sphere;                                // Sphere
@@ -294,7 +295,7 @@ int Scene::add_light(LightPtr light) {
   return int(lights_.size()) - 1;
 }
 
-uint32_t Scene::add_mesh(const TriangleMesh& mesh, int material, int emitter) {
+uint32_t Scene::add_mesh(const TriangleMesh& mesh, int material, int emitter, bool two_sided) {
   if (mesh.indices.empty() || mesh.indices.size() % 3 != 0) throw Error("scene: a mesh needs whole triangles");
   for (uint32_t i : mesh.indices)
     if (i >= mesh.positions.size()) throw Error("scene: a mesh index is out of range");
@@ -311,6 +312,7 @@ uint32_t Scene::add_mesh(const TriangleMesh& mesh, int material, int emitter) {
   info.kind = GeometryKind::Mesh;
   info.material = material;
   info.emitter = emitter;
+  info.two_sided = two_sided;
   if (!mesh.normals.empty() || !mesh.uvs.empty()) {
     auto m = std::make_shared<TriangleMesh>();
     m->normals = mesh.normals;
@@ -322,7 +324,8 @@ uint32_t Scene::add_mesh(const TriangleMesh& mesh, int material, int emitter) {
   return impl_->attach(g, std::move(info), "adding a triangle mesh");
 }
 
-uint32_t Scene::add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v, int material, int emitter) {
+uint32_t Scene::add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v, int material, int emitter,
+                         bool two_sided) {
   const Vec3f n = edge_u.cross(edge_v);
   if (!(n.norm() > 0.0f) || !corner.allFinite() || !n.allFinite()) throw Error("scene: degenerate quad");
   RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_QUAD);
@@ -339,6 +342,7 @@ uint32_t Scene::add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& 
   info.kind = GeometryKind::Quad;
   info.material = material;
   info.emitter = emitter;
+  info.two_sided = two_sided;
   info.normal = n.normalized();
   return impl_->attach(g, std::move(info), "adding a quad");
 }
@@ -418,6 +422,11 @@ void Scene::commit() {
 GeometryKind Scene::kind(uint32_t geom_id) const {
   if (geom_id >= impl_->geoms.size()) throw Error("scene: no geometry " + std::to_string(geom_id));
   return impl_->geoms[geom_id].kind;
+}
+
+bool Scene::two_sided(uint32_t geom_id) const {
+  if (geom_id >= impl_->geoms.size()) throw Error("scene: no geometry " + std::to_string(geom_id));
+  return impl_->geoms[geom_id].two_sided;
 }
 
 Box<3> Scene::bounds() const {

@@ -1,5 +1,8 @@
 # Test suite of the renderer proper (pbls_add_test_suite, see tests/CMakeLists.txt).
 pbls_add_test_suite(test_render
   test_intersection.cpp
+  test_scene.cpp
+  test_film_camera.cpp
+  test_furnace.cpp
 )
-target_link_libraries(test_render PRIVATE pbls::render pbls::core)
+target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core TBB::tbb)

@@ -307,22 +307,32 @@ TEST_CASE("intersection: an instanced level set is placed, scaled and shaded by 
 }
 
 TEST_CASE("intersection: a ray spawned at a hit does not find the surface it leaves") {
-  SphereScene s;
-  Rng rng(19, 1);
-  for (int i = 0; i < 1000; ++i) {
-    Ray ray;
-    ray.o = 3.0f * random_direction(rng);
-    ray.d = (0.9f * random_direction(rng) - ray.o).normalized();
-    SurfaceHit hit;
-    REQUIRE(s.scene.intersect(ray, &hit));
-    // Reflection leaves outside and escapes the convex sphere.
-    const Vec3f r = ray.d - 2.0f * ray.d.dot(hit.ns) * hit.ns;
-    SurfaceHit again;
-    CHECK_FALSE(s.scene.intersect(s.scene.spawn_ray(hit, r), &again));
-    // Transmission goes inside and meets the far side, not the near one.
-    const Ray inside = s.scene.spawn_ray(hit, ray.d);
-    REQUIRE(s.scene.intersect(inside, &again));
-    CHECK(again.t > 1e-2f);
-    CHECK(std::abs(again.t - exact_sphere_t(inside.o, inside.d)) < kDepthTolerance);
+  // Also with a coarse secant tolerance (2e-3), where a hit may lie farther
+  // from the surface than the float-step offset that suffices for meshes.
+  for (const float tolerance : {0.0f, 2e-3f}) {
+    CAPTURE(tolerance);
+    LevelSetGeometryParams gp;
+    gp.tolerance = tolerance;
+    Scene scene(0);
+    scene.add_level_set(std::make_shared<const LevelSetGeometry>(sphere_geometry()->level_set_ptr(), gp),
+                        Transform{}, 0);
+    scene.commit();
+    Rng rng(19, 1);
+    for (int i = 0; i < 1000; ++i) {
+      Ray ray;
+      ray.o = 3.0f * random_direction(rng);
+      ray.d = (0.9f * random_direction(rng) - ray.o).normalized();
+      SurfaceHit hit;
+      REQUIRE(scene.intersect(ray, &hit));
+      // Reflection leaves outside and escapes the convex sphere.
+      const Vec3f r = ray.d - 2.0f * ray.d.dot(hit.ns) * hit.ns;
+      SurfaceHit again;
+      CHECK_FALSE(scene.intersect(scene.spawn_ray(hit, r), &again));
+      // Transmission goes inside and meets the far side, not the near one.
+      const Ray inside = scene.spawn_ray(hit, ray.d);
+      REQUIRE(scene.intersect(inside, &again));
+      CHECK(again.t > 1e-2f);
+      CHECK(std::abs(again.t - exact_sphere_t(inside.o, inside.d)) < kDepthTolerance + 2.0f * tolerance);
+    }
   }
 }

@@ -82,6 +82,7 @@ class LevelSetGeometry {
   LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set, const LevelSetGeometryParams& params = {});
 
   const LevelSet<3>& level_set() const { return *ls_; }
+  const std::shared_ptr<const LevelSet<3>>& level_set_ptr() const { return ls_; }
   const LevelSetGeometryParams& params() const { return params_; }
   float min_step() const { return min_step_; }
   float tolerance() const { return tolerance_; }

@@ -46,10 +46,14 @@ class Scene {
 
   /// Each add_* returns the geometry id reported in SurfaceHit::geom_id.
   /// material indexes materials(); emitter indexes lights() (or -1).
-  uint32_t add_mesh(const TriangleMesh& mesh, int material, int emitter = -1);
+  /// A two-sided surface is shaded on whichever side a ray arrives (thin
+  /// sheets: floors, walls, open meshes); closed surfaces are one-sided so
+  /// that refraction knows inside from outside.
+  uint32_t add_mesh(const TriangleMesh& mesh, int material, int emitter = -1, bool two_sided = false);
   /// The parallelogram corner + a u + b v, (a, b) in [0, 1]^2; its front
   /// (normal) side is edge_u x edge_v.
-  uint32_t add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v, int material, int emitter = -1);
+  uint32_t add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v, int material, int emitter = -1,
+                    bool two_sided = true);
   uint32_t add_sphere(const Vec3f& center, float radius, int material, int emitter = -1);
   /// A level set placed by `object_to_world` (any invertible affine map).
   /// Several instances may share one LevelSetGeometry.
@@ -76,6 +80,7 @@ class Scene {
   const std::vector<MaterialPtr>& materials() const { return materials_; }
   const std::vector<LightPtr>& lights() const { return lights_; }
   GeometryKind kind(uint32_t geom_id) const;
+  bool two_sided(uint32_t geom_id) const;
   /// Bounds of all finite geometry (empty before commit or without any).
   Box<3> bounds() const;
   const SceneStats& stats() const { return stats_; }

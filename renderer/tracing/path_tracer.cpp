@@ -1,0 +1,219 @@
+// The unidirectional path tracer with next-event estimation and multiple
+// importance sampling (Veach 1997, ch. 9), and the primary-hit integrators.
+#include "render/integrator.h"
+
+#include "pbls/error.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pbls::render {
+
+const char* integrator_names() { return "path, normals, depth"; }
+
+namespace {
+
+// Light selection. Lights at infinity (environments, the sun) and finite
+// lights each get half of the choices when both kinds exist; within a kind
+// a light is chosen in proportion to its emitted power. One proportion
+// across both kinds would need the power of an environment, which grows
+// with the area it shines on (pi r^2 for a scene of radius r): a large
+// floor would then starve a small key light of shadow rays.
+class LightPicker {
+ public:
+  explicit LightPicker(const Scene& scene) {
+    const auto& lights = scene.lights();
+    const Box<3> b = scene.bounds();
+    const float radius = b.empty() ? 1.0f : std::max(0.5f * b.extent().norm(), 1e-3f);
+    std::vector<float> power(lights.size());
+    double total[2] = {0.0, 0.0};
+    size_t count[2] = {0, 0};
+    for (size_t i = 0; i < lights.size(); ++i) {
+      const float p = lights[i]->power(radius);
+      power[i] = std::isfinite(p) && p > 0.0f ? p : 0.0f;
+      const int kind = lights[i]->is_environment() ? 1 : 0;
+      total[kind] += power[i];
+      ++count[kind];
+      if (kind == 1) environments_.push_back(int(i));
+    }
+    const double share[2] = {count[1] ? (count[0] ? 0.5 : 0.0) : 1.0, count[0] ? (count[1] ? 0.5 : 0.0) : 1.0};
+    prob_.resize(lights.size());
+    for (size_t i = 0; i < lights.size(); ++i) {
+      const int kind = lights[i]->is_environment() ? 1 : 0;
+      const double within = total[kind] > 0.0 ? power[i] / total[kind] : 1.0 / double(count[kind]);
+      prob_[i] = float(share[kind] * within);
+    }
+    cdf_.resize(lights.size() + 1, 0.0f);
+    for (size_t i = 0; i < lights.size(); ++i) cdf_[i + 1] = cdf_[i] + prob_[i];
+  }
+  bool empty() const { return prob_.empty(); }
+  float prob(int i) const { return prob_[size_t(i)]; }
+  const std::vector<int>& environments() const { return environments_; }
+  /// A light with probability prob(); -1 when every light has power 0.
+  int pick(float u) const {
+    const float x = u * cdf_.back();
+    const auto it = std::upper_bound(cdf_.begin() + 1, cdf_.end(), x);
+    int i = int(it - cdf_.begin()) - 1;
+    i = std::clamp(i, 0, int(prob_.size()) - 1);
+    while (i > 0 && prob_[size_t(i)] == 0.0f) --i;  // u at a zero-width step
+    return prob_[size_t(i)] > 0.0f ? i : -1;
+  }
+
+ private:
+  std::vector<float> prob_, cdf_;
+  std::vector<int> environments_;
+};
+
+class PathTracer final : public Integrator {
+ public:
+  PathTracer(const IntegratorParams& p, const Scene& scene) : p_(p), scene_(scene), lights_(scene) {}
+  std::string name() const override { return "path"; }
+
+  Spectrum li(const Ray& camera_ray, Sampler& sampler, TraceCounters& counters, FirstHit* first) const override {
+    const auto& lights = scene_.lights();
+    const auto& materials = scene_.materials();
+    Spectrum L = Spectrum::Zero(), beta = Spectrum::Ones();
+    float eta_scale = 1.0f;
+    Ray ray = camera_ray;
+    bool specular = true;  // the camera ray counts as a delta lobe: no MIS for what it sees
+    float prev_pdf = 0.0f;
+    Vec3f prev_p = ray.o;
+    for (int depth = 0;; ++depth) {
+      SurfaceHit hit;
+      ++counters.rays;
+      const bool found = scene_.intersect(ray, &hit, &counters.march);
+      // Every bounce draws the same four sampler dimensions, used or not,
+      // so that dimensions line up across paths; the light choice and the
+      // lobe choice share one 2D point.
+      const Vec2f u_choice = sampler.get_2d();
+      const Vec2f u_emit = sampler.get_2d();
+      const Vec2f u_dir = sampler.get_2d();
+      const float u_rr = sampler.get_1d();
+      const float u_light = u_choice.x(), u_lobe = u_choice.y();
+
+      if (!found) {
+        for (int e : lights_.environments()) {
+          const Light& env = *lights[size_t(e)];
+          const Spectrum le = env.radiance(ray.d, Vec3f::Zero());
+          const float w =
+              specular ? 1.0f
+                       : power_heuristic(prev_pdf, lights_.prob(e) * env.pdf(prev_p, ray.d, Vec3f::Zero(), Vec3f::Zero()));
+          L += beta * le * w;
+        }
+        break;
+      }
+      const Material* m = hit.material >= 0 ? materials[size_t(hit.material)].get() : nullptr;
+      if (depth == 0 && first) {
+        first->normal = hit.ns;
+        first->depth = hit.t;
+        first->albedo = m ? m->albedo() : Spectrum::Zero();
+      }
+      if (hit.emitter >= 0) {
+        // A BSDF-sampled ray that found an area light: weighted against the
+        // density with which next-event estimation would have chosen it.
+        const Light& light = *lights[size_t(hit.emitter)];
+        const Spectrum le = light.radiance(ray.d, hit.ng);
+        if (!is_black(le)) {
+          const float w = specular ? 1.0f
+                                   : power_heuristic(prev_pdf, lights_.prob(hit.emitter) *
+                                                                   light.pdf(prev_p, ray.d, hit.p, hit.ng));
+          L += beta * le * w;
+        }
+      }
+      if (depth >= p_.max_depth || !m) break;
+
+      // Thin (two-sided) surfaces shade the side the ray arrives from.
+      Vec3f ns = hit.ns;
+      if (scene_.two_sided(hit.geom_id) && hit.ng.dot(ray.d) > 0.0f) ns = -ns;
+      const Frame frame(ns);
+      const Vec3f wo = frame.to_local(-ray.d);
+      if (wo.z() == 0.0f) break;
+
+      if (!m->is_delta() && !lights_.empty()) {
+        const int l = lights_.pick(u_light);
+        if (l >= 0) {
+          const float p_pick = lights_.prob(l);
+          const auto ls = lights[size_t(l)]->sample(hit.p, u_emit);
+          if (ls && ls->pdf > 0.0f && !is_black(ls->radiance)) {
+            const Vec3f wi = frame.to_local(ls->wi);
+            const Spectrum f = m->eval(wo, wi);
+            if (!is_black(f)) {
+              const Ray shadow = std::isfinite(ls->dist) ? scene_.spawn_ray_to(hit, hit.p + ls->dist * ls->wi)
+                                                         : scene_.spawn_ray(hit, ls->wi);
+              ++counters.rays;
+              if (!scene_.occluded(shadow, &counters.march)) {
+                const float w = ls->delta ? 1.0f : power_heuristic(p_pick * ls->pdf, m->pdf(wo, wi));
+                L += beta * f * ls->radiance * (w / (p_pick * ls->pdf));
+              }
+            }
+          }
+        }
+      }
+
+      const auto bs = m->sample(wo, u_lobe, u_dir);
+      if (!bs || is_black(bs->weight)) break;
+      beta *= bs->weight;
+      specular = bs->delta;
+      prev_pdf = bs->pdf;
+      prev_p = hit.p;
+      // Radiance is scaled by 1/eta^2 across a refraction; Russian
+      // roulette looks at the throughput without that scale, so paths
+      // inside glass are not killed for it (as pbrt-v4 does).
+      if (bs->eta != 1.0f) eta_scale *= bs->eta * bs->eta;
+      ray = scene_.spawn_ray(hit, frame.to_world(bs->wi).normalized());
+      if (depth + 1 >= p_.rr_depth) {
+        const float q = std::max(0.0f, 1.0f - (beta * eta_scale).maxCoeff());
+        if (u_rr < q) break;
+        beta /= 1.0f - q;
+      }
+    }
+    return L;
+  }
+
+ private:
+  IntegratorParams p_;
+  const Scene& scene_;
+  LightPicker lights_;
+};
+
+// First hit only: the shading normal mapped to [0, 1] colours, or the
+// distance along the camera ray.
+class PrimaryIntegrator final : public Integrator {
+ public:
+  PrimaryIntegrator(bool depth, const Scene& scene) : depth_(depth), scene_(scene) {}
+  std::string name() const override { return depth_ ? "depth" : "normals"; }
+  Spectrum li(const Ray& ray, Sampler&, TraceCounters& counters, FirstHit* first) const override {
+    SurfaceHit hit;
+    ++counters.rays;
+    if (!scene_.intersect(ray, &hit, &counters.march)) return Spectrum::Zero();
+    if (first) {
+      first->normal = hit.ns;
+      first->depth = hit.t;
+      first->albedo =
+          hit.material >= 0 ? scene_.materials()[size_t(hit.material)]->albedo() : Spectrum::Zero();
+    }
+    if (depth_) return Spectrum::Constant(hit.t);
+    return 0.5f * (hit.ns.array() + 1.0f);
+  }
+
+ private:
+  bool depth_;
+  const Scene& scene_;
+};
+
+}  // namespace
+
+std::unique_ptr<Integrator> make_integrator(const IntegratorParams& params, const Scene& scene) {
+  if (params.type == "path") {
+    if (params.max_depth < 0 || params.max_depth > 1024)
+      throw Error("integrator: max_depth must be in [0, 1024], got " + std::to_string(params.max_depth));
+    if (params.rr_depth < 1)
+      throw Error("integrator: rr_depth must be at least 1, got " + std::to_string(params.rr_depth));
+    return std::make_unique<PathTracer>(params, scene);
+  }
+  if (params.type == "normals") return std::make_unique<PrimaryIntegrator>(false, scene);
+  if (params.type == "depth") return std::make_unique<PrimaryIntegrator>(true, scene);
+  throw Error("unknown integrator '" + params.type + "'; valid: " + integrator_names());
+}
+
+}  // namespace pbls::render
