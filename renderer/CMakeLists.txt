@@ -20,6 +20,7 @@ add_executable(pbls
   app/bench_core.cpp
   app/diff.cpp
   app/interchange.cpp
+  app/render.cpp
   app/bench_render.cpp
 )
 target_include_directories(pbls PRIVATE app)

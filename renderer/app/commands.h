@@ -21,6 +21,8 @@ class CommandError : public Error {
 
 int bench_core(int argc, char** argv);
 int bench_render(int argc, char** argv);
+/// pbls render SCENE.json: exit 0, or 1 (pbls::Error) without writing an image.
+int render_scene(int argc, char** argv);
 int import_command(int argc, char** argv);
 int export_command(int argc, char** argv);
 /// pbls diff RENDER REFERENCE: exit 0 pass, 1 fail, 2 usage or input errors.

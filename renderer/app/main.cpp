@@ -24,6 +24,7 @@ const Entry kBenchmarks[] = {
 };
 
 const Entry kCommands[] = {
+    {"render", "render a JSON scene (pbls render SCENE.json [--out DIR] [--spp N] ...)", pbls::app::render_scene},
     {"bench", "run a benchmark and print JSON (pbls bench NAME --json)", nullptr},
     {"import", "OpenVDB level set (.vdb) -> point cache (.ply)", pbls::app::import_command},
     {"export", "point cache or .vdb -> OpenVDB level set (.vdb) or mesh (.obj, .ply, .stl)", pbls::app::export_command},

@@ -7,14 +7,17 @@ find_package(assimp REQUIRED)
 add_library(pbls_render STATIC
   camera.cpp
   film.cpp
+  json_document.cpp
   level_set_geometry.cpp
   mesh.cpp
   path_tracer.cpp
   renderer.cpp
   scene.cpp
+  scene_file.cpp
+  scene_shapes.cpp
 )
 add_library(pbls::render ALIAS pbls_render)
 target_include_directories(pbls_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
 target_link_libraries(pbls_render
   PUBLIC pbls::core pbls::shading pbls::imaging Eigen3::Eigen
-  PRIVATE embree assimp::assimp TBB::tbb pbls_options)
+  PRIVATE embree assimp::assimp nlohmann_json::nlohmann_json TBB::tbb pbls_options)

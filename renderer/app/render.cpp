@@ -1,0 +1,168 @@
+// pbls render SCENE.json: builds the scene, renders it and writes
+// <out>/<scene name>.exr (linear, with the layers the film asks for) and
+// <out>/<scene name>.png (the display view). Command-line options override
+// the scene file. Nothing is written when the scene has an error.
+#include "cli.h"
+#include "commands.h"
+
+#include "pbls/atomic_file.h"
+#include "render/renderer.h"
+#include "render/scene_file.h"
+
+#include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <sstream>
+
+namespace pbls::app {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string clock_text(double seconds) {
+  const long s = long(seconds + 0.5);
+  char b[32];
+  if (s >= 3600) std::snprintf(b, sizeof b, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+  else std::snprintf(b, sizeof b, "%ld:%02ld", s / 60, s % 60);
+  return b;
+}
+
+// A one-line progress bar on stderr with the time left, redrawn at most ten
+// times a second. Called from render workers.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled), start_(Clock::now()) {}
+  void update(double fraction) {
+    if (!enabled_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto now = Clock::now();
+    if (fraction < 1.0 && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const int width = 40, filled = int(fraction * width + 0.5);
+    std::string bar(size_t(filled), '#');
+    bar.resize(size_t(width), '.');
+    const std::string left = fraction > 0.0 ? clock_text(elapsed * (1.0 - fraction) / fraction) + " left" : "";
+    std::fprintf(stderr, "\r[%s] %3d%%  %s elapsed  %s   ", bar.c_str(), int(fraction * 100.0 + 0.5),
+                 clock_text(elapsed).c_str(), left.c_str());
+    if (fraction >= 1.0) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  bool enabled_;
+  Clock::time_point start_, last_{};
+  std::mutex mutex_;
+};
+
+}  // namespace
+
+int render_scene(int argc, char** argv) {
+  Args args("pbls render", argc, argv, {"out", "spp", "resolution", "threads", "integrator", "seed", "stats"},
+            {"quiet"});
+  if (args.positional().size() != 1)
+    throw Error("usage: pbls render SCENE.json [--out DIR] [--spp N] [--resolution WxH] [--threads N] "
+                "[--integrator NAME] [--seed N] [--stats FILE.json] [--quiet]");
+  const std::string scene_path = args.positional()[0];
+  render::SceneOverrides over;
+  if (auto v = args.get_int("spp", 1, 1 << 24)) over.spp = int(*v);
+  if (auto v = args.get_int("seed", 0, LLONG_MAX)) over.seed = uint64_t(*v);
+  if (auto r = args.get("resolution")) {
+    int w = 0, h = 0;
+    char tail = 0;
+    if (std::sscanf(r->c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 65536 || h > 65536)
+      throw Error("pbls render: --resolution must be WxH with both in [1, 65536], e.g. 640x480; got '" + *r + "'");
+    over.width = w;
+    over.height = h;
+  }
+  if (auto v = args.get("integrator")) {
+    // Checked before the (possibly long) scene build.
+    const std::string valid = render::integrator_names();
+    std::stringstream names(valid);
+    bool ok = false;
+    for (std::string n; std::getline(names, n, ',');)
+      ok = ok || n.substr(n.find_first_not_of(' ')) == *v;
+    if (!ok) throw Error("pbls render: unknown integrator '" + *v + "'; valid: " + valid);
+    over.integrator = *v;
+  }
+  std::unique_ptr<tbb::global_control> limit;
+  int threads = tbb::this_task_arena::max_concurrency();
+  if (auto v = args.get_int("threads", 1, 4096)) {
+    threads = int(*v);
+    over.threads = threads;
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
+  }
+  const std::filesystem::path out_dir = args.get_or("out", "out");
+  const bool quiet = args.flag("quiet");
+
+  render::RenderJob job = render::load_scene(scene_path, over);
+  const render::Camera camera(job.camera, job.settings.width, job.settings.height);
+  const render::Filter filter(job.filter);
+  const auto integrator = render::make_integrator(job.integrator, *job.scene);
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw Error("pbls render: cannot create the output directory " + out_dir.string() + ": " + ec.message());
+
+  ProgressBar bar(!quiet && isatty(fileno(stderr)));
+  render::RenderStats stats;
+  render::RenderLayers layers = render::render(*job.scene, camera, filter, *integrator, job.settings, &stats,
+                                               [&](double f) { bar.update(f); });
+  layers.metadata["pbls:scene"] = job.path;
+  layers.metadata["pbls:resolution"] =
+      std::to_string(job.settings.width) + "x" + std::to_string(job.settings.height);
+  const std::string exr = (out_dir / (job.name + ".exr")).string();
+  const std::string png = (out_dir / (job.name + ".png")).string();
+  render::write_exr(exr, layers);
+  render::write_display_png(png, layers.color, job.display);
+
+  const render::SceneStats& ss = job.scene->stats();
+  const double rays_per_second = stats.seconds > 0.0 ? double(stats.trace.rays) / stats.seconds : 0.0;
+  if (auto stats_path = args.get("stats")) {
+    const nlohmann::json j = {
+        {"scene", job.path},
+        {"resolution", {job.settings.width, job.settings.height}},
+        {"spp", job.settings.spp},
+        {"integrator", integrator->name()},
+        {"threads", threads},
+        {"seconds", stats.seconds},
+        {"build_seconds", job.build.seconds},
+        {"rays", stats.trace.rays},
+        {"rays_per_second", rays_per_second},
+        {"samples", stats.samples},
+        {"nan_samples", stats.nan_samples},
+        {"level_sets", ss.level_sets},
+        {"level_set_points", ss.level_set_points},
+        {"bricks", ss.bricks},
+        {"level_set_build_seconds", job.build.level_set_build_seconds},
+        {"level_set_evaluations", stats.trace.march.evaluations},
+        {"triangles", ss.triangles},
+        {"outputs", {exr, png}},
+    };
+    write_atomically(*stats_path, [&](const std::string& tmp) {
+      std::ofstream f(tmp);
+      f << j.dump(2) << "\n";
+      if (!f) throw Error("pbls render: cannot write " + tmp);
+    });
+  }
+  if (!quiet) {
+    std::fprintf(stderr, "pbls render: wrote %s and %s (%dx%d, %d spp, %s; build %.2f s, render %.2f s, %.3g rays/s)\n",
+                 exr.c_str(), png.c_str(), job.settings.width, job.settings.height, job.settings.spp,
+                 integrator->name().c_str(), job.build.seconds, stats.seconds, rays_per_second);
+  }
+  if (stats.nan_samples > 0)
+    std::fprintf(stderr, "pbls render: warning: %llu samples had non-finite radiance and were counted as black\n",
+                 static_cast<unsigned long long>(stats.nan_samples));
+  return 0;
+}
+
+}  // namespace pbls::app

@@ -1,0 +1,62 @@
+/// @file scene_file.h
+/// @brief JSON scene files: everything a render needs, built from one file.
+///
+/// The format is documented key by key in scenes/README.md. Errors are
+/// pbls::Error with "file:line:column: /json/pointer: message" followed by
+/// the offending line and a caret; unknown types list the valid ones, and a
+/// key that nothing reads (a typo, or a key of another type) is an error,
+/// not silently ignored. Relative paths resolve against the scene file's
+/// directory.
+///
+/// Scene construction is a function of (file, time): time is the instant
+/// of a sequence to build (seconds). Every key of this version is static,
+/// so time changes nothing yet; animated keys (keyframed cameras, point
+/// caches per frame, simulations) are meant to take it as their argument.
+#pragma once
+
+#include "render/camera.h"
+#include "render/film.h"
+#include "render/image.h"
+#include "render/integrator.h"
+#include "render/renderer.h"
+#include "render/scene.h"
+
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace pbls::render {
+
+/// Command-line options that take precedence over the file's values.
+struct SceneOverrides {
+  std::optional<int> spp;
+  std::optional<int> width, height;
+  std::optional<std::string> integrator;  ///< integrator type; the file's other keys still apply
+  std::optional<uint64_t> seed;
+  int threads = 0;  ///< Embree build threads (0: all)
+};
+
+/// Work done while building the scene, for `pbls render --stats`.
+struct BuildStats {
+  double seconds = 0.0;                  ///< the whole load, meshes and level sets included
+  double level_set_build_seconds = 0.0;  ///< sampling, MLS fits and bricks of every level set
+  size_t level_set_points = 0;
+};
+
+struct RenderJob {
+  std::string name;  ///< the scene file's stem, used for output names
+  std::string path;
+  std::unique_ptr<Scene> scene;
+  CameraParams camera;
+  FilterParams filter;
+  IntegratorParams integrator;
+  RenderSettings settings;
+  DisplaySettings display;
+  BuildStats build;
+};
+
+/// Reads, validates and builds the scene at `time`. Throws pbls::Error (see
+/// the file comment); nothing is written anywhere.
+RenderJob load_scene(const std::string& path, const SceneOverrides& overrides = {}, double time = 0.0);
+
+}  // namespace pbls::render

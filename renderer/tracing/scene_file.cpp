@@ -1,0 +1,283 @@
+// Scene files, part 1: the document, camera, film, integrator, materials
+// and lights. Shapes are in scene_shapes.cpp. Reading happens in two
+// phases: every key is read and checked first (cheap), and the expensive
+// work (level-set fits, mesh loading, environment maps) is queued and runs
+// only once the whole file has been validated, so a typo is reported in
+// milliseconds, not after the fits.
+#include "scene_file_detail.h"
+
+#include "render/lights.h"
+#include "render/materials.h"
+
+#include "pbls/error.h"
+
+#include <chrono>
+#include <filesystem>
+
+namespace pbls::render::detail {
+
+std::string SceneBuilder::resolve_file(const JsonValue& v) const {
+  const std::filesystem::path p(v.string());
+  const std::filesystem::path full = p.is_absolute() ? p : dir / p;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(full, ec)) v.fail("no such file: " + full.string());
+  return full.string();
+}
+
+int SceneBuilder::material(const JsonValue& shape) const {
+  const JsonValue m = shape.at("material");
+  const std::string name = m.string();
+  const auto it = materials.find(name);
+  if (it != materials.end()) return it->second;
+  std::string names;
+  for (const auto& [n, i] : materials) names += (names.empty() ? "" : ", ") + n;
+  m.fail("unknown material '" + name + "'; " +
+         (names.empty() ? std::string("the file defines no materials") : "defined materials: " + names));
+}
+
+Mat3f read_rotation(const JsonValue& r) {
+  const Vec3f axis = r.at("axis").vec3();
+  if (!(axis.norm() > 0.0f)) r.fail_member("axis", "the rotation axis must not be zero");
+  return Transform::rotate(axis, r.at("degrees").real(-1e6, 1e6)).linear;
+}
+
+Transform read_transform(const JsonValue& v, bool rigid) {
+  Transform xf;
+  if (!rigid) {
+    if (const auto s = v.find("scale")) {
+      Vec3f scale;
+      if (s->is_number()) {
+        scale = Vec3f::Constant(s->real(1e-6, 1e6));
+      } else {
+        scale = s->vec3();
+        for (int k = 0; k < 3; ++k)
+          if (!(std::abs(scale[k]) >= 1e-6f && std::abs(scale[k]) <= 1e6f))
+            s->fail("scale factors must have magnitudes in [1e-6, 1e6]");
+      }
+      xf = Transform::scale(scale);
+    }
+  }
+  if (const auto r = v.find("rotate")) xf = Transform{read_rotation(*r), Vec3f::Zero()} * xf;
+  if (const auto t = v.find("translate")) xf = Transform::translate(t->vec3()) * xf;
+  return xf;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+void read_camera(const JsonValue& v, CameraParams& cam) {
+  const std::string type = v.type({"pinhole", "thin_lens"}, "camera");
+  cam.eye = v.at("eye").vec3();
+  cam.target = v.at("target").vec3();
+  cam.up = v.vec3_or("up", Vec3f(0, 1, 0));
+  cam.fov_degrees = v.real_or("fov", 40.0f, 1e-3, 179.0);
+  if (type == "thin_lens") {
+    cam.aperture_radius = v.at("aperture").real(0.0, 1e6);
+    cam.focus_distance = v.real_or("focus_distance", 0.0f, 0.0, 1e9);
+  }
+}
+
+void read_film(const JsonValue& v, RenderJob& job) {
+  if (const auto r = v.find("resolution")) {
+    const auto e = r->elements();
+    if (e.size() != 2) r->fail("expected [width, height]");
+    job.settings.width = int(e[0].integer(1, 65536));
+    job.settings.height = int(e[1].integer(1, 65536));
+  }
+  if (const auto f = v.find("filter")) {
+    const std::string type = f->type({"box", "tent", "gaussian"}, "filter");
+    parse_filter_type(type, &job.filter.type);
+    const float def_radius = type == "box" ? 0.5f : (type == "tent" ? 1.0f : 1.5f);
+    job.filter.radius = f->real_or("radius", def_radius, 1e-3, 16.0);
+    if (type == "gaussian") job.filter.sigma = f->real_or("sigma", 0.5f, 1e-3, 16.0);
+  }
+  if (const auto layers = v.find("layers")) {
+    for (const JsonValue& l : layers->elements()) {
+      const std::string name = l.string();
+      if (name == "variance") job.settings.variance = true;
+      else if (name == "albedo") job.settings.albedo = true;
+      else if (name == "normal") job.settings.normal = true;
+      else if (name == "depth") job.settings.depth = true;
+      else l.fail("unknown layer '" + name + "'; valid layers: albedo, normal, depth, variance");
+    }
+  }
+  job.display.view = v.string_or("view", job.display.view);
+  if (job.display.view != "Standard" && job.display.view != "Filmic")
+    v.fail_member("view", "unknown view '" + job.display.view + "'; valid views: Standard, Filmic");
+  job.display.display = v.string_or("display", job.display.display);
+  job.display.exposure = v.real_or("exposure", 0.0f, -64.0, 64.0);
+}
+
+void read_integrator(const JsonValue& v, RenderJob& job) {
+  job.integrator.type = v.type({"path", "normals", "depth"}, "integrator");
+  job.settings.spp = int(v.integer_or("spp", job.settings.spp, 1, 1 << 24));
+  job.settings.seed = uint64_t(v.integer_or("seed", 0, 0, LLONG_MAX));
+  if (job.integrator.type == "path") {
+    job.integrator.max_depth = int(v.integer_or("max_depth", job.integrator.max_depth, 0, 1024));
+    job.integrator.rr_depth = int(v.integer_or("rr_depth", job.integrator.rr_depth, 1, 1024));
+  }
+}
+
+// Constructs with the material's own validation, reported at the material.
+template <class M, class P>
+MaterialPtr make_checked(const JsonValue& v, const P& params) {
+  try {
+    return std::make_shared<const M>(params);
+  } catch (const Error& e) {
+    v.fail(e.what());
+  }
+}
+
+MaterialPtr read_material(const JsonValue& v) {
+  const std::string type = v.type({"diffuse", "dielectric", "conductor", "plastic"}, "material");
+  if (type == "diffuse") {
+    DiffuseParams p;
+    p.albedo = v.color_or("albedo", p.albedo);
+    return make_checked<Diffuse>(v, p);
+  }
+  if (type == "dielectric") {
+    DielectricParams p;
+    p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
+    p.transmittance = v.color_or("transmittance", p.transmittance);
+    return make_checked<Dielectric>(v, p);
+  }
+  if (type == "conductor") {
+    ConductorParams p;
+    const auto metal = v.find("metal");
+    const auto eta = v.find("eta");
+    const auto color = v.find("color");
+    if (int(bool(metal)) + int(bool(eta)) + int(bool(color)) > 1)
+      v.fail("give one of 'metal', 'eta' and 'k', or 'color'");
+    if (metal) {
+      try {
+        p.ior = conductor_preset(metal->string());
+      } catch (const Error& e) {
+        metal->fail(e.what());
+      }
+    } else if (eta) {
+      p.ior.eta = eta->color();
+      p.ior.k = v.at("k").color();
+    } else if (color) {
+      p.color = color->color();
+    }
+    p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
+    if (const auto rv = v.find("roughness_v")) p.roughness_v = rv->real(0.0, 1.0);
+    return make_checked<Conductor>(v, p);
+  }
+  PlasticParams p;
+  p.albedo = v.color_or("albedo", p.albedo);
+  p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
+  p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
+  return make_checked<Plastic>(v, p);
+}
+
+template <class L, class P>
+LightPtr make_light(const JsonValue& v, const P& params) {
+  try {
+    return std::make_shared<const L>(params);
+  } catch (const Error& e) {
+    v.fail(e.what());
+  }
+}
+
+// Area lights are also geometry: the quad or sphere a BSDF-sampled ray can
+// hit, which then reports the light as its emitter.
+void read_light(const JsonValue& v, SceneBuilder& b) {
+  const std::string type = v.type({"quad", "sphere", "sun", "environment", "environment_map"}, "light");
+  Scene& scene = *b.job.scene;
+  if (type == "quad") {
+    QuadLightParams p;
+    p.corner = v.at("corner").vec3();
+    p.edge_u = v.at("edge_u").vec3();
+    p.edge_v = v.at("edge_v").vec3();
+    p.radiance = v.at("radiance").color();
+    p.two_sided = v.boolean_or("two_sided", false);
+    b.heavy.push_back([&scene, v, p] {
+      const int id = scene.add_light(make_light<QuadLight>(v, p));
+      scene.add_quad(p.corner, p.edge_u, p.edge_v, -1, id, p.two_sided);
+    });
+  } else if (type == "sphere") {
+    SphereLightParams p;
+    p.centre = v.at("center").vec3();
+    p.radius = v.at("radius").real(1e-9, 1e9);
+    p.radiance = v.at("radiance").color();
+    p.two_sided = v.boolean_or("two_sided", false);
+    b.heavy.push_back([&scene, v, p] {
+      const int id = scene.add_light(make_light<SphereLight>(v, p));
+      scene.add_sphere(p.centre, p.radius, -1, id);
+    });
+  } else if (type == "sun") {
+    SunLightParams p;
+    p.direction = v.at("direction").vec3();
+    if (!(p.direction.norm() > 0.0f)) v.fail_member("direction", "the direction must not be zero");
+    p.irradiance = v.at("irradiance").color();
+    p.angular_radius_deg = v.real_or("angular_radius", 0.2665f, 0.0, 89.0);
+    b.heavy.push_back([&scene, v, p] { scene.add_light(make_light<SunLight>(v, p)); });
+  } else if (type == "environment") {
+    const Spectrum radiance = v.at("radiance").color();
+    b.heavy.push_back([&scene, radiance] { scene.add_light(std::make_shared<const ConstantEnvironment>(radiance)); });
+  } else {
+    EnvironmentMapParams p;
+    p.path = b.resolve_file(v.at("file"));
+    p.scale = v.real_or("scale", 1.0f, 0.0, 1e9);
+    if (const auto r = v.find("rotate")) p.to_world = read_rotation(*r);
+    const JsonValue file = v.at("file");
+    b.heavy.push_back([&scene, file, p] { scene.add_light(make_light<EnvironmentMap>(file, p)); });
+  }
+}
+
+}  // namespace
+
+}  // namespace pbls::render::detail
+
+namespace pbls::render {
+
+RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, double time) {
+  const auto t0 = detail::Clock::now();
+  const JsonDocument doc(path);
+  RenderJob job;
+  job.path = path;
+  job.name = std::filesystem::path(path).stem().string();
+  job.scene = std::make_unique<Scene>(overrides.threads);
+  detail::SceneBuilder b{doc, std::filesystem::path(path).parent_path(), time, job, {}, {}};
+
+  const JsonValue root = doc.root();
+  if (!root.is_object()) root.fail("a scene file holds one JSON object");
+  if (const auto version = root.find("version"); version && version->integer(1, 1000) != 1)
+    version->fail("this renderer reads scene format version 1");
+  detail::read_camera(root.at("camera"), job.camera);
+  if (const auto f = root.find("film")) detail::read_film(*f, job);
+  if (const auto i = root.find("integrator")) detail::read_integrator(*i, job);
+  if (const auto ms = root.find("materials")) {
+    for (const auto& [name, m] : ms->members()) {
+      b.materials[name] = job.scene->add_material(detail::read_material(m));
+    }
+  }
+  if (const auto ls = root.find("lights"))
+    for (const JsonValue& l : ls->elements()) detail::read_light(l, b);
+  if (const auto ss = root.find("shapes"))
+    for (const JsonValue& s : ss->elements()) detail::read_shape(s, b);
+  doc.check_all_known();
+
+  if (overrides.spp) job.settings.spp = *overrides.spp;
+  if (overrides.width) job.settings.width = *overrides.width;
+  if (overrides.height) job.settings.height = *overrides.height;
+  if (overrides.seed) job.settings.seed = *overrides.seed;
+  if (overrides.integrator) job.integrator.type = *overrides.integrator;
+  try {
+    // The camera validates itself; report its complaints at the camera.
+    const Camera check(job.camera, job.settings.width, job.settings.height);
+    (void)check;
+  } catch (const Error& e) {
+    root.at("camera").fail(e.what());
+  }
+
+  for (auto& work : b.heavy) work();
+  job.scene->commit();
+  job.build.seconds = std::chrono::duration<double>(detail::Clock::now() - t0).count();
+  job.build.level_set_points = job.scene->stats().level_set_points;
+  return job;
+}
+
+}  // namespace pbls::render

@@ -1,0 +1,190 @@
+// Scene files: the table of bad files in bad_scenes/cases.txt (each must be
+// rejected with its message, located by file:line:col and JSON pointer,
+// and `pbls render` must exit 1 without writing anything), and the good
+// paths: relative files, PLY point caches, command-line overrides.
+#include "render/scene_file.h"
+
+#include "pbls/error.h"
+#include "pbls/ply.h"
+#include "pbls/sampling.h"
+#include "pbls/shapes.h"
+
+#include <doctest/doctest.h>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace pbls;
+using namespace pbls::render;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kBadDir = fs::path(PBLS_SOURCE_DIR) / "tests" / "render" / "bad_scenes";
+
+struct BadCase {
+  std::string file, fragment;
+};
+
+std::vector<BadCase> bad_cases() {
+  std::ifstream in(kBadDir / "cases.txt");
+  REQUIRE(in.good());
+  std::vector<BadCase> cases;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    const size_t bar = line.find(" | ");
+    REQUIRE_MESSAGE(bar != std::string::npos, "malformed line in cases.txt: ", line);
+    cases.push_back({line.substr(0, bar), line.substr(bar + 3)});
+  }
+  return cases;
+}
+
+std::string load_error(const std::string& path, const SceneOverrides& over = {}) {
+  try {
+    load_scene(path, over);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+fs::path scratch_dir(const std::string& name) {
+  const fs::path d = fs::path(PBLS_BINARY_DIR) / "tests" / "render" / "scratch" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream out(p);
+  out << text;
+  REQUIRE(out.good());
+}
+
+const char* kCameraJson = R"("camera": {"type": "pinhole", "eye": [0, 0, 5], "target": [0, 0, 0]})";
+
+}  // namespace
+
+TEST_CASE("scene files: every bad case is rejected with its located message") {
+  const auto cases = bad_cases();
+  REQUIRE(cases.size() >= 20);
+  for (const auto& c : cases) {
+    const fs::path file = kBadDir / c.file;
+    REQUIRE_MESSAGE(fs::exists(file), c.file, " is listed in cases.txt but missing");
+    const std::string msg = load_error(file.string());
+    CHECK_MESSAGE(msg.find(c.fragment) != std::string::npos, c.file, ": expected '", c.fragment, "' in\n", msg);
+    // The offending line and a caret follow the first line.
+    CHECK_MESSAGE(msg.find("\n    ") != std::string::npos, c.file, ": no source line in\n", msg);
+    CHECK_MESSAGE(msg.find('^') != std::string::npos, c.file, ": no caret in\n", msg);
+  }
+  // Every .json in the directory is a case.
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(kBadDir)) files += e.path().extension() == ".json";
+  CHECK(files == cases.size());
+}
+
+TEST_CASE("scene files: pbls render exits 1 on bad cases and writes nothing") {
+  const fs::path out = scratch_dir("bad_out");
+  const std::string pbls = (fs::path(PBLS_BINARY_DIR) / "renderer" / "pbls").string();
+  // Every fourth case: each run costs a process start, and the messages
+  // themselves are all checked by the case above.
+  const auto all = bad_cases();
+  for (size_t k = 0; k < all.size(); k += 4) {
+    const BadCase& c = all[k];
+    const fs::path target = out / fs::path(c.file).stem();
+    const std::string cmd = "'" + pbls + "' render '" + (kBadDir / c.file).string() + "' --out '" +
+                            target.string() + "' --quiet 2> '" + (out / "stderr.txt").string() + "'";
+    const int status = std::system(cmd.c_str());
+    REQUIRE(WIFEXITED(status));
+    CHECK_MESSAGE(WEXITSTATUS(status) == 1, c.file);
+    CHECK_MESSAGE(!fs::exists(target), c.file, " left ", target.string());
+    std::ifstream err(out / "stderr.txt");
+    std::stringstream ss;
+    ss << err.rdbuf();
+    CHECK_MESSAGE(ss.str().find(c.fragment) != std::string::npos, c.file, ": stderr was\n", ss.str());
+  }
+}
+
+TEST_CASE("scene files: relative paths resolve against the scene file's directory") {
+  const fs::path dir = scratch_dir("relative");
+  fs::create_directories(dir / "meshes");
+  write_text(dir / "meshes" / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  write_text(dir / "scene.json", std::string("{") + kCameraJson + R"(,
+    "materials": {"grey": {"type": "diffuse"}},
+    "shapes": [{"type": "mesh", "file": "meshes/tri.obj", "material": "grey"}]})");
+  const fs::path cwd = fs::current_path();
+  fs::current_path(fs::temp_directory_path());
+  const RenderJob job = load_scene((dir / "scene.json").string());
+  fs::current_path(cwd);
+  CHECK(job.scene->stats().triangles == 1);
+  CHECK(job.name == "scene");
+}
+
+TEST_CASE("scene files: a PLY point cache builds a level set with the cache's kernel radius") {
+  const fs::path dir = scratch_dir("ply");
+  SampleParams<3> sp;
+  sp.spacing = 0.1f;
+  PlyInfo info;
+  info.comments["kernel_radius"] = "0.2";
+  write_ply<3>((dir / "ball.ply").string(), sample_shape<3>(Sphere<3>(Vec3d::Zero(), 1.0), sp), info);
+  write_text(dir / "scene.json", std::string("{") + kCameraJson + R"(,
+    "materials": {"grey": {"type": "diffuse"}},
+    "shapes": [{"type": "level_set", "points": "ball.ply", "material": "grey",
+                "transform": {"translate": [0, 1, 0], "scale": 0.5}}]})");
+  const RenderJob job = load_scene((dir / "scene.json").string());
+  CHECK(job.scene->stats().level_sets == 1);
+  CHECK(job.scene->stats().bricks > 0);
+  CHECK(job.build.level_set_points == job.scene->stats().level_set_points);
+  // Placed by its transform: a ray down the y axis meets the ball of radius
+  // 0.5 around (0, 1, 0) at y = 1.5.
+  Ray ray;
+  ray.o = Vec3f(0, 5, 0);
+  ray.d = Vec3f(0, -1, 0);
+  SurfaceHit hit;
+  REQUIRE(job.scene->intersect(ray, &hit));
+  CHECK(std::abs(hit.p.y() - 1.5f) < 5e-3f);
+}
+
+TEST_CASE("scene files: command-line overrides take precedence over the file") {
+  const fs::path dir = scratch_dir("overrides");
+  write_text(dir / "scene.json", std::string("{") + kCameraJson + R"(,
+    "film": {"resolution": [64, 32], "layers": ["depth", "variance"]},
+    "integrator": {"type": "path", "spp": 7, "max_depth": 3, "seed": 5}})");
+  RenderJob job = load_scene((dir / "scene.json").string());
+  CHECK(job.settings.width == 64);
+  CHECK(job.settings.height == 32);
+  CHECK(job.settings.spp == 7);
+  CHECK(job.settings.seed == 5);
+  CHECK(job.settings.depth);
+  CHECK(job.settings.variance);
+  CHECK_FALSE(job.settings.albedo);
+  CHECK(job.integrator.max_depth == 3);
+  SceneOverrides over;
+  over.spp = 3;
+  over.width = 20;
+  over.height = 10;
+  over.seed = 9;
+  over.integrator = "normals";
+  job = load_scene((dir / "scene.json").string(), over);
+  CHECK(job.settings.width == 20);
+  CHECK(job.settings.height == 10);
+  CHECK(job.settings.spp == 3);
+  CHECK(job.settings.seed == 9);
+  CHECK(job.integrator.type == "normals");
+}
+
+TEST_CASE("scene files: the shipped scenes load with every key known") {
+  for (const char* name : {"default.json"}) {
+    const fs::path p = fs::path(PBLS_SOURCE_DIR) / "scenes" / name;
+    SceneOverrides over;
+    over.width = 8;
+    over.height = 8;
+    CHECK_NOTHROW(load_scene(p.string(), over));
+  }
+}
