@@ -4,6 +4,7 @@ pbls_add_test_suite(test_render
   test_scene.cpp
   test_film_camera.cpp
   test_furnace.cpp
+  test_regression.cpp
   test_scene_file.cpp
 )
 target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core TBB::tbb)

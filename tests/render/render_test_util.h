@@ -1,0 +1,83 @@
+// Helpers shared by the render tests: rendering a scene file with a given
+// number of threads, and a block-mean test that complements the per-pixel
+// comparison of the imaging library.
+#pragma once
+
+#include "render/image.h"
+#include "render/scene_file.h"
+
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <string>
+
+namespace pbls::render::test {
+
+/// Loads and renders a scene file in a task arena of `threads` threads.
+inline RenderLayers render_file(const std::string& path, const SceneOverrides& over = {}, int threads = 0,
+                                RenderStats* stats = nullptr) {
+  RenderJob job = load_scene(path, over);
+  const Camera camera(job.camera, job.settings.width, job.settings.height);
+  const Filter filter(job.filter);
+  const auto integrator = make_integrator(job.integrator, *job.scene);
+  RenderLayers out;
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute([&] { out = render(*job.scene, camera, filter, *integrator, job.settings, stats); });
+  return out;
+}
+
+/// Mean over all pixels and channels of the colour layer.
+inline double image_mean(const Image& img) {
+  double s = 0.0;
+  for (float v : img.data()) s += double(v);
+  return img.data().empty() ? 0.0 : s / double(img.data().size());
+}
+
+/// Largest |z| of the differences of block means (block x block pixels,
+/// each channel): z = sum(a - b) / sqrt(sum(var_a + var_b)). Pixels are
+/// independent (filter importance sampling), so variances of a block's
+/// pixels add. A change that is small per pixel but shared by many pixels
+/// (a light 5% brighter) is invisible to a per-pixel test at tens of
+/// samples and obvious to this one.
+struct BlockMeanResult {
+  double max_abs_z = 0.0;
+  int blocks = 0;
+};
+
+inline BlockMeanResult block_mean_test(const RenderLayers& a, const RenderLayers& b, int block) {
+  BlockMeanResult r;
+  const int w = a.color.width(), h = a.color.height();
+  for (int by = 0; by < h; by += block) {
+    for (int bx = 0; bx < w; bx += block) {
+      for (int c = 0; c < 3; ++c) {
+        double diff = 0.0, var = 0.0;
+        for (int y = by; y < std::min(by + block, h); ++y) {
+          for (int x = bx; x < std::min(bx + block, w); ++x) {
+            diff += double(a.color.pixel(x, y)[c]) - double(b.color.pixel(x, y)[c]);
+            var += double(a.variance.pixel(x, y)[c]) + double(b.variance.pixel(x, y)[c]);
+          }
+        }
+        // Floors as in image_diff.h: exact-equality passes, rounding does not fail.
+        const double z = diff == 0.0 ? 0.0 : diff / std::sqrt(var + 1e-12);
+        r.max_abs_z = std::max(r.max_abs_z, std::abs(z));
+      }
+      ++r.blocks;
+    }
+  }
+  return r;
+}
+
+/// |z| a block may reach: two-sided Sidak level for alpha = 0.01 over
+/// `tests` normal tests, from the normal tail bound (conservative).
+inline double sidak_z(int tests, double alpha = 0.01) {
+  const double a1 = 1.0 - std::pow(1.0 - alpha, 1.0 / double(tests));
+  // Invert P(|Z| > z) = a1 by bisection on erfc(z / sqrt 2).
+  double lo = 0.0, hi = 40.0;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (std::erfc(mid / std::sqrt(2.0)) > a1 ? lo : hi) = mid;
+  }
+  return hi;
+}
+
+}  // namespace pbls::render::test
