@@ -26,3 +26,5 @@ add_executable(pbls
 target_include_directories(pbls PRIVATE app)
 target_link_libraries(pbls PRIVATE pbls::core pbls::vdb pbls::render pbls::imaging nlohmann_json::nlohmann_json TBB::tbb
   pbls_options)
+# bench render traces OpenVDB's level-set ray intersector for comparison.
+target_link_libraries(pbls PRIVATE OpenVDB::openvdb)

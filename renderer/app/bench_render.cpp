@@ -3,7 +3,10 @@
 // r = 0.4) seen at an angle: one ray per pixel through its centre, closest
 // hit with the normal. The mesh is a parametric triangulation whose chordal
 // error is far below the level set's own error, and both are checked
-// against the exact torus (sphere tracing its sdf in double).
+// against the exact torus (sphere tracing its sdf in double). For context
+// the same rays are traced, in the same run, through OpenVDB's level-set
+// ray intersector on a narrow-band grid of the exact torus with voxels as
+// large as the point spacing.
 #include "cli.h"
 #include "commands.h"
 
@@ -13,6 +16,9 @@
 #include "render/scene.h"
 
 #include <nlohmann/json.hpp>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/RayIntersector.h>
+#include <openvdb/tools/SignedFloodFill.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -68,12 +74,62 @@ double trace(const render::Scene& scene, const render::Camera& cam, int threads,
   return s;
 }
 
-// Median of reps timings.
-double median_trace(const render::Scene& scene, const render::Camera& cam, int threads, int reps, Frame& out) {
-  std::vector<double> t;
-  for (int i = 0; i < reps; ++i) t.push_back(trace(scene, cam, threads, out));
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
+// A narrow-band (3 voxels each side, OpenVDB's default) level-set grid of
+// the exact shape.
+openvdb::FloatGrid::Ptr vdb_grid(const Shape<3>& shape, double voxel) {
+  const float background = float(3.0 * voxel);
+  auto grid = openvdb::FloatGrid::create(background);
+  grid->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  auto acc = grid->getAccessor();
+  const Box<3> b = shape.bounds();
+  const openvdb::Coord lo(int(std::floor(b.lo.x() / voxel)) - 4, int(std::floor(b.lo.y() / voxel)) - 4,
+                          int(std::floor(b.lo.z() / voxel)) - 4);
+  const openvdb::Coord hi(int(std::ceil(b.hi.x() / voxel)) + 4, int(std::ceil(b.hi.y() / voxel)) + 4,
+                          int(std::ceil(b.hi.z() / voxel)) + 4);
+  for (int i = lo.x(); i <= hi.x(); ++i)
+    for (int j = lo.y(); j <= hi.y(); ++j)
+      for (int k = lo.z(); k <= hi.z(); ++k) {
+        const double d = shape.sdf(Vec3d(i * voxel, j * voxel, k * voxel));
+        if (std::abs(d) < background) acc.setValue(openvdb::Coord(i, j, k), float(d));
+      }
+  openvdb::tools::signedFloodFill(grid->tree());
+  return grid;
+}
+
+// The same rays through OpenVDB's LevelSetRayIntersector (one copy per
+// thread: it keeps a value accessor).
+double trace_vdb(const openvdb::FloatGrid& grid, const render::Camera& cam, int threads, Frame& out) {
+  using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid>;
+  const int w = cam.width(), h = cam.height();
+  out.depth.assign(size_t(w) * size_t(h), render::kInf);
+  out.normal.assign(size_t(w) * size_t(h), Vec3f::Zero());
+  out.point.assign(size_t(w) * size_t(h), Vec3f::Zero());
+  const Intersector prototype(grid);
+  tbb::enumerable_thread_specific<Intersector> intersectors(prototype);
+  tbb::task_arena arena(threads);
+  const auto t0 = Clock::now();
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& rows) {
+      Intersector& isect = intersectors.local();
+      for (int y = rows.begin(); y != rows.end(); ++y) {
+        for (int x = 0; x < w; ++x) {
+          const render::Ray r = cam.generate_ray(render::Vec2f(float(x) + 0.5f, float(y) + 0.5f), render::Vec2f::Zero());
+          const openvdb::math::Ray<double> ray(openvdb::Vec3d(r.o.x(), r.o.y(), r.o.z()),
+                                               openvdb::Vec3d(r.d.x(), r.d.y(), r.d.z()));
+          openvdb::Vec3d p, n;
+          double t;
+          if (isect.intersectsWS(ray, p, n, t)) {
+            const size_t i = size_t(y) * size_t(w) + size_t(x);
+            out.depth[i] = float(t);
+            out.point[i] = Vec3f(float(p.x()), float(p.y()), float(p.z()));
+            out.normal[i] = Vec3f(float(n.x()), float(n.y()), float(n.z())).normalized();
+          }
+        }
+      }
+    });
+  });
+  return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 // Exact first hit with the analytic torus: sphere tracing its exact sdf in
@@ -143,13 +199,17 @@ std::pair<double, double> surface_error(const Shape<3>& shape, const Frame& f) {
 
 int bench_render(int argc, char** argv) {
   Args args("pbls bench render", argc, argv,
-            {"spacing", "threads", "resolution", "reps", "brick-cells", "min-step", "segments"}, {"json"});
-  const double h = args.get_double("spacing", 1e-3, 0.2).value_or(0.02);
+            {"spacing", "threads", "resolution", "reps", "brick-cells", "min-step", "segments", "vdb-voxel"}, {"json"});
+  // h = 0.04 (R = 0.08, 118k points) puts the level set's surface error at
+  // about 4e-5 and the 2048 x 1024 triangulation's chordal error at 3.5e-6,
+  // ten times below it (finer level sets need tens of millions of triangles).
+  const double h = args.get_double("spacing", 1e-3, 0.2).value_or(0.04);
+  const double vdb_voxel = args.get_double("vdb-voxel", 1e-4, 1.0).value_or(h);
   const int max_threads = int(args.get_int("threads", 1, 1024).value_or(tbb::this_task_arena::max_concurrency()));
   const int reps = int(args.get_int("reps", 1, 100).value_or(5));
   const int brick_cells = int(args.get_int("brick-cells", 1, 16).value_or(1));
   const double min_step_factor = args.get_double("min-step", 1e-4, 1.0).value_or(0.05);
-  const int segments = int(args.get_int("segments", 16, 1 << 14).value_or(1024));
+  const int segments = int(args.get_int("segments", 16, 1 << 14).value_or(2048));
   int width = 640, height = 480;
   if (auto r = args.get("resolution")) {
     if (std::sscanf(r->c_str(), "%dx%d", &width, &height) != 2 || width <= 0 || height <= 0 || width > 16384 ||
@@ -194,11 +254,26 @@ int bench_render(int argc, char** argv) {
   cp.fov_degrees = 40.0f;
   const render::Camera cam(cp, width, height);
 
-  Frame f_ls, f_tri;
-  const double ls_1 = median_trace(ls_scene, cam, 1, reps, f_ls);
-  const double tri_1 = median_trace(tri_scene, cam, 1, reps, f_tri);
-  const double ls_n = median_trace(ls_scene, cam, max_threads, reps, f_ls);
-  const double tri_n = median_trace(tri_scene, cam, max_threads, reps, f_tri);
+  openvdb::initialize();
+  const auto grid = vdb_grid(torus, vdb_voxel);
+
+  // Interleaved, so that a change in the machine's load hits all three.
+  Frame f_ls, f_tri, f_vdb;
+  std::vector<double> t_ls1, t_tri1, t_vdb1, t_lsn, t_trin, t_vdbn;
+  for (int r = 0; r < reps; ++r) {
+    t_ls1.push_back(trace(ls_scene, cam, 1, f_ls));
+    t_tri1.push_back(trace(tri_scene, cam, 1, f_tri));
+    t_vdb1.push_back(trace_vdb(*grid, cam, 1, f_vdb));
+    t_lsn.push_back(trace(ls_scene, cam, max_threads, f_ls));
+    t_trin.push_back(trace(tri_scene, cam, max_threads, f_tri));
+    t_vdbn.push_back(trace_vdb(*grid, cam, max_threads, f_vdb));
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double ls_1 = median(t_ls1), tri_1 = median(t_tri1), vdb_1 = median(t_vdb1);
+  const double ls_n = median(t_lsn), tri_n = median(t_trin), vdb_n = median(t_vdbn);
   const double rays = double(width) * double(height);
 
   // The exact torus, for the absolute errors of both.
@@ -212,6 +287,8 @@ int bench_render(int argc, char** argv) {
   const Comparison ls_vs_tri = compare(f_ls, f_tri);
   const Comparison ls_vs_exact = compare(f_ls, f_exact);
   const Comparison tri_vs_exact = compare(f_tri, f_exact);
+  const Comparison vdb_vs_exact = compare(f_vdb, f_exact);
+  const auto [vdb_surf_max, vdb_surf_rms] = surface_error(torus, f_vdb);
   const auto [ls_surf_max, ls_surf_rms] = surface_error(torus, f_ls);
   const auto [tri_surf_max, tri_surf_rms] = surface_error(torus, f_tri);
   size_t hits = 0;
@@ -239,6 +316,16 @@ int bench_render(int argc, char** argv) {
       {"mesh_vs_exact", {{"iou", tri_vs_exact.iou}, {"max_depth_error", tri_vs_exact.max_depth},
                          {"rms_depth_error", tri_vs_exact.rms_depth},
                          {"surface_error_max", tri_surf_max}, {"surface_error_rms", tri_surf_rms}}},
+      {"openvdb", {{"rays_per_second", rays / vdb_n},
+                   {"rays_per_second_single_thread", rays / vdb_1},
+                   {"ratio", tri_n / vdb_n},
+                   {"ratio_single_thread", tri_1 / vdb_1},
+                   {"voxel_size", vdb_voxel},
+                   {"active_voxels", grid->activeVoxelCount()},
+                   {"iou_vs_exact", vdb_vs_exact.iou},
+                   {"max_depth_error_vs_exact", vdb_vs_exact.max_depth},
+                   {"surface_error_max", vdb_surf_max},
+                   {"surface_error_rms", vdb_surf_rms}}},
       {"points", ls->size()},
       {"spacing", h},
       {"kernel_radius", R},
@@ -267,6 +354,8 @@ int bench_render(int argc, char** argv) {
                 max_threads, rays / tri_1, mesh.num_triangles());
     std::printf("ratio %.3f (1 thread %.3f), silhouette IoU %.5f, max depth error %.3g\n", tri_n / ls_n,
                 tri_1 / ls_1, ls_vs_tri.iou, ls_vs_tri.max_depth);
+    std::printf("OpenVDB:   %.3g rays/s (%d threads), ratio %.3f (1 thread %.3f)\n", rays / vdb_n, max_threads,
+                tri_n / vdb_n, tri_1 / vdb_1);
   }
   return 0;
 }
