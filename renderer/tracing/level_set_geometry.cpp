@@ -359,6 +359,9 @@ void LevelSetGeometry::build_bricks() {
   }
   bounds_ = Box<3>();
   for (uint32_t i = 0; i < bricks_.size(); ++i) bounds_.extend(brick_box(i));
+  // Embree drops a primitive whose bounds are not finite, silently.
+  if (!bricks_.empty() && !(bounds_.lo.allFinite() && bounds_.hi.allFinite()))
+    throw Error("level-set geometry: brick bounds are not finite (points too far from the origin for float?)");
 }
 
 // ---------------------------------------------------------------------------
@@ -409,7 +412,7 @@ float LevelSetGeometry::refine(const Vec3f& o, const Vec3f& d, float dn, float t
 }
 
 bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar,
-                                       float* t_hit, MarchCounters* counters) const {
+                                       float* t_hit, MarchCounters* counters, MarchCache* cache) const {
   const Box<3> box = brick_box(brick);
   // Slab test against the exact brick. A zero direction component gives
   // +-inf (or NaN when o lies on the face); std::max/min drop the NaN, which
@@ -493,8 +496,13 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
     if (run_end > t_enter) {
       // Sphere tracing over [t_enter, run_end], thesis ch. 6.
       float t = t_enter;
-      float f = value(o + t * d);
-      ++cnt.evaluations;
+      float f;
+      if (cache && cache->owner == this && cache->t == t && cache->o == o && cache->d == d) {
+        f = cache->value;
+      } else {
+        f = value(o + t * d);
+        ++cnt.evaluations;
+      }
       for (;;) {
         if (--budget < 0) return false;
         const bool valid = f < kUndefined;
@@ -517,7 +525,10 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
           }
           if (!std::isnan(th) && th >= tfar) return false;
         }
-        if (last) break;
+        if (last) {
+          if (cache && tn == t1) *cache = MarchCache{this, o, d, tn, fn};
+          break;
+        }
         t = tn;
         f = fn;
       }

@@ -35,6 +35,7 @@ namespace {
 struct QueryContext {
   RTCIntersectContext rtc;
   MarchCounters* counters;
+  MarchCache cache;  // the last level-set sample along this ray
 };
 
 struct SphereData {
@@ -166,7 +167,9 @@ void level_set_bounds(const RTCBoundsFunctionArguments* args) {
 template <bool Occlusion, class Args>
 void level_set_query(const Args* args) {
   const auto* g = static_cast<const LevelSetGeometry*>(args->geometryUserPtr);
-  MarchCounters* counters = reinterpret_cast<const QueryContext*>(args->context)->counters;
+  // Embree hands back the context we passed in, so it may be written.
+  QueryContext* ctx = reinterpret_cast<QueryContext*>(args->context);
+  MarchCounters* counters = ctx->counters;
   RTCRayN* ray;
   RTCHitN* hit = nullptr;
   if constexpr (Occlusion) {
@@ -186,7 +189,7 @@ void level_set_query(const Args* args) {
     const float tnear = RTCRayN_tnear(ray, N, i);
     float& tfar = RTCRayN_tfar(ray, N, i);
     float t;
-    if (!g->intersect_brick(args->primID, o, d, tnear, tfar, &t, counters)) continue;
+    if (!g->intersect_brick(args->primID, o, d, tnear, tfar, &t, counters, N == 1 ? &ctx->cache : nullptr)) continue;
     if constexpr (Occlusion) {
       tfar = -kInf;
     } else {

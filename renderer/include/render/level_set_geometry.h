@@ -71,6 +71,16 @@ struct MarchCounters {
   }
 };
 
+/// The last sample of a ray's march, which the next brick along the ray
+/// can start from: a run that ends on a brick face is evaluated exactly
+/// there, and the neighbour's run starts at that same point (brick faces
+/// are shared bit for bit). Keep one per ray query.
+struct MarchCache {
+  const void* owner = nullptr;  ///< the geometry that wrote it
+  Vec3f o = Vec3f::Zero(), d = Vec3f::Zero();
+  float t = 0.0f, value = 0.0f;
+};
+
 class LevelSetGeometry {
  public:
   /// Sub-cells per grid-cell edge used to skip sign-definite space inside a
@@ -104,7 +114,7 @@ class LevelSetGeometry {
   /// (one that may hold a zero). For tests of the occupancy criterion.
   bool marched_at(const Vec3f& x) const;
 
-  /// phi(x) by the fast path (+infinity where no support reaches x).
+  /// phi(x), the Dolbow value (+infinity where no support reaches x).
   float value(const Vec3f& x) const;
   /// Unit outward normal: the normalised Dolbow gradient at x; if it
   /// vanishes, `fallback`.
@@ -116,7 +126,7 @@ class LevelSetGeometry {
   /// any sign change between valid samples counts. Samples where phi is
   /// undefined never bracket a crossing.
   bool intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit,
-                       MarchCounters* counters = nullptr) const;
+                       MarchCounters* counters = nullptr, MarchCache* cache = nullptr) const;
 
   /// First crossing over all bricks without Embree, visiting each brick the
   /// ray's slab test accepts. For tests; O(number of bricks).
