@@ -340,6 +340,8 @@ int bench_render(int argc, char** argv) {
       {"evaluations_per_ray", double(m.evaluations) / rays},
       {"evaluations_per_hit", hits ? double(m.evaluations) / double(hits) : 0.0},
       {"refinements_per_hit", hits ? double(m.refinements) / double(hits) : 0.0},
+      {"points_gathered_per_run", m.gathers ? double(m.gathered) / double(m.gathers) : 0.0},
+      {"runs_per_hit", hits ? double(m.gathers) / double(hits) : 0.0},
       {"bricks_marched_per_ray", double(m.bricks) / rays},
       {"level_set_fit_seconds", fit_s},
       {"brick_build_seconds", geom->build_seconds()},

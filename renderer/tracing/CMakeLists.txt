@@ -15,6 +15,7 @@ add_library(pbls_render STATIC
   scene.cpp
   scene_file.cpp
   scene_shapes.cpp
+  segment_dolbow.cpp
 )
 add_library(pbls::render ALIAS pbls_render)
 target_include_directories(pbls_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)

@@ -1,5 +1,7 @@
 #include "render/level_set_geometry.h"
 
+#include "segment_dolbow.h"
+
 #include "pbls/error.h"
 
 #include <tbb/parallel_for.h>
@@ -379,8 +381,8 @@ Vec3f LevelSetGeometry::normal(const Vec3f& x, const Vec3f& fallback) const {
 // ---------------------------------------------------------------------------
 // Marching.
 
-float LevelSetGeometry::refine(const Vec3f& o, const Vec3f& d, float dn, float ta, float fa, float tb, float fb,
-                               MarchCounters& counters) const {
+float LevelSetGeometry::refine(const SegmentDolbow& phi, const Vec3f& o, const Vec3f& d, float dn, float ta,
+                               float fa, float tb, float fb, MarchCounters& counters) const {
   // Regula falsi, Illinois variant (Dowell and Jarratt 1971): when the same
   // end survives twice, halve its value so the iteration stays superlinear.
   int side = 0;
@@ -389,7 +391,7 @@ float LevelSetGeometry::refine(const Vec3f& o, const Vec3f& d, float dn, float t
     float tc = tb - fb * (tb - ta) / (fb - fa);
     if (!(tc > ta && tc < tb)) tc = 0.5f * (ta + tb);
     if (!(tc > ta && tc < tb)) break;  // the bracket is one float wide
-    const float fc = value(o + tc * d);
+    const float fc = phi.value(o + tc * d);
     ++counters.evaluations;
     ++counters.refinements;
     if (!(fc < kUndefined)) return std::numeric_limits<float>::quiet_NaN();
@@ -494,13 +496,21 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
       run_end = std::max(run_end, exit_t());
     }
     if (run_end > t_enter) {
-      // Sphere tracing over [t_enter, run_end], thesis ch. 6.
+      // Sphere tracing over [t_enter, run_end], thesis ch. 6. Samples on the
+      // brick's faces use the level set's own evaluation, which gives the
+      // same bits from both sides of the face; those inside, the points
+      // gathered for the run.
+      thread_local SegmentDolbow segment;
+      segment.gather(*ls_, o + t_enter * d, o + run_end * d);
+      ++cnt.gathers;
+      cnt.gathered += segment.size();
+      auto phi = [&](float tt) { return tt == t0 || tt == t1 ? value(o + tt * d) : segment.value(o + tt * d); };
       float t = t_enter;
       float f;
       if (cache && cache->owner == this && cache->t == t && cache->o == o && cache->d == d) {
         f = cache->value;
       } else {
-        f = value(o + t * d);
+        f = phi(t);
         ++cnt.evaluations;
       }
       for (;;) {
@@ -514,10 +524,10 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
         const bool last = !(tn < run_end);
         if (last) tn = run_end;
         if (!(tn > t)) return false;  // t stopped moving in float
-        const float fn = value(o + tn * d);
+        const float fn = phi(tn);
         ++cnt.evaluations;
         if (valid && fn < kUndefined && ((f < 0.0f) != (fn < 0.0f))) {
-          const float th = refine(o, d, dn, t, f, tn, fn, cnt);
+          const float th = refine(segment, o, d, dn, t, f, tn, fn, cnt);
           if (th > tnear && th < tfar) {
             *t_hit = th;
             ++cnt.hits;

@@ -35,8 +35,12 @@
 /// that admit a zero, evaluating at each run's end. Most of a brick is
 /// crossed without a single evaluation.
 ///
-/// Evaluation is the core's vectorised LevelSet::dolbow, value only while
-/// marching and refining; the gradient once, at the hit.
+/// Evaluation is value only while marching and refining; the gradient once,
+/// at the hit. Before a run is marched, the points whose support reaches it
+/// are gathered (a few dozen, where the grid query around a sample reads
+/// about 200), and the samples inside the run sum over those; samples on a
+/// brick's faces, which the neighbouring brick sees too, use the core's
+/// LevelSet::dolbow so that both sides get the same bits.
 #pragma once
 
 #include "pbls/level_set.h"
@@ -61,11 +65,15 @@ struct MarchCounters {
   uint64_t bricks = 0;       ///< brick callbacks that marched (ray met the brick before tfar)
   uint64_t evaluations = 0;  ///< value evaluations (marching and refinement)
   uint64_t refinements = 0;  ///< of those, evaluations by the secant refinement
+  uint64_t gathers = 0;      ///< runs of sub-cells whose points were gathered
+  uint64_t gathered = 0;     ///< points gathered, summed over the runs
   uint64_t hits = 0;
   MarchCounters& operator+=(const MarchCounters& o) {
     bricks += o.bricks;
     evaluations += o.evaluations;
     refinements += o.refinements;
+    gathers += o.gathers;
+    gathered += o.gathered;
     hits += o.hits;
     return *this;
   }
@@ -140,8 +148,8 @@ class LevelSetGeometry {
   struct Scratch;
   struct PointBounds;
   bool classify_brick(const int32_t c[3], const PointBounds* bounds, uint64_t* mask, Scratch& scratch) const;
-  float refine(const Vec3f& o, const Vec3f& d, float dn, float ta, float fa, float tb, float fb,
-               MarchCounters& counters) const;
+  float refine(const class SegmentDolbow& phi, const Vec3f& o, const Vec3f& d, float dn, float ta, float fa,
+               float tb, float fb, MarchCounters& counters) const;
 
   std::shared_ptr<const LevelSet<3>> ls_;
   LevelSetGeometryParams params_;
