@@ -381,8 +381,9 @@ Vec3f LevelSetGeometry::normal(const Vec3f& x, const Vec3f& fallback) const {
 // ---------------------------------------------------------------------------
 // Marching.
 
-float LevelSetGeometry::refine(const SegmentDolbow& phi, const Vec3f& o, const Vec3f& d, float dn, float ta,
-                               float fa, float tb, float fb, MarchCounters& counters) const {
+template <class Phi>
+float LevelSetGeometry::refine(Phi&& phi, float dn, float ta, float fa, float tb, float fb,
+                               MarchCounters& counters) const {
   // Regula falsi, Illinois variant (Dowell and Jarratt 1971): when the same
   // end survives twice, halve its value so the iteration stays superlinear.
   int side = 0;
@@ -391,7 +392,7 @@ float LevelSetGeometry::refine(const SegmentDolbow& phi, const Vec3f& o, const V
     float tc = tb - fb * (tb - ta) / (fb - fa);
     if (!(tc > ta && tc < tb)) tc = 0.5f * (ta + tb);
     if (!(tc > ta && tc < tb)) break;  // the bracket is one float wide
-    const float fc = phi.value(o + tc * d);
+    const float fc = phi(tc);
     ++counters.evaluations;
     ++counters.refinements;
     if (!(fc < kUndefined)) return std::numeric_limits<float>::quiet_NaN();
@@ -500,11 +501,20 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
       // brick's faces use the level set's own evaluation, which gives the
       // same bits from both sides of the face; those inside, the points
       // gathered for the run.
+      // The gather waits for the first sample inside the run: a run crossed
+      // in one step needs none.
       thread_local SegmentDolbow segment;
-      segment.gather(*ls_, o + t_enter * d, o + run_end * d);
-      ++cnt.gathers;
-      cnt.gathered += segment.size();
-      auto phi = [&](float tt) { return tt == t0 || tt == t1 ? value(o + tt * d) : segment.value(o + tt * d); };
+      bool gathered = false;
+      auto phi = [&](float tt) {
+        if (tt == t0 || tt == t1) return value(o + tt * d);
+        if (!gathered) {
+          segment.gather(*ls_, o + t_enter * d, o + run_end * d);
+          gathered = true;
+          ++cnt.gathers;
+          cnt.gathered += segment.size();
+        }
+        return segment.value(o + tt * d);
+      };
       float t = t_enter;
       float f;
       if (cache && cache->owner == this && cache->t == t && cache->o == o && cache->d == d) {
@@ -527,7 +537,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
         const float fn = phi(tn);
         ++cnt.evaluations;
         if (valid && fn < kUndefined && ((f < 0.0f) != (fn < 0.0f))) {
-          const float th = refine(segment, o, d, dn, t, f, tn, fn, cnt);
+          const float th = refine(phi, dn, t, f, tn, fn, cnt);
           if (th > tnear && th < tfar) {
             *t_hit = th;
             ++cnt.hits;

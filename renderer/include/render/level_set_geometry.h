@@ -148,8 +148,9 @@ class LevelSetGeometry {
   struct Scratch;
   struct PointBounds;
   bool classify_brick(const int32_t c[3], const PointBounds* bounds, uint64_t* mask, Scratch& scratch) const;
-  float refine(const class SegmentDolbow& phi, const Vec3f& o, const Vec3f& d, float dn, float ta, float fa,
-               float tb, float fb, MarchCounters& counters) const;
+  /// Regula falsi on phi(t) over [ta, tb] (phi: t -> value), see the .cpp.
+  template <class Phi>
+  float refine(Phi&& phi, float dn, float ta, float fa, float tb, float fb, MarchCounters& counters) const;
 
   std::shared_ptr<const LevelSet<3>> ls_;
   LevelSetGeometryParams params_;
