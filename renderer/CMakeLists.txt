@@ -22,10 +22,14 @@ add_executable(pbls
   app/convert.cpp
   app/diff.cpp
   app/interchange.cpp
+  app/render.cpp
+  app/bench_render.cpp
 )
 target_include_directories(pbls PRIVATE app)
 # Where the mesh tests keep the fetched CGAL meshes; `pbls bench convert` uses
 # the armadillo from there when present.
 target_compile_definitions(pbls PRIVATE PBLS_MESH_DATA_DIR="${PROJECT_BINARY_DIR}/test-data/cgal-meshes")
-target_link_libraries(pbls PRIVATE pbls::core pbls::mesh pbls::vdb pbls::imaging nlohmann_json::nlohmann_json
-                      pbls_options)
+target_link_libraries(pbls PRIVATE pbls::core pbls::mesh pbls::vdb pbls::render pbls::imaging
+                      nlohmann_json::nlohmann_json TBB::tbb pbls_options)
+# bench render traces OpenVDB's level-set ray intersector for comparison.
+target_link_libraries(pbls PRIVATE OpenVDB::openvdb)

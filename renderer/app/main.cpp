@@ -21,9 +21,11 @@ struct Entry {
 const Entry kBenchmarks[] = {
     {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", pbls::app::bench_core},
     {"convert", "mesh conversion throughput and stage shares, 1 and all threads", pbls::app::bench_convert},
+    {"render", "primary rays: level set against Embree triangles on a torus", pbls::app::bench_render},
 };
 
 const Entry kCommands[] = {
+    {"render", "render a JSON scene (pbls render SCENE.json [--out DIR] [--spp N] ...)", pbls::app::render_scene},
     {"bench", "run a benchmark and print JSON (pbls bench NAME --json)", nullptr},
     {"import", "OpenVDB level set (.vdb) -> point cache (.ply)", pbls::app::import_command},
     {"export", "point cache or .vdb -> OpenVDB level set (.vdb) or mesh (.obj, .ply, .stl)", pbls::app::export_command},

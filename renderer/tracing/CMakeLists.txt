@@ -1,1 +1,24 @@
-# Targets of renderer/tracing are declared here (see renderer/CMakeLists.txt).
+# pbls::render — Embree scene, level-set user geometry, cameras, film,
+# integrators, scene files. Embree's headers are included by scene.cpp only
+# and nlohmann-json's by the scene-file reader (json_document.h), to keep
+# compile times down.
+find_package(assimp REQUIRED)
+
+add_library(pbls_render STATIC
+  camera.cpp
+  film.cpp
+  json_document.cpp
+  level_set_geometry.cpp
+  mesh.cpp
+  path_tracer.cpp
+  renderer.cpp
+  scene.cpp
+  scene_file.cpp
+  scene_shapes.cpp
+  segment_dolbow.cpp
+)
+add_library(pbls::render ALIAS pbls_render)
+target_include_directories(pbls_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
+target_link_libraries(pbls_render
+  PUBLIC pbls::core pbls::shading pbls::imaging Eigen3::Eigen
+  PRIVATE embree assimp::assimp nlohmann_json::nlohmann_json TBB::tbb pbls_options)

@@ -1,1 +1,12 @@
-# Test suite of this module (pbls_add_test_suite, see tests/CMakeLists.txt).
+# Test suite of the renderer proper (pbls_add_test_suite, see tests/CMakeLists.txt).
+pbls_add_test_suite(test_render
+  test_intersection.cpp
+  test_scene.cpp
+  test_film_camera.cpp
+  test_furnace.cpp
+  test_regression.cpp
+  test_scene_file.cpp
+)
+target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core TBB::tbb)
+# test_scene_file runs the program on the bad scenes.
+add_dependencies(test_render pbls)
