@@ -4,11 +4,15 @@ add_library(pbls_core
   src/atomic_file.cpp
   src/grid.cpp
   src/level_set.cpp
+  src/marching.cpp
   src/mls.cpp
   src/ply.cpp
   src/point_cloud.cpp
+  src/reinitialize.cpp
   src/sampling.cpp
   src/shapes.cpp
+  src/surface_samples.cpp
+  src/volume.cpp
 )
 add_library(pbls::core ALIAS pbls_core)
 target_include_directories(pbls_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
