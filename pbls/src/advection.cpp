@@ -29,9 +29,7 @@ void AdvectionParams::validate() const {
   if (!(band >= 0.0f) || !std::isfinite(band)) bad("band", band, "non-negative and finite (0: 3 radius)");
   if (!(surface_spacing >= 0.0f) || !std::isfinite(surface_spacing))
     bad("surface_spacing", surface_spacing, "non-negative and finite (0: spacing / 2)");
-  if (rebuild_interval < 0) bad("rebuild_interval", rebuild_interval, "at least 0 (0: on demand)");
-  if (rebuild_interval == 0 && surface == SurfaceMode::Regenerate)
-    bad("rebuild_interval", rebuild_interval, "at least 1 in regenerate mode (P comes from the rebuilt field)");
+  if (rebuild_interval < 0) bad("rebuild_interval", rebuild_interval, "at least 0 (0: automatic)");
   if (surface_interval < 1) bad("surface_interval", surface_interval, "at least 1");
   const float R = radius > 0.0f ? radius : 2.0f * spacing;
   if (R < spacing) bad("radius", R, "at least the spacing (a fit needs neighbours)");
@@ -87,7 +85,10 @@ void Advector<D>::step(double dt) {
   ++since_rebuild_;
   if (params_.surface == SurfaceMode::Carry && ++since_surface_ >= size_t(params_.surface_interval))
     resample_surface_now();
-  if (params_.rebuild_interval > 0 && since_rebuild_ >= size_t(params_.rebuild_interval)) rebuild();
+  // Regenerate mode takes P from the rebuilt field, so 0 means every step.
+  const int every = params_.rebuild_interval > 0 ? params_.rebuild_interval
+                                                 : (params_.surface == SurfaceMode::Regenerate ? 1 : 0);
+  if (every > 0 && since_rebuild_ >= size_t(every)) rebuild();
 }
 
 template <int D>

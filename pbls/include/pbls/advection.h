@@ -15,8 +15,9 @@
 /// (resampling.h); samples are never moved, only dropped where they clump
 /// and added at Hermite midpoints of holes.
 ///
-/// Field rebuild, every rebuild_interval steps (0: only when a level set is
-/// asked for), and always before level_set() returns:
+/// Field rebuild, every rebuild_interval steps (0, the default: only when a
+/// level set is asked for in carry mode, every step in regenerate mode), and
+/// always before level_set() returns:
 ///  1. the volume points are resampled against P (one to two per h^3 cell
 ///     of the band of half-width b about P);
 ///  2. distances are marched out from P to every volume point;
@@ -61,7 +62,7 @@ struct AdvectionParams {
   float radius = 0.0f;           ///< kernel radius R; 0: 2 h
   float band = 0.0f;             ///< band half-width b; 0: 3 R
   float surface_spacing = 0.0f;  ///< target spacing s of P; 0: h / 2
-  int rebuild_interval = 1;      ///< steps between field rebuilds; 0: on demand (carry mode only)
+  int rebuild_interval = 0;      ///< steps between field rebuilds; 0: on demand (carry), every step (regenerate)
   int surface_interval = 1;      ///< steps between resamplings of P (carry mode, >= 1)
   SurfaceMode surface = SurfaceMode::Carry;
   bool resample = true;          ///< resample P (carry mode) and the volume points at rebuilds
