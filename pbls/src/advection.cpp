@@ -170,6 +170,30 @@ LevelSet<D> Advector<D>::level_set() {
   return fit();
 }
 
+template <int D>
+LevelSet<D> level_set_from_surface(const SurfaceSamples<D>& P, float spacing, float radius, float band,
+                                   const FitParams& fit, uint64_t seed) {
+  if (P.empty()) throw Error("level set from surface: no surface samples");
+  if (!(spacing > 0.0f) || !std::isfinite(spacing))
+    throw Error("level set from surface: spacing must be positive and finite");
+  const float R = radius > 0.0f ? radius : 2.0f * spacing;
+  BandResampleParams bp;
+  bp.spacing = spacing;
+  bp.band = band > 0.0f ? band : 3.0f * R;
+  bp.seed = seed;
+  PointCloud<D> cloud;
+  resample_band(cloud, P, bp, R);
+  NeighborGrid<D> grid;
+  grid.sort(cloud, R);
+  cloud.value = march_distances(cloud, grid, R, P).values;
+  LevelSetParams lp;
+  lp.radius = R;
+  lp.fit = fit;
+  return LevelSet<D>(std::move(cloud), lp);
+}
+
+template LevelSet<2> level_set_from_surface(const SurfaceSamples<2>&, float, float, float, const FitParams&, uint64_t);
+template LevelSet<3> level_set_from_surface(const SurfaceSamples<3>&, float, float, float, const FitParams&, uint64_t);
 template class Advector<2>;
 template class Advector<3>;
 

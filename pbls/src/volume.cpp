@@ -25,14 +25,22 @@ double smooth_heaviside(double q) {
                    (1.0 + q2 * (-20.0 / 9.0 + q2 * (14.0 / 5.0 + q2 * (-12.0 / 7.0 + q2 * (11.0 / 27.0)))));
 }
 
-enum class BlockClass { Outside, Inside, Mixed };
+// Empty: no point's support reaches the block (decided afterwards, see
+// lattice_volume).
+enum class BlockClass { Outside, Inside, Mixed, Empty };
 
 // Sums h^D H(-d / eps) over the lattice of spacing h on `dom`, in blocks.
-// classify(box, centre) decides a block or returns Mixed; cell(x) returns
-// the distance estimate d at a cell centre.
-template <int D, class Classify, class Cell>
-VolumeEstimate lattice_volume(const Box<D>& dom, double h, double eps, Classify&& classify, Cell&& cell) {
-  Eigen::Matrix<long long, D, 1> n, nb;
+// classify(box) decides a block, returns Mixed (evaluate its cells) or
+// Empty; cell(x) returns the distance estimate d at a cell centre. Empty
+// blocks connected through empty blocks (across faces) to the domain's
+// boundary are outside: that region surrounds everything the points
+// describe. The others, enclosed empty regions such as the core of a
+// narrow-band sample, are decided by empty_inside(box).
+template <int D, class Classify, class Cell, class EmptyInside>
+VolumeEstimate lattice_volume(const Box<D>& dom, double h, double eps, Classify&& classify, Cell&& cell,
+                              EmptyInside&& empty_inside) {
+  using Idx = Eigen::Matrix<long long, D, 1>;
+  Idx n, nb;
   long long nblocks = 1;
   double total = 1.0;
   for (int k = 0; k < D; ++k) {
@@ -46,34 +54,82 @@ VolumeEstimate lattice_volume(const Box<D>& dom, double h, double eps, Classify&
     os << "volume: " << total << " quadrature cells at spacing " << h << " is too many; use a larger cell";
     throw Error(os.str());
   }
+  auto block_index = [&](long long bl) {
+    Idx bi;
+    for (int k = 0; k < D; ++k) {
+      bi[k] = bl % nb[k];
+      bl /= nb[k];
+    }
+    return bi;
+  };
+  auto block_box = [&](const Idx& bi, Idx& lo, Idx& hi) {
+    Box<D> box;
+    for (int k = 0; k < D; ++k) {
+      lo[k] = bi[k] * kBlock;
+      hi[k] = std::min(n[k], lo[k] + kBlock);
+      box.lo[k] = float(double(dom.lo[k]) + double(lo[k]) * h);
+      box.hi[k] = float(double(dom.lo[k]) + double(hi[k]) * h);
+    }
+    return box;
+  };
+  std::vector<BlockClass> cls(static_cast<size_t>(nblocks));
+  tbb::parallel_for(tbb::blocked_range<long long>(0, nblocks, 16), [&](const tbb::blocked_range<long long>& range) {
+    for (long long bl = range.begin(); bl != range.end(); ++bl) {
+      Idx lo, hi;
+      cls[size_t(bl)] = classify(block_box(block_index(bl), lo, hi));
+    }
+  });
+  // Flood fill the empty blocks from the boundary (sequential, in index
+  // order: deterministic).
+  std::vector<char> exterior(size_t(nblocks), 0);
+  std::vector<long long> stack;
+  for (long long bl = 0; bl < nblocks; ++bl) {
+    if (cls[size_t(bl)] != BlockClass::Empty) continue;
+    const Idx bi = block_index(bl);
+    bool boundary = false;
+    for (int k = 0; k < D; ++k) boundary = boundary || bi[k] == 0 || bi[k] == nb[k] - 1;
+    if (boundary) {
+      exterior[size_t(bl)] = 1;
+      stack.push_back(bl);
+    }
+  }
+  while (!stack.empty()) {
+    const long long bl = stack.back();
+    stack.pop_back();
+    const Idx bi = block_index(bl);
+    long long stride = 1;
+    for (int k = 0; k < D; ++k) {
+      for (int s = -1; s <= 1; s += 2) {
+        const long long c = bi[k] + s;
+        if (c < 0 || c >= nb[k]) continue;
+        const long long nbr = bl + s * stride;
+        if (cls[size_t(nbr)] == BlockClass::Empty && !exterior[size_t(nbr)]) {
+          exterior[size_t(nbr)] = 1;
+          stack.push_back(nbr);
+        }
+      }
+      stride *= nb[k];
+    }
+  }
   std::vector<double> part(size_t(nblocks), 0.0);
   std::vector<size_t> evals(size_t(nblocks), 0);
-  std::vector<char> mixed(size_t(nblocks), 0);
   const double cell_volume = std::pow(h, D);
   tbb::parallel_for(tbb::blocked_range<long long>(0, nblocks, 16), [&](const tbb::blocked_range<long long>& range) {
     for (long long bl = range.begin(); bl != range.end(); ++bl) {
-      Eigen::Matrix<long long, D, 1> bi, lo, hi;
-      long long rest = bl;
-      Box<D> box;
-      for (int k = 0; k < D; ++k) {
-        bi[k] = rest % nb[k];
-        rest /= nb[k];
-        lo[k] = bi[k] * kBlock;
-        hi[k] = std::min(n[k], lo[k] + kBlock);
-        box.lo[k] = float(double(dom.lo[k]) + double(lo[k]) * h);
-        box.hi[k] = float(double(dom.lo[k]) + double(hi[k]) * h);
-      }
+      Idx lo, hi;
+      const Box<D> box = block_box(block_index(bl), lo, hi);
       long long cells = 1;
       for (int k = 0; k < D; ++k) cells *= hi[k] - lo[k];
-      const BlockClass c = classify(box);
+      BlockClass c = cls[size_t(bl)];
+      if (c == BlockClass::Empty)
+        c = !exterior[size_t(bl)] && empty_inside(box) ? BlockClass::Inside : BlockClass::Outside;
       if (c == BlockClass::Outside) continue;
       if (c == BlockClass::Inside) {
         part[size_t(bl)] = double(cells) * cell_volume;
         continue;
       }
-      mixed[size_t(bl)] = 1;
       double s = 0.0;
-      Eigen::Matrix<long long, D, 1> g = lo;
+      Idx g = lo;
       for (;;) {
         VecD<D> x;
         for (int k = 0; k < D; ++k) x[k] = double(dom.lo[k]) + (double(g[k]) + 0.5) * h;
@@ -94,8 +150,9 @@ VolumeEstimate lattice_volume(const Box<D>& dom, double h, double eps, Classify&
   for (long long b = 0; b < nblocks; ++b) {
     est.volume += part[size_t(b)];
     est.evaluations += evals[size_t(b)];
-    if (mixed[size_t(b)]) ++est.mixed_blocks;
+    if (cls[size_t(b)] == BlockClass::Mixed) ++est.mixed_blocks;
     else ++est.decided_blocks;
+    if (cls[size_t(b)] == BlockClass::Empty && exterior[size_t(b)]) ++est.exterior_blocks;
   }
   return est;
 }
@@ -148,7 +205,7 @@ VolumeEstimate level_set_volume(const LevelSet<D>& ls, double h, double eps) {
         if (q.constant() + spread >= 0.0f) all_neg = false;
       }
     });
-    if (!any) return far_sign_inside(ctr) ? BlockClass::Inside : BlockClass::Outside;
+    if (!any) return BlockClass::Empty;
     if (all_pos) return BlockClass::Outside;
     if (all_neg) return BlockClass::Inside;
     return BlockClass::Mixed;
@@ -162,7 +219,8 @@ VolumeEstimate level_set_volume(const LevelSet<D>& ls, double h, double eps) {
     if (!(g > 1e-6)) return s.value < 0.0f ? -1e30 : 1e30;
     return double(s.value) / g;
   };
-  return lattice_volume<D>(dom, h, eps, classify, cell);
+  auto empty_inside = [&](const Box<D>& box) { return far_sign_inside(box.center()); };
+  return lattice_volume<D>(dom, h, eps, classify, cell, empty_inside);
 }
 
 template <int D>
@@ -180,7 +238,7 @@ VolumeEstimate shape_volume(const Shape<D>& shape, double h, double eps) {
     return BlockClass::Mixed;
   };
   auto cell = [&](const VecD<D>& x) { return shape.sdf(x); };
-  return lattice_volume<D>(dom, h, eps, classify, cell);
+  return lattice_volume<D>(dom, h, eps, classify, cell, [](const Box<D>&) { return false; });
 }
 
 void check_params(const VolumeParams& p, bool need_cell) {

@@ -64,6 +64,33 @@ TEST_CASE("volume: a sampled level set measures its shape's volume, hollow or fi
   CHECK(std::abs(measure_volume(ls).volume / d.volume() - 1.0) < 5e-5);
 }
 
+TEST_CASE("volume: empty space connected to the domain's boundary is outside") {
+  // A disk's band plus a clump of 30 coincident-ish points with value -0.01
+  // far from it: their fits are constant (no slope), so the nearest-point
+  // extrapolation calls everything near them inside. The empty region
+  // around them reaches the boundary of the domain and must count as
+  // outside. What remains are the blocks of 8 x 8 cells the clump's support
+  // touches (at most 4), decided inside because every fit reaching them is
+  // negative (their corners beyond the supports take that sign too, as
+  // documented): at most 4 x 1.6e-3 over the disk's area (measured 2.5e-3). Without the boundary rule the empty space the
+  // clump is nearest to, a good part of the domain, counts as inside.
+  const Sphere<2> d(VecD<2>(0.3, 0.3), 0.15);
+  SampleParams<2> sp;
+  sp.spacing = 0.01f;
+  sp.band = 0.06f;
+  PointCloud<2> pc = sample_shape<2>(d, sp);
+  for (int k = 0; k < 30; ++k) pc.push_back(Vec2f(0.9f + 1e-4f * float(k % 5), 0.9f + 1e-4f * float(k / 5)), -0.01f);
+  LevelSetParams lp;
+  lp.radius = 0.02f;
+  const LevelSet<2> ls(pc, lp);
+  const VolumeEstimate e = measure_volume(ls);
+  const double block = (8 * 0.005) * (8 * 0.005);
+  INFO("area ", e.volume, ", disk ", d.volume());
+  CHECK(e.exterior_blocks > 0);
+  CHECK(e.volume > d.volume());
+  CHECK(e.volume < d.volume() + 4 * block);
+}
+
 TEST_CASE("volume: bad parameters") {
   const Sphere<3> s(Vec3d(0, 0, 0), 1.0);
   VolumeParams vp;

@@ -131,6 +131,20 @@ class Advector {
   AdvectionStats stats_;
 };
 
+/// A level set rebuilt from surface samples alone, at any spacing h: volume
+/// points in every lattice cell of the band of half-width `band` (0: 3R)
+/// about P (resample_band on an empty cloud), distances marched from P, fits
+/// with kernel radius R = `radius` (0: 2h). In carry mode this reconstructs
+/// the advected interface at a resolution other than the run's, e.g. finer
+/// to resolve sheets thinner than the run's spacing.
+template <int D>
+LevelSet<D> level_set_from_surface(const SurfaceSamples<D>& P, float spacing, float radius = 0.0f, float band = 0.0f,
+                                   const FitParams& fit = {}, uint64_t seed = 1);
+
+extern template LevelSet<2> level_set_from_surface(const SurfaceSamples<2>&, float, float, float, const FitParams&,
+                                                   uint64_t);
+extern template LevelSet<3> level_set_from_surface(const SurfaceSamples<3>&, float, float, float, const FitParams&,
+                                                   uint64_t);
 extern template class Advector<2>;
 extern template class Advector<3>;
 

@@ -24,11 +24,16 @@
 /// point whose support meets the block has a quadratic S_j bounded on that
 /// support by a_j -+ (|g_j| r + |H_j|_F r^2 / 2), r the largest distance from
 /// x_j to the block within its radius. All bounds above zero: outside; all
-/// below: inside. A block no point reaches takes the sign of the nearest
-/// point's linear extrapolation a_j + g_j . (x - x_j) at its centre (so the
-/// empty core of a narrow-band sample counts as inside). The same rule
-/// decides single cells that no point's support reaches. Nothing outside
-/// the level set's bounds grown by the largest kernel radius is counted.
+/// below: inside. Blocks no point reaches: those connected through such
+/// blocks to the boundary of the domain are outside (that region surrounds
+/// everything the points describe); an enclosed one, such as the empty core
+/// of a narrow-band sample, takes the sign of the nearest point's linear
+/// extrapolation a_j + g_j . (x - x_j) at its centre. (The nearest-point
+/// rule alone fails next to an under-resolved tip, where the nearest points
+/// can be inside points: the single vortex at t = 4 gained 1.4% of its area
+/// that way.) Single cells of an evaluated block that no support reaches
+/// use the nearest-point rule. Nothing outside the level set's bounds grown
+/// by the largest kernel radius is counted.
 ///
 /// The result carries its own error indicator: the same sum with twice the
 /// cell size. The tests measure the error against exact volumes.
@@ -51,6 +56,7 @@ struct VolumeEstimate {
   double cell = 0.0;
   size_t evaluations = 0;      ///< Dolbow (or sdf) evaluations at the fine spacing
   size_t mixed_blocks = 0, decided_blocks = 0;
+  size_t exterior_blocks = 0;  ///< empty blocks connected to the domain boundary (outside)
   /// |volume - coarse_volume|: how much the quadrature itself still moves.
   double indicator() const { return std::abs(volume - coarse_volume); }
 };
