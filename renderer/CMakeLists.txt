@@ -18,6 +18,7 @@ add_executable(pbls
   app/main.cpp
   app/cli.cpp
   app/bench_core.cpp
+  app/bench_evolution.cpp
 )
 target_include_directories(pbls PRIVATE app)
 target_link_libraries(pbls PRIVATE pbls::core nlohmann_json::nlohmann_json pbls_options)

@@ -7,5 +7,9 @@
 namespace pbls::app {
 
 int bench_core(int argc, char** argv);
+int bench_enright(int argc, char** argv);
+int bench_zalesak(int argc, char** argv);
+int bench_vortex(int argc, char** argv);
+int bench_march(int argc, char** argv);
 
 }  // namespace pbls::app

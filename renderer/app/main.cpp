@@ -20,6 +20,10 @@ struct Entry {
 
 const Entry kBenchmarks[] = {
     {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", pbls::app::bench_core},
+    {"enright", "Enright's 3D deformation test: volume loss at t = 1.5 and 3, shape error", pbls::app::bench_enright},
+    {"zalesak", "3D Zalesak sphere, one revolution: volume loss, shape error", pbls::app::bench_zalesak},
+    {"vortex", "2D single vortex, T = 8: area loss, shape error", pbls::app::bench_vortex},
+    {"march", "signed distance marching time over three sizes growing by 10x", pbls::app::bench_march},
 };
 
 const Entry kCommands[] = {
