@@ -52,6 +52,17 @@ Advector<D>::Advector(const LevelSet<D>& initial, VelocityFieldPtr<D> field, con
   stats_.projection_failed += pr.failed;
   if (P_.empty()) throw Error("advection: the initial level set has no zero crossing to project onto");
   resample_surface_now();
+  // The first resampling evens out the projected copies (they bunch where
+  // the band is thick and leave holes at high curvature). Here the initial
+  // field is still at hand, so the samples it inserted are projected onto
+  // its zero set rather than left at their Hermite midpoints.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, P_.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      if (P_.generation[i] == 0) continue;
+      Vec<D> x = P_.position(i), n;
+      if (project_to_zero_set(initial, x, &n, params_.projection)) P_.set(i, x, n);
+    }
+  });
   rebuild();
   stats_.rebuilds = 0;
 }

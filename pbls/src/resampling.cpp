@@ -182,6 +182,13 @@ SurfaceResampleReport resample_surface(SurfaceSamples<D>& P, const SurfaceResamp
           for (size_t c = 0; c < xs.size() && empty; ++c) empty = (xs[c] - m0).squaredNorm() >= rb2;
           if (!empty) continue;
           const Vec<D> m = m0 - 0.25f * (((m0 - p).dot(np)) * np + ((m0 - q).dot(nq)) * nq);
+          // The Hermite correction moves m off the chord (by d^2 kappa / 8):
+          // where the normals differ a lot it can land next to a sample,
+          // which the next removal pass would drop again (a cycle).
+          const float rm2 = r_rm * r_rm;
+          bool clear = true;
+          for (size_t c = 0; c < xs.size() && clear; ++c) clear = (xs[c] - m).squaredNorm() >= rm2;
+          if (!clear) continue;
           per[i].push_back({m, (np + nq).normalized()});
         }
       }

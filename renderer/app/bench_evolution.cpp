@@ -248,17 +248,26 @@ int bench_zalesak(int argc, char** argv) {
   fs.center = {50, 50, 50};
   Advector<3> adv(ls0, make_velocity_field<3>(fs), o.advection);
   const VolumeEstimate v0 = measure_volume(ls0);
+  // Largest |phi_initial| / |grad phi_initial| over a field's zero set.
+  auto off_initial = [&](const LevelSet<3>& ls) {
+    double e = 0.0;
+    const SurfaceSamples<3> P = project_near_interface(ls);
+    for (size_t i = 0; i < P.size(); ++i) {
+      const DolbowSample<3> s = ls0.dolbow<kValue | kGradient>(P.position(i));
+      if (s.valid()) e = std::max(e, double(std::abs(s.value)) / double(s.gradient.norm()));
+    }
+    return e;
+  };
+  // The field rebuilt from P before any motion: the reconstruction rounds
+  // the slot's edges once more than the initial fit did; that is the floor
+  // of shape_error_vs_initial_field, and rigid motion must not add to it.
+  const double rebuild_t0 = off_initial(adv.level_set());
   adv.advance_to(628.0, o.dt);
   const LevelSet<3> ls = adv.level_set();
   const VolumeEstimate v1 = measure_volume(ls);
   const auto [to_shape, to_field] = surface_distances<3>(ls, shape, o.spacing);
   // Against the initial field's own zero set (what rigid motion must keep).
-  double to_initial = 0.0;
-  const SurfaceSamples<3> P = project_near_interface(ls);
-  for (size_t i = 0; i < P.size(); ++i) {
-    const DolbowSample<3> s = ls0.dolbow<kValue | kGradient>(P.position(i));
-    if (s.valid()) to_initial = std::max(to_initial, double(std::abs(s.value)) / double(s.gradient.norm()));
-  }
+  const double to_initial = off_initial(ls);
   Json j = {{"benchmark", "zalesak"},
             {"shape", "sphere r 15 at (50,75,50), slot 5 wide, from y = 60 to 72.5, through z; rotation period 628 "
                       "about x = y = 50"},
@@ -271,6 +280,7 @@ int bench_zalesak(int argc, char** argv) {
             {"volume_loss_vs_exact", 1.0 - v1.volume / exact},
             {"shape_error", std::max(to_shape, to_field)},
             {"shape_error_vs_initial_field", to_initial},
+            {"shape_error_t0_rebuild_vs_initial_field", rebuild_t0},
             {"carried_samples_error", carried_error(adv.surface(), shape)},
             {"seconds", seconds_since(t_start)},
             {"method", method_json(adv, o)},

@@ -8,6 +8,7 @@
 #include "pbls/volume.h"
 
 #include <doctest/doctest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 
@@ -134,6 +135,26 @@ TEST_CASE("advection: the thesis' regenerate mode accumulates its re-projection 
   INFO("area change at T: carry ", oc.volume_change, ", regenerate ", og.volume_change);
   CHECK(std::abs(og.volume_change) > 10.0 * std::abs(oc.volume_change));
   CHECK(std::abs(oc.volume_change) < 1e-3);
+}
+
+TEST_CASE("advection: results do not depend on the number of threads") {
+  // Every parallel loop writes per-index results and every reduction or
+  // greedy pass (resampling, the heap, volume sums) runs in a fixed order.
+  VelocityFieldSpec fs;
+  fs.name = "vortex";
+  auto run_with = [&](int threads) {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    AdvectionParams ap;
+    ap.spacing = 0.01f;
+    Advector<2> adv(sampled_sphere<2>(VecD<2>(0.5, 0.75), 0.15, 0.01f), make_velocity_field<2>(fs), ap);
+    adv.advance_to(1.0, 0.02);
+    const LevelSet<2> ls = adv.level_set();
+    return std::make_tuple(adv.surface().pos, ls.points().value, measure_volume(ls).volume);
+  };
+  const auto one = run_with(1), two = run_with(2);
+  CHECK(std::get<0>(one) == std::get<0>(two));
+  CHECK(std::get<1>(one) == std::get<1>(two));
+  CHECK(std::get<2>(one) == std::get<2>(two));
 }
 
 TEST_CASE("advection: bad input is refused") {

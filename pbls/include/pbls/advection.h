@@ -90,7 +90,8 @@ template <int D>
 class Advector {
  public:
   /// Starts from a level set with (approximate) distance values: P is made
-  /// by projection (sec. 3.2) and the field rebuilt once.
+  /// by projection (sec. 3.2), resampled (samples it inserts are projected
+  /// onto the initial field too) and the field rebuilt once.
   Advector(const LevelSet<D>& initial, VelocityFieldPtr<D> field, const AdvectionParams& params, double t0 = 0.0);
 
   /// One step of length dt (> 0, finite) from time(); resamples P and
