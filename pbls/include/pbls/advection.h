@@ -27,15 +27,21 @@
 /// field is rebuilt changes the cost, not the interface.
 ///
 /// Why two modes. Regenerating P projects it onto the MLS zero set at every
-/// rebuild, so each rebuild re-applies the MLS smoothing; on smooth shapes
-/// that costs little (about 6e-6 of a sphere's volume per rebuild at
-/// R / r = 0.13), but a feature thinner than the kernel radius (the sheets of
-/// Enright's test near t = T/2) is eroded by every rebuild, and what is lost
-/// never comes back. Carrying P keeps the interface as exactly transported
-/// samples; the volume points and their fits are only a reconstruction of
-/// it, rebuilt each time and never fed back into P. Thin features that the
-/// fits cannot resolve at one moment are still present in P and reappear in
-/// the field when the flow thickens them again.
+/// rebuild, so each rebuild re-applies the reconstruction's error and makes
+/// it permanent. On smooth shapes that costs little (about 6e-6 of a
+/// sphere's volume per rebuild at R / r = 0.13), but across a sheet thinner
+/// than about the spacing h the fits of a distance are biased (with R = 2h,
+/// a slab of thickness w = 0.6 h gets faces 0.1 h further out, one of
+/// w <= 0.4 h faces 0.1 h to 0.2 h further in and all but vanishes; from w = h
+/// on the bias is below 0.003 h), and in Enright's test near t = T/2 much of
+/// the surface is such a sheet: rebuilt every step, the sheets thicken step
+/// after step
+/// (measured: +28% of the volume by t = 1.5 and +47% by t = 3 at h = 0.01).
+/// Carrying P keeps the interface as exactly transported samples; the volume
+/// points and their fits are only a reconstruction of it, rebuilt each time
+/// and never fed back into P. What the fits cannot resolve at one moment is
+/// still in P and reappears in the field when the flow thickens it again
+/// (measured: 1e-5 of the volume at t = 3, same h).
 ///
 /// Time integration error: the schemes are of order 1, 3 and 4 in dt on the
 /// trajectories; marching and resampling introduce no time error.

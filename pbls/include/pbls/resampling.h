@@ -19,13 +19,19 @@
 ///    of the chord midpoint and its Phong projection (Boubekeur and Alexa
 ///    2008) onto the two tangent planes; on a circle of radius r it is
 ///    exact to O(r theta^4) for the half angle theta, where the chord
-///    midpoint is off by r theta^2 / 2. Candidates within remove_factor * s
-///    of an earlier accepted one are skipped. A few passes fill larger holes.
-///  What it conserves: every sample's position and normal are untouched (no
-///  smoothing, no projection); the surface they sample is conserved up to
-///  the Hermite interpolation error at inserted samples, O(s^4 kappa^3). It
-///  does not conserve the number of samples, nor exactly the area they
-///  represent.
+///    midpoint is off by r theta^2 / 2. A midpoint within remove_factor * s
+///    of a sample or of an earlier accepted midpoint is skipped (else the
+///    next removal would take it out again). A few passes fill larger holes.
+///  What it conserves: every existing sample's position and normal, bit for
+///  bit (no smoothing, no projection); the surface they sample, up to the
+///  Hermite interpolation error at inserted samples, O(s^4 kappa^3) (tests:
+///  1e-7 on a circle where the chord midpoint is 6.5e-5 off). It does not
+///  conserve the number of samples, nor exactly the area they represent, and
+///  an inserted sample's error is carried with it: where a flow compresses
+///  the surface normal to itself and then reverses, that error grows with
+///  the reverse stretch (Enright's test, h = 0.01: carried samples 3e-4 off
+///  the sphere at t = 3, against 7e-6 for RK4 at dt = 0.01 without
+///  resampling).
 ///
 /// Volume points (resample_band), target spacing h, band half-width b: a
 /// global lattice of cells of size h; the band is the set of cells met by
