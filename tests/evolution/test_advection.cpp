@@ -120,7 +120,7 @@ TEST_CASE("advection: Enright's deformation returns the sphere at coarse resolut
   CHECK(o.surface_error < 0.1 * 0.025);
 }
 
-TEST_CASE("advection: the thesis' regenerate mode accumulates its re-projection bias; carry mode does not") {
+TEST_CASE("advection: the thesis' regenerate mode accumulates its re-projection bias and carry mode does not") {
   // The vortex at h = 0.02 for T = 4 (the filament reaches about h): each
   // regenerate rebuild re-projects P onto the fitted zero set, so the thin
   // filament's fit bias is applied again every step and kept.
