@@ -24,6 +24,7 @@ add_executable(pbls
   app/interchange.cpp
   app/render.cpp
   app/bench_render.cpp
+  app/bench_evolution.cpp
 )
 target_include_directories(pbls PRIVATE app)
 # Where the mesh tests keep the fetched CGAL meshes; `pbls bench convert` uses

@@ -29,5 +29,9 @@ int export_command(int argc, char** argv);
 int diff(int argc, char** argv);
 int bench_convert(int argc, char** argv);
 int convert(int argc, char** argv);
+int bench_enright(int argc, char** argv);
+int bench_zalesak(int argc, char** argv);
+int bench_vortex(int argc, char** argv);
+int bench_march(int argc, char** argv);
 
 }  // namespace pbls::app

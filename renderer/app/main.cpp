@@ -22,6 +22,10 @@ const Entry kBenchmarks[] = {
     {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", pbls::app::bench_core},
     {"convert", "mesh conversion throughput and stage shares, 1 and all threads", pbls::app::bench_convert},
     {"render", "primary rays: level set against Embree triangles on a torus", pbls::app::bench_render},
+    {"enright", "Enright's 3D deformation test: volume loss at t = 1.5 and 3, shape error", pbls::app::bench_enright},
+    {"zalesak", "3D Zalesak sphere, one revolution: volume loss, shape error", pbls::app::bench_zalesak},
+    {"vortex", "2D single vortex, T = 8: area loss, shape error", pbls::app::bench_vortex},
+    {"march", "signed distance marching time over three sizes growing by 10x", pbls::app::bench_march},
 };
 
 const Entry kCommands[] = {
