@@ -329,6 +329,7 @@ LevelSet<3> level_set_from_mesh(const std::string& path, const MeshConvertParams
       LevelSet<3> ls(std::move(cloud), lp);
       if (info) {
         *info = MeshConversion{};
+        info->cache_file = cached.string();
         info->report.source = path;
         info->stats.kernel_radius = lp.radius;
         info->stats.points = n;
@@ -341,8 +342,14 @@ LevelSet<3> level_set_from_mesh(const std::string& path, const MeshConvertParams
   }
   MeshConversion conv = convert_mesh_file(path, params);
   if (!cached.empty()) {
-    fs::create_directories(cached.parent_path());
-    write_ply(cached.string(), conv.cloud, conv.ply_info());
+    conv.cache_file = cached.string();
+    try {
+      fs::create_directories(cached.parent_path());
+      write_ply(cached.string(), conv.cloud, conv.ply_info());
+    } catch (const std::exception& e) {
+      // The conversion is good; only a later load will not find it.
+      conv.cache_error = e.what();
+    }
   }
   const auto t0 = Clock::now();
   LevelSet<3> ls(std::move(conv.cloud), conv.level_set_params);

@@ -68,11 +68,11 @@ class ProgressBar {
 }  // namespace
 
 int render_scene(int argc, char** argv) {
-  Args args("pbls render", argc, argv, {"out", "spp", "resolution", "threads", "integrator", "seed", "stats"},
-            {"quiet"});
+  Args args("pbls render", argc, argv,
+            {"out", "spp", "resolution", "threads", "integrator", "seed", "stats", "cache-dir"}, {"quiet", "no-cache"});
   if (args.positional().size() != 1)
     throw Error("usage: pbls render SCENE.json [--out DIR] [--spp N] [--resolution WxH] [--threads N] "
-                "[--integrator NAME] [--seed N] [--stats FILE.json] [--quiet]");
+                "[--integrator NAME] [--seed N] [--stats FILE.json] [--cache-dir DIR | --no-cache] [--quiet]");
   const std::string scene_path = args.positional()[0];
   render::SceneOverrides over;
   if (auto v = args.get_int("spp", 1, 1 << 24)) over.spp = int(*v);
@@ -102,6 +102,9 @@ int render_scene(int argc, char** argv) {
     over.threads = threads;
     limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
   }
+  if (args.get("cache-dir") && args.flag("no-cache")) throw Error("pbls render: give --cache-dir or --no-cache, not both");
+  if (auto d = args.get("cache-dir")) over.cache_dir = *d;
+  if (args.flag("no-cache")) over.cache_dir = "";
   const std::filesystem::path out_dir = args.get_or("out", "out");
   const bool quiet = args.flag("quiet");
 
@@ -146,6 +149,12 @@ int render_scene(int argc, char** argv) {
         {"level_set_build_seconds", job.build.level_set_build_seconds},
         {"level_set_evaluations", stats.trace.march.evaluations},
         {"triangles", ss.triangles},
+        {"meshes_converted", job.build.meshes_converted},
+        {"mesh_cache_hits", job.build.mesh_cache_hits},
+        {"mesh_seconds", job.build.mesh_seconds},
+        {"cache_dir", job.build.cache_dir},
+        {"cache_files", job.build.cache_files},
+        {"warnings", job.build.warnings},
         {"outputs", {exr, png}},
     };
     write_atomically(*stats_path, [&](const std::string& tmp) {
@@ -154,6 +163,11 @@ int render_scene(int argc, char** argv) {
       if (!f) throw Error("pbls render: cannot write " + tmp);
     });
   }
+  for (const std::string& w : job.build.warnings) std::fprintf(stderr, "pbls render: warning: %s\n", w.c_str());
+  if (!quiet && job.build.meshes_converted + job.build.mesh_cache_hits > 0)
+    std::fprintf(stderr, "pbls render: meshes: %zu converted, %zu from the cache %s (%.2f s)\n",
+                 job.build.meshes_converted, job.build.mesh_cache_hits,
+                 job.build.cache_dir.empty() ? "(off)" : job.build.cache_dir.c_str(), job.build.mesh_seconds);
   if (!quiet) {
     std::fprintf(stderr, "pbls render: wrote %s and %s (%dx%d, %d spp, %s; build %.2f s, render %.2f s, %.3g rays/s)\n",
                  exr.c_str(), png.c_str(), job.settings.width, job.settings.height, job.settings.spp,

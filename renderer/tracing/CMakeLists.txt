@@ -1,5 +1,6 @@
 # pbls::render — Embree scene, level-set user geometry, cameras, film,
-# integrators, scene files. Embree's headers are included by scene.cpp only
+# integrators, scene files (which convert meshes through pbls::mesh and
+# import OpenVDB grids through pbls::vdb). Embree's headers are included by scene.cpp only
 # and nlohmann-json's by the scene-file reader (json_document.h), to keep
 # compile times down.
 find_package(assimp REQUIRED)
@@ -21,4 +22,4 @@ add_library(pbls::render ALIAS pbls_render)
 target_include_directories(pbls_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
 target_link_libraries(pbls_render
   PUBLIC pbls::core pbls::shading pbls::imaging Eigen3::Eigen
-  PRIVATE embree assimp::assimp nlohmann_json::nlohmann_json TBB::tbb pbls_options)
+  PRIVATE pbls::mesh pbls::vdb embree assimp::assimp nlohmann_json::nlohmann_json TBB::tbb pbls_options)

@@ -12,6 +12,7 @@
 #include "pbls/error.h"
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 
 namespace pbls::render::detail {
@@ -233,6 +234,13 @@ void read_light(const JsonValue& v, SceneBuilder& b) {
 
 namespace pbls::render {
 
+std::string default_cache_dir() {
+  if (const char* d = std::getenv("PBLS_CACHE_DIR")) return d;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return (std::filesystem::path(x) / "pbls").string();
+  if (const char* h = std::getenv("HOME"); h && *h) return (std::filesystem::path(h) / ".cache" / "pbls").string();
+  return "";
+}
+
 RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, double time) {
   const auto t0 = detail::Clock::now();
   const JsonDocument doc(path);
@@ -240,7 +248,8 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, d
   job.path = path;
   job.name = std::filesystem::path(path).stem().string();
   job.scene = std::make_unique<Scene>(overrides.threads);
-  detail::SceneBuilder b{doc, std::filesystem::path(path).parent_path(), time, job, {}, {}};
+  job.build.cache_dir = overrides.cache_dir ? *overrides.cache_dir : default_cache_dir();
+  detail::SceneBuilder b{doc, std::filesystem::path(path).parent_path(), time, job.build.cache_dir, job, {}, {}};
 
   const JsonValue root = doc.root();
   if (!root.is_object()) root.fail("a scene file holds one JSON object");

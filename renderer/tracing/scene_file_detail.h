@@ -17,6 +17,7 @@ struct SceneBuilder {
   const JsonDocument& doc;
   std::filesystem::path dir;  ///< relative paths resolve against it
   double time;                ///< the instant being built (sequences)
+  std::string cache_dir;      ///< for level sets converted from meshes; "" for none
   RenderJob& job;
   std::map<std::string, int> materials;      ///< name -> index in job.scene
   std::vector<std::function<void()>> heavy;  ///< work run after validation, in order

@@ -1,15 +1,18 @@
-// Scene files, part 2: shapes. Level sets (sampled from an analytic shape
-// or read from a PLY point file), triangle meshes, analytic spheres and
-// quads.
+// Scene files, part 2: shapes. Level sets (sampled from an analytic shape,
+// read from a PLY point file, converted from a triangle mesh or imported
+// from an OpenVDB grid), triangle meshes, analytic spheres and quads.
 #include "scene_file_detail.h"
 
 #include "pbls/error.h"
+#include "pbls/mesh_convert.h"
 #include "pbls/ply.h"
 #include "pbls/sampling.h"
 #include "pbls/shapes.h"
+#include "pbls/vdb.h"
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 namespace pbls::render::detail {
 
@@ -57,6 +60,15 @@ ShapePtr<3> read_analytic(const JsonValue& v) {
   return shape;
 }
 
+// The level set's heavy work, timed into the build statistics; errors of
+// the level set itself are reported at the shape.
+template <class F>
+void build_timed(BuildStats& stats, F&& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  stats.level_set_build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 void read_level_set(const JsonValue& v, SceneBuilder& b) {
   const int material = b.material(v);
   const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
@@ -64,10 +76,26 @@ void read_level_set(const JsonValue& v, SceneBuilder& b) {
   gp.brick_cells = int(v.integer_or("brick_cells", gp.brick_cells, 1, 4));
   gp.min_step = v.real_or("min_step", 0.0f, 0.0, 1e9);
   gp.tolerance = v.real_or("tolerance", 0.0f, 0.0, 1e9);
-  const bool has_shape = v.has("shape"), has_points = v.has("points");
-  if (has_shape == has_points) v.fail("a level set needs exactly one of 'shape' (analytic) and 'points' (a PLY file)");
+  // Four sources. "points" is a PLY file (a string) on its own, and a
+  // point budget (a number) beside "mesh".
+  const auto points = v.find("points");
+  const bool has_shape = v.has("shape"), has_mesh = v.has("mesh"), has_vdb = v.has("vdb");
+  const bool points_file = points && !(has_mesh && points->is_number());
+  if (points && points->is_number() && !has_mesh)
+    points->fail("a number of points is a budget for a 'mesh' source; a point cache is given by its file name");
+  if (int(has_shape) + int(points_file) + int(has_mesh) + int(has_vdb) != 1)
+    v.fail("a level set needs exactly one source: 'shape' (analytic), 'points' (a PLY point cache), "
+           "'mesh' (a triangle mesh file) or 'vdb' (an OpenVDB level-set grid)");
   Scene& scene = *b.job.scene;
   BuildStats& stats = b.job.build;
+  auto add = [&scene, gp, xf, material](const JsonValue& at, auto make_level_set) {
+    try {
+      auto ls = std::make_shared<const LevelSet<3>>(make_level_set());
+      scene.add_level_set(std::make_shared<const LevelSetGeometry>(ls, gp), xf, material);
+    } catch (const Error& e) {
+      at.fail(e.what());
+    }
+  };
   if (has_shape) {
     const ShapePtr<3> shape = read_analytic(v.at("shape"));
     SampleParams<3> sp;
@@ -81,52 +109,97 @@ void read_level_set(const JsonValue& v, SceneBuilder& b) {
     else v.fail_member("fill", "unknown fill '" + fill + "'; valid: band, inside");
     sp.jitter = v.real_or("jitter", sp.jitter, 0.0, 1.0);
     sp.seed = uint64_t(v.integer_or("seed", 1, 0, LLONG_MAX));
-    b.heavy.push_back([&scene, &stats, v, shape, sp, lp, gp, xf, material] {
-      const auto t0 = std::chrono::steady_clock::now();
-      std::shared_ptr<const LevelSetGeometry> geom;
-      try {
-        auto ls = std::make_shared<const LevelSet<3>>(sample_shape<3>(*shape, sp), lp);
-        geom = std::make_shared<const LevelSetGeometry>(ls, gp);
-        scene.add_level_set(geom, xf, material);
-      } catch (const Error& e) {
-        v.fail(e.what());
-      }
-      stats.level_set_build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    b.heavy.push_back([&stats, v, shape, sp, lp, add] {
+      build_timed(stats, [&] { add(v, [&] { return LevelSet<3>(sample_shape<3>(*shape, sp), lp); }); });
     });
-  } else {
-    const JsonValue file = v.at("points");
+  } else if (points_file) {
+    const JsonValue file = *points;
     const std::string path = b.resolve_file(file);
     const auto kr = v.find("kernel_radius");
     const float radius = kr ? kr->real(1e-6, 1e6) : 0.0f;
-    b.heavy.push_back([&scene, &stats, v, file, path, radius, gp, xf, material] {
-      const auto t0 = std::chrono::steady_clock::now();
-      PlyInfo info;
-      PointCloud<3> cloud;
-      try {
-        cloud = read_ply<3>(path, &info);
-      } catch (const Error& e) {
-        file.fail(e.what());
-      }
-      LevelSetParams lp;
-      lp.radius = radius;
-      if (!(lp.radius > 0.0f)) {
-        // A point cache may say which radius it was made for.
-        const auto it = info.comments.find("kernel_radius");
-        if (it == info.comments.end())
-          v.fail("no 'kernel_radius' here and no 'comment kernel_radius' in " + path);
+    b.heavy.push_back([&stats, v, file, path, radius, add] {
+      build_timed(stats, [&] {
+        PlyInfo info;
+        PointCloud<3> cloud;
         try {
-          lp.radius = std::stof(it->second);
-        } catch (...) {
-          file.fail("its kernel_radius comment is not a number: '" + it->second + "'");
+          cloud = read_ply<3>(path, &info);
+        } catch (const Error& e) {
+          file.fail(e.what());
         }
-      }
-      try {
-        auto ls = std::make_shared<const LevelSet<3>>(std::move(cloud), lp);
-        scene.add_level_set(std::make_shared<const LevelSetGeometry>(ls, gp), xf, material);
-      } catch (const Error& e) {
-        v.fail(e.what());
-      }
-      stats.level_set_build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        LevelSetParams lp;
+        lp.radius = radius;
+        if (!(lp.radius > 0.0f)) {
+          // A point cache may say which radius it was made for.
+          const auto it = info.comments.find("kernel_radius");
+          if (it == info.comments.end())
+            v.fail("no 'kernel_radius' here and no 'comment kernel_radius' in " + path);
+          try {
+            lp.radius = std::stof(it->second);
+          } catch (...) {
+            file.fail("its kernel_radius comment is not a number: '" + it->second + "'");
+          }
+        }
+        add(v, [&] { return LevelSet<3>(std::move(cloud), lp); });
+      });
+    });
+  } else if (has_mesh) {
+    const JsonValue file = v.at("mesh");
+    const std::string path = b.resolve_file(file);
+    MeshConvertParams mp;
+    const auto spacing = v.find("spacing");
+    if (spacing && points) v.fail("give 'spacing' or 'points' (a point budget), not both");
+    if (spacing) mp.spacing = spacing->number(1e-9, 1e9);
+    if (points) mp.points = size_t(points->integer(1000, 2000000000));
+    // In spacings, as `pbls convert --band`: with a point budget the
+    // spacing is only known once the converter has chosen it.
+    mp.sampling.band = v.real_or("band", float(mp.sampling.band), 0.5, 1e4);
+    mp.radius_factor = v.real_or("radius_factor", float(mp.radius_factor), 1.0, 8.0);
+    mp.sizing.levels = int(v.integer_or("levels", mp.sizing.levels, 0, 6));
+    mp.sampling.seed = uint64_t(v.integer_or("seed", 1, 0, LLONG_MAX));
+    const std::string cache = b.cache_dir;
+    b.heavy.push_back([&stats, v, file, path, mp, cache, add] {
+      build_timed(stats, [&] {
+        const auto t0 = std::chrono::steady_clock::now();
+        MeshConversion info;
+        std::optional<LevelSet<3>> converted;
+        try {
+          converted.emplace(level_set_from_mesh(path, mp, cache, &info));
+        } catch (const Error& e) {
+          file.fail(e.what());
+        }
+        ++(info.cached ? stats.mesh_cache_hits : stats.meshes_converted);
+        stats.mesh_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (!info.cache_file.empty()) stats.cache_files.push_back(info.cache_file);
+        if (!info.cache_error.empty())
+          stats.warnings.push_back(file.pointer() + ": the converted level set was not cached: " + info.cache_error);
+        add(v, [&] { return std::move(*converted); });
+      });
+    });
+  } else {
+    const JsonValue file = v.at("vdb");
+    const std::string path = b.resolve_file(file);
+    const auto grid_key = v.find("grid");
+    const std::string grid = grid_key ? grid_key->string() : "";
+    const auto kr = v.find("kernel_radius");
+    const float radius = kr ? kr->real(1e-6, 1e6) : 0.0f;
+    b.heavy.push_back([&stats, v, file, grid_key, path, grid, radius, add] {
+      build_timed(stats, [&] {
+        VdbGridInfo info;
+        PointCloud<3> cloud;
+        try {
+          cloud = read_vdb_level_set(path, grid, &info);
+        } catch (const Error& e) {
+          // A grid the file lacks is the 'grid' key's fault (vdb.h's message
+          // lists the grids present); anything else is the file's.
+          const std::string m = e.what();
+          if (grid_key && m.find("no grid named") != std::string::npos) grid_key->fail(m);
+          file.fail(m);
+        }
+        LevelSetParams lp;
+        // The voxels are the point lattice: R = 2 h as for sampled shapes.
+        lp.radius = radius > 0.0f ? radius : float(2.0 * info.voxel_size);
+        add(v, [&] { return LevelSet<3>(std::move(cloud), lp); });
+      });
     });
   }
 }

@@ -74,6 +74,8 @@ struct MeshConversion {
   ConversionTimes times;
   LevelSetParams level_set_params;  ///< radius = kernel radius; the fit parameters
   bool cached = false;              ///< level_set_from_mesh read the cloud from its cache
+  std::string cache_file;           ///< level_set_from_mesh: the cache entry read or written ("" without a cache)
+  std::string cache_error;          ///< level_set_from_mesh: why the entry could not be written ("" if it was)
   /// Header comments for write_ply: kernel_radius, spacing, finest_spacing,
   /// points, sign, and the source when known.
   PlyInfo ply_info() const;
@@ -95,6 +97,8 @@ MeshConversion convert_mesh_file(const std::string& path, const MeshConvertParam
 /// back instead of converting when present. `info`, if given, receives the
 /// conversion (times.level_set included; cloud left empty; on a cache hit
 /// only stats.kernel_radius, stats.points and times.level_set are set).
+/// A cache entry that cannot be written (read-only or full disk) is not an
+/// error: the level set is returned and info->cache_error says why.
 LevelSet<3> level_set_from_mesh(const std::string& path, const MeshConvertParams& params,
                                 const std::string& cache_dir = "", MeshConversion* info = nullptr);
 

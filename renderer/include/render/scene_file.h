@@ -24,6 +24,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace pbls::render {
 
@@ -34,13 +35,29 @@ struct SceneOverrides {
   std::optional<std::string> integrator;  ///< integrator type; the file's other keys still apply
   std::optional<uint64_t> seed;
   int threads = 0;  ///< Embree build threads (0: all)
+  /// Where level sets converted from meshes are cached; unset:
+  /// default_cache_dir(); empty: no cache.
+  std::optional<std::string> cache_dir;
 };
+
+/// $PBLS_CACHE_DIR if set (set but empty: no cache), else
+/// $XDG_CACHE_HOME/pbls, else $HOME/.cache/pbls, else "" (no cache).
+std::string default_cache_dir();
 
 /// Work done while building the scene, for `pbls render --stats`.
 struct BuildStats {
   double seconds = 0.0;                  ///< the whole load, meshes and level sets included
   double level_set_build_seconds = 0.0;  ///< sampling, MLS fits and bricks of every level set
   size_t level_set_points = 0;
+  /// Level sets from meshes: converted here, or read from the cache (a
+  /// cache entry is keyed by the mesh file's bytes and every conversion
+  /// parameter, so a hit is the same cloud a conversion would give).
+  size_t meshes_converted = 0;
+  size_t mesh_cache_hits = 0;
+  double mesh_seconds = 0.0;             ///< conversions or cache reads, fits included
+  std::string cache_dir;                 ///< "" when caching is off
+  std::vector<std::string> cache_files;  ///< the entries read or written
+  std::vector<std::string> warnings;     ///< problems that did not stop the build
 };
 
 struct RenderJob {
