@@ -26,8 +26,9 @@ struct Ball {
   float radius;
 };
 
-// Two spheres in one file, named "decoy" and "ball"; the scene asks for
-// "ball" by name, so a reader that takes the first grid fails the test.
+// Two spheres in one file, "decoy" first and "sphere" (first by creation
+// and by name: vdb_tool appears to order grids by name); the scene asks
+// for "sphere", so a reader that takes the first grid fails the test.
 std::string make_vdb(const fs::path& dir, const Ball& decoy, const Ball& ball, double voxel, std::string* how) {
   const std::string path = (dir / "spheres.vdb").string();
   const std::string tool = PBLS_VDB_TOOL;
@@ -39,14 +40,14 @@ std::string make_vdb(const fs::path& dir, const Ball& decoy, const Ball& ball, d
   };
   if (!tool.empty() && tool.find("NOTFOUND") == std::string::npos) {
     *how = "vdb_tool";
-    const std::string cmd = "'" + tool + "'" + arg(decoy, "decoy", voxel) + arg(ball, "ball", voxel) + " -write '" +
+    const std::string cmd = "'" + tool + "'" + arg(decoy, "decoy", voxel) + arg(ball, "sphere", voxel) + " -write '" +
                             path + "' > '" + (dir / "vdb_tool.log").string() + "' 2>&1";
     REQUIRE_MESSAGE(std::system(cmd.c_str()) == 0, "vdb_tool failed: ", cmd);
   } else {
     *how = "OpenVDB's createLevelSetSphere";
     openvdb::initialize();
     openvdb::GridPtrVec grids;
-    for (const auto& [b, name] : {std::pair{decoy, "decoy"}, std::pair{ball, "ball"}}) {
+    for (const auto& [b, name] : {std::pair{decoy, "decoy"}, std::pair{ball, "sphere"}}) {
       auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
           b.radius, openvdb::Vec3f(b.centre.x(), b.centre.y(), b.centre.z()), float(voxel), 3.0f);
       g->setName(name);
@@ -56,6 +57,14 @@ std::string make_vdb(const fs::path& dir, const Ball& decoy, const Ball& ball, d
     f.write(grids);
     f.close();
   }
+  // The decoy must come first, or taking the first grid would pass.
+  openvdb::initialize();
+  openvdb::io::File f(path);
+  f.open();
+  const auto grids = f.getGrids();
+  REQUIRE(grids->size() == 2);
+  CHECK(grids->front()->getName() == "decoy");
+  f.close();
   return path;
 }
 
@@ -79,7 +88,7 @@ TEST_CASE("vdb sources: an OpenVDB sphere renders with the exact silhouette and 
   const std::string vdb = make_vdb(dir, decoy, ball, h, &how);
   MESSAGE("the .vdb was made by ", how);
   write_text(dir / "scene.json",
-             scene_json(R"({"type": "level_set", "vdb": "spheres.vdb", "grid": "ball", "material": "grey"})"));
+             scene_json(R"({"type": "level_set", "vdb": "spheres.vdb", "grid": "sphere", "material": "grey"})"));
   const RenderJob job = load_scene((dir / "scene.json").string());
   REQUIRE(job.scene->stats().level_sets == 1);
 
@@ -130,25 +139,18 @@ TEST_CASE("vdb sources: the first level-set grid when no name is given, and the 
   std::string how;
   make_vdb(dir, decoy, ball, 0.05, &how);
   MESSAGE("the .vdb was made by ", how);
-  // vdb_tool writes the last grid made first; read the order back.
-  openvdb::initialize();
-  openvdb::io::File f((dir / "spheres.vdb").string());
-  f.open();
-  const bool decoy_first = f.getGrids()->front()->getName() == "decoy";
-  f.close();
-  const float expected_z = decoy_first ? 0.5f : -2.2f;
   for (const char* extra : {"", R"(, "kernel_radius": 0.15)"}) {
     write_text(dir / "scene.json",
                scene_json(std::string(R"({"type": "level_set", "vdb": "spheres.vdb", "material": "grey")") + extra + "}"));
     const RenderJob job = load_scene((dir / "scene.json").string());
-    // Down the z axis from z = 5: the first grid's sphere, radius 0.5 at the
-    // origin or 0.8 at z = -3.
+    // Down the z axis from z = 5: the first grid, the decoy (radius 0.5 at
+    // the origin), is in front of the other sphere.
     Ray ray;
     ray.o = Vec3f(0, 0, 5);
     ray.d = Vec3f(0, 0, -1);
     SurfaceHit hit;
     REQUIRE(job.scene->intersect(ray, &hit));
-    CHECK(std::abs(hit.p.z() - expected_z) < 0.002f);
+    CHECK(std::abs(hit.p.z() - 0.5f) < 0.002f);
   }
 }
 
@@ -171,5 +173,5 @@ TEST_CASE("vdb sources: a grid the file does not hold is an error at the scene's
   CHECK(msg.find("spheres.vdb") != std::string::npos);
   CHECK(msg.find("density") != std::string::npos);
   CHECK(msg.find("decoy") != std::string::npos);
-  CHECK(msg.find("ball") != std::string::npos);
+  CHECK(msg.find("'sphere'") != std::string::npos);
 }
