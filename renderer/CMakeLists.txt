@@ -25,6 +25,8 @@ add_executable(pbls
   app/render.cpp
   app/bench_render.cpp
   app/bench_evolution.cpp
+  app/bench_vs_openvdb.cpp
+  app/openvdb_reference.cpp
 )
 target_include_directories(pbls PRIVATE app)
 # Where the mesh tests keep the fetched CGAL meshes; `pbls bench convert` uses
@@ -32,5 +34,6 @@ target_include_directories(pbls PRIVATE app)
 target_compile_definitions(pbls PRIVATE PBLS_MESH_DATA_DIR="${PROJECT_BINARY_DIR}/test-data/cgal-meshes")
 target_link_libraries(pbls PRIVATE pbls::core pbls::mesh pbls::vdb pbls::render pbls::imaging
                       nlohmann_json::nlohmann_json TBB::tbb pbls_options)
-# bench render traces OpenVDB's level-set ray intersector for comparison.
+# bench render and bench vs-openvdb run OpenVDB's own tools for comparison
+# (openvdb_reference.cpp is the only file that includes OpenVDB).
 target_link_libraries(pbls PRIVATE OpenVDB::openvdb)

@@ -7,6 +7,7 @@
 // what OpenVDB's figures (WENO5 + TVD-RK3 on 100^3: 23% of the volume lost
 // by t = 1.5, 35% by t = 3; DESIGN.md sec. 5) are measured at.
 #include "cli.h"
+#include "bench_evolution.h"
 #include "commands.h"
 
 #include "pbls/advection.h"
@@ -122,10 +123,13 @@ void print(const Args& args, const Json& j) {
 
 }  // namespace
 
-int bench_enright(int argc, char** argv) {
-  std::vector<std::string> opts = kRunOptions;
-  Args args("pbls bench enright", argc, argv, opts, {"json"});
-  const RunOptions o = read_run_options(args, 0.01f, 0.01);
+Json run_enright(const EnrightOptions& eo) {
+  RunOptions o;
+  o.spacing = eo.spacing;
+  o.dt = eo.dt;
+  o.advection = eo.advection;
+  o.advection.spacing = eo.spacing;
+  o.threads = eo.threads > 0 ? eo.threads : tbb::this_task_arena::max_concurrency();
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
   const auto t_start = Clock::now();
   const Sphere<3> sphere(Vec3d(0.35, 0.35, 0.35), 0.15);
@@ -148,26 +152,33 @@ int bench_enright(int argc, char** argv) {
   };
   const VolumeEstimate v0 = measure(ls0);
   const size_t points0 = ls0.size(), samples0 = adv.surface().size();
+  const size_t bytes0 = ls0.memory_bytes();
 
   adv.advance_to(1.5, o.dt);
   const LevelSet<3> ls15 = adv.level_set();
   const VolumeEstimate v15 = measure(ls15);
   const size_t points15 = ls15.size(), samples15 = adv.surface().size();
-  // The thinnest sheets at t = 1.5 are under R thick, where the fits of a
-  // distance are biased (the field, not P, is off). Two checks: the same
-  // field measured at half the quadrature cell, and the field rebuilt from
-  // the same carried samples at half the spacing.
-  VolumeParams fine_cell;
-  fine_cell.cell = 0.125f * ls15.radius();
-  fine_cell.coarse = false;
-  auto t_fine = Clock::now();
-  const double v15_fine_cell = measure_volume(ls15, fine_cell).volume;
-  const LevelSet<3> ls15_half = level_set_from_surface(adv.surface(), 0.5f * o.spacing);
-  VolumeParams half_cell;
-  half_cell.cell = 0.25f * ls15_half.radius();
-  half_cell.coarse = false;
-  const double v15_half = measure_volume(ls15_half, half_cell).volume;
-  measure_s += seconds_since(t_fine);
+  Json diagnostics;
+  if (eo.diagnostics) {
+    // The thinnest sheets at t = 1.5 are under R thick, where the fits of a
+    // distance are biased (the field, not P, is off). Two checks: the same
+    // field measured at half the quadrature cell, and the field rebuilt from
+    // the same carried samples at half the spacing.
+    VolumeParams fine_cell;
+    fine_cell.cell = 0.125f * ls15.radius();
+    fine_cell.coarse = false;
+    auto t_fine = Clock::now();
+    const double v15_fine_cell = measure_volume(ls15, fine_cell).volume;
+    const LevelSet<3> ls15_half = level_set_from_surface(adv.surface(), 0.5f * o.spacing);
+    VolumeParams half_cell;
+    half_cell.cell = 0.25f * ls15_half.radius();
+    half_cell.coarse = false;
+    const double v15_half = measure_volume(ls15_half, half_cell).volume;
+    measure_s += seconds_since(t_fine);
+    diagnostics = {{"volume_loss_t1_5_quadrature_cell_R_over_8", 1.0 - v15_fine_cell / v0.volume},
+                   {"volume_loss_t1_5_rebuilt_at_half_spacing", 1.0 - v15_half / v0.volume},
+                   {"points_t1_5_rebuilt_at_half_spacing", ls15_half.size()}};
+  }
   adv.advance_to(3.0, o.dt);
   const LevelSet<3> ls3 = adv.level_set();
   const VolumeEstimate v3 = measure(ls3);
@@ -179,6 +190,7 @@ int bench_enright(int argc, char** argv) {
             {"resolution", "points at spacing h near the interface (h = 0.01: a 100^3 grid's sample spacing), "
                            "in a band of half-width 3R about it; R = 2h"},
             {"points", points0},
+            {"bytes_t0", bytes0},
             {"points_t1_5", points15},
             {"points_t3", ls3.size()},
             {"surface_samples", samples0},
@@ -187,9 +199,6 @@ int bench_enright(int argc, char** argv) {
             {"volume_exact", sphere.volume()},
             {"volume_initial", v0.volume},
             {"volume_loss_t1_5", 1.0 - v15.volume / v0.volume},
-            {"volume_loss_t1_5_quadrature_cell_R_over_8", 1.0 - v15_fine_cell / v0.volume},
-            {"volume_loss_t1_5_rebuilt_at_half_spacing", 1.0 - v15_half / v0.volume},
-            {"points_t1_5_rebuilt_at_half_spacing", ls15_half.size()},
             {"volume_loss_t3", 1.0 - v3.volume / v0.volume},
             {"volume_quadrature_indicator",
              {{"t0", v0.indicator() / v0.volume}, {"t1_5", v15.indicator() / v0.volume}, {"t3", v3.indicator() / v0.volume}}},
@@ -200,8 +209,22 @@ int bench_enright(int argc, char** argv) {
             {"seconds", seconds_since(t_start)},
             {"seconds_measuring", measure_s},
             {"method", method_json(adv, o)},
-            {"stats", stats_json<3>(adv.stats())},
-            {"openvdb_100cubed_weno5_tvdrk3", {{"volume_loss_t1_5", 0.23}, {"volume_loss_t3", 0.35}}}};
+            {"stats", stats_json<3>(adv.stats())}};
+  if (eo.diagnostics) j.update(diagnostics);
+  return j;
+}
+
+int bench_enright(int argc, char** argv) {
+  std::vector<std::string> opts = kRunOptions;
+  Args args("pbls bench enright", argc, argv, opts, {"json"});
+  const RunOptions o = read_run_options(args, 0.01f, 0.01);
+  EnrightOptions eo;
+  eo.spacing = o.spacing;
+  eo.dt = o.dt;
+  eo.advection = o.advection;
+  eo.threads = o.threads;
+  Json j = run_enright(eo);
+  j["openvdb_100cubed_weno5_tvdrk3"] = {{"volume_loss_t1_5", 0.23}, {"volume_loss_t3", 0.35}};
   print(args, j);
   return 0;
 }

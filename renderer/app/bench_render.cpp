@@ -9,6 +9,7 @@
 // large as the point spacing.
 #include "cli.h"
 #include "commands.h"
+#include "bench_rays.h"
 
 #include "pbls/sampling.h"
 #include "pbls/shapes.h"
@@ -16,9 +17,6 @@
 #include "render/scene.h"
 
 #include <nlohmann/json.hpp>
-#include <openvdb/openvdb.h>
-#include <openvdb/tools/RayIntersector.h>
-#include <openvdb/tools/SignedFloodFill.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -74,62 +72,19 @@ double trace(const render::Scene& scene, const render::Camera& cam, int threads,
   return s;
 }
 
-// A narrow-band (3 voxels each side, OpenVDB's default) level-set grid of
-// the exact shape.
-openvdb::FloatGrid::Ptr vdb_grid(const Shape<3>& shape, double voxel) {
-  const float background = float(3.0 * voxel);
-  auto grid = openvdb::FloatGrid::create(background);
-  grid->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
-  grid->setGridClass(openvdb::GRID_LEVEL_SET);
-  auto acc = grid->getAccessor();
-  const Box<3> b = shape.bounds();
-  const openvdb::Coord lo(int(std::floor(b.lo.x() / voxel)) - 4, int(std::floor(b.lo.y() / voxel)) - 4,
-                          int(std::floor(b.lo.z() / voxel)) - 4);
-  const openvdb::Coord hi(int(std::ceil(b.hi.x() / voxel)) + 4, int(std::ceil(b.hi.y() / voxel)) + 4,
-                          int(std::ceil(b.hi.z() / voxel)) + 4);
-  for (int i = lo.x(); i <= hi.x(); ++i)
-    for (int j = lo.y(); j <= hi.y(); ++j)
-      for (int k = lo.z(); k <= hi.z(); ++k) {
-        const double d = shape.sdf(Vec3d(i * voxel, j * voxel, k * voxel));
-        if (std::abs(d) < background) acc.setValue(openvdb::Coord(i, j, k), float(d));
-      }
-  openvdb::tools::signedFloodFill(grid->tree());
-  return grid;
-}
-
-// The same rays through OpenVDB's LevelSetRayIntersector (one copy per
-// thread: it keeps a value accessor).
-double trace_vdb(const openvdb::FloatGrid& grid, const render::Camera& cam, int threads, Frame& out) {
-  using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid>;
-  const int w = cam.width(), h = cam.height();
-  out.depth.assign(size_t(w) * size_t(h), render::kInf);
-  out.normal.assign(size_t(w) * size_t(h), Vec3f::Zero());
-  out.point.assign(size_t(w) * size_t(h), Vec3f::Zero());
-  const Intersector prototype(grid);
-  tbb::enumerable_thread_specific<Intersector> intersectors(prototype);
-  tbb::task_arena arena(threads);
-  const auto t0 = Clock::now();
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& rows) {
-      Intersector& isect = intersectors.local();
-      for (int y = rows.begin(); y != rows.end(); ++y) {
-        for (int x = 0; x < w; ++x) {
-          const render::Ray r = cam.generate_ray(render::Vec2f(float(x) + 0.5f, float(y) + 0.5f), render::Vec2f::Zero());
-          const openvdb::math::Ray<double> ray(openvdb::Vec3d(r.o.x(), r.o.y(), r.o.z()),
-                                               openvdb::Vec3d(r.d.x(), r.d.y(), r.d.z()));
-          openvdb::Vec3d p, n;
-          double t;
-          if (isect.intersectsWS(ray, p, n, t)) {
-            const size_t i = size_t(y) * size_t(w) + size_t(x);
-            out.depth[i] = float(t);
-            out.point[i] = Vec3f(float(p.x()), float(p.y()), float(p.z()));
-            out.normal[i] = Vec3f(float(n.x()), float(n.y()), float(n.z())).normalized();
-          }
-        }
-      }
-    });
-  });
-  return std::chrono::duration<double>(Clock::now() - t0).count();
+// The same rays through OpenVDB's LevelSetRayIntersector
+// (openvdb_reference.h), as a frame.
+double trace_vdb(const VdbLevelSet& grid, const std::vector<BenchRay>& rays, int threads, Frame& out) {
+  BenchHits hits;
+  const double s = grid.trace(rays, threads, hits);
+  out.depth = hits.t;
+  out.point.resize(rays.size());
+  out.normal.resize(rays.size());
+  for (size_t i = 0; i < rays.size(); ++i) {
+    out.point[i] = Vec3f(hits.point[i][0], hits.point[i][1], hits.point[i][2]);
+    out.normal[i] = Vec3f(hits.normal[i][0], hits.normal[i][1], hits.normal[i][2]);
+  }
+  return s;
 }
 
 // Exact first hit with the analytic torus: sphere tracing its exact sdf in
@@ -254,8 +209,12 @@ int bench_render(int argc, char** argv) {
   cp.fov_degrees = 40.0f;
   const render::Camera cam(cp, width, height);
 
-  openvdb::initialize();
-  const auto grid = vdb_grid(torus, vdb_voxel);
+  // OpenVDB's default narrow band: 3 voxels each side.
+  const Box<3> tb = torus.bounds();
+  const VdbLevelSet grid = VdbLevelSet::from_sdf(
+      [&](double x, double y, double z) { return torus.sdf(Vec3d(x, y, z)); },
+      {tb.lo.x(), tb.lo.y(), tb.lo.z()}, {tb.hi.x(), tb.hi.y(), tb.hi.z()}, vdb_voxel, 3);
+  const std::vector<BenchRay> rays_px = camera_rays(cam);
 
   // Interleaved, so that a change in the machine's load hits all three.
   Frame f_ls, f_tri, f_vdb;
@@ -263,10 +222,10 @@ int bench_render(int argc, char** argv) {
   for (int r = 0; r < reps; ++r) {
     t_ls1.push_back(trace(ls_scene, cam, 1, f_ls));
     t_tri1.push_back(trace(tri_scene, cam, 1, f_tri));
-    t_vdb1.push_back(trace_vdb(*grid, cam, 1, f_vdb));
+    t_vdb1.push_back(trace_vdb(grid, rays_px, 1, f_vdb));
     t_lsn.push_back(trace(ls_scene, cam, max_threads, f_ls));
     t_trin.push_back(trace(tri_scene, cam, max_threads, f_tri));
-    t_vdbn.push_back(trace_vdb(*grid, cam, max_threads, f_vdb));
+    t_vdbn.push_back(trace_vdb(grid, rays_px, max_threads, f_vdb));
   }
   auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());
@@ -321,7 +280,7 @@ int bench_render(int argc, char** argv) {
                    {"ratio", tri_n / vdb_n},
                    {"ratio_single_thread", tri_1 / vdb_1},
                    {"voxel_size", vdb_voxel},
-                   {"active_voxels", grid->activeVoxelCount()},
+                   {"active_voxels", grid.active_voxels()},
                    {"iou_vs_exact", vdb_vs_exact.iou},
                    {"max_depth_error_vs_exact", vdb_vs_exact.max_depth},
                    {"surface_error_max", vdb_surf_max},

@@ -31,60 +31,35 @@ void init() {
   std::call_once(once, [] { openvdb::initialize(); });
 }
 
-// Traces every ray with one intersector per thread (they hold accessors and
-// are not thread-safe) and keeps the median time over the repetitions.
-VdbTraceResult trace(const openvdb::FloatGrid& grid, const std::vector<BenchRay>& rays, int threads, int reps) {
-  using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid>;
-  VdbTraceResult res;
-  res.active_voxels = size_t(grid.activeVoxelCount());
-  res.bytes = size_t(grid.memUsage());
-  res.t.assign(rays.size(), std::numeric_limits<float>::infinity());
-  const Intersector proto(grid);
-  std::vector<double> times;
-  tbb::task_arena arena(threads);
-  for (int rep = 0; rep < std::max(1, reps); ++rep) {
-    tbb::enumerable_thread_specific<Intersector> isects(proto);
-    const auto t0 = Clock::now();
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
-        Intersector& isect = isects.local();
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-          const BenchRay& br = rays[i];
-          const openvdb::Vec3R eye(br.o[0], br.o[1], br.o[2]), dir(br.d[0], br.d[1], br.d[2]);
-          const openvdb::math::Ray<double> ray(eye, dir);
-          openvdb::Vec3R hit;
-          double t = 0.0;
-          if (isect.intersectsWS(ray, hit, t)) res.t[i] = float(t);
-        }
-      });
-    });
-    times.push_back(since(t0));
-  }
-  std::sort(times.begin(), times.end());
-  res.trace_seconds = times[times.size() / 2];
-  res.rays_per_second = double(rays.size()) / res.trace_seconds;
-  return res;
-}
-
 }  // namespace
 
-VdbTraceResult openvdb_trace_torus(double R, double r, double h, int half_width, const std::vector<BenchRay>& rays,
-                                   int threads, int repetitions) {
+struct VdbLevelSet::Impl {
+  openvdb::FloatGrid::Ptr grid;
+};
+
+VdbLevelSet VdbLevelSet::from_sdf(const std::function<double(double, double, double)>& sdf,
+                                  const std::array<double, 3>& lo, const std::array<double, 3>& hi, double h,
+                                  int half_width) {
   init();
   const auto t0 = Clock::now();
-  const float band = float(half_width * h);
-  auto grid = openvdb::FloatGrid::create(band);
+  const double band = half_width * h;
+  auto grid = openvdb::FloatGrid::create(float(band));
   grid->setTransform(openvdb::math::Transform::createLinearTransform(h));
   grid->setGridClass(openvdb::GRID_LEVEL_SET);
-  // Exact distances at the voxel centres of the band, visited in blocks of
-  // 8^3 that are skipped when the distance at their centre proves them out.
-  const int ext_xy = int(std::ceil((R + r + band) / h)) + 1, ext_z = int(std::ceil((r + band) / h)) + 1;
-  auto sdf = [&](double x, double y, double z) { return std::hypot(std::hypot(x, y) - R, z) - r; };
-  const double block_reach = std::sqrt(3.0) * 4.0 * h;
+  int ilo[3], ihi[3];
+  for (int k = 0; k < 3; ++k) {
+    ilo[k] = int(std::floor((lo[size_t(k)] - band) / h)) - 1;
+    ihi[k] = int(std::ceil((hi[size_t(k)] + band) / h)) + 1;
+  }
+  // A block of 8^3 voxel centres lies within sqrt(3) * 3.5 h of its centre;
+  // the distance there bounds every voxel's (1-Lipschitz), so a block whose
+  // centre is farther than band + that reach from the zero set has no voxel
+  // in the band.
+  const double block_reach = std::sqrt(3.0) * 3.5 * h;
   auto acc = grid->getAccessor();
-  for (int bz = -ext_z; bz <= ext_z; bz += 8)
-    for (int by = -ext_xy; by <= ext_xy; by += 8)
-      for (int bx = -ext_xy; bx <= ext_xy; bx += 8) {
+  for (int bz = ilo[2]; bz <= ihi[2]; bz += 8)
+    for (int by = ilo[1]; by <= ihi[1]; by += 8)
+      for (int bx = ilo[0]; bx <= ihi[0]; bx += 8) {
         if (std::abs(sdf((bx + 3.5) * h, (by + 3.5) * h, (bz + 3.5) * h)) > band + block_reach) continue;
         for (int z = bz; z < bz + 8; ++z)
           for (int y = by; y < by + 8; ++y)
@@ -94,20 +69,20 @@ VdbTraceResult openvdb_trace_torus(double R, double r, double h, int half_width,
             }
       }
   openvdb::tools::signedFloodFill(grid->tree());
-  const double build = since(t0);
-  VdbTraceResult res = trace(*grid, rays, threads, repetitions);
-  res.build_seconds = build;
-  return res;
+  VdbLevelSet out;
+  out.impl_ = std::make_shared<const Impl>(Impl{grid});
+  out.build_seconds_ = since(t0);
+  return out;
 }
 
-VdbTraceResult openvdb_trace_mesh(const BenchMesh& mesh, double h, int half_width, const std::vector<BenchRay>& rays,
-                                  int threads, int repetitions) {
+VdbLevelSet VdbLevelSet::from_mesh(const BenchMesh& mesh, double h, int half_width, int threads) {
   init();
   const auto t0 = Clock::now();
   const auto xform = openvdb::math::Transform::createLinearTransform(h);
   std::vector<openvdb::Vec3s> points;
   points.reserve(mesh.vertices.size());
-  for (const auto& v : mesh.vertices) points.push_back(xform->worldToIndex(openvdb::Vec3d(v[0], v[1], v[2])));
+  // World-space positions: meshToLevelSet applies xform itself.
+  for (const auto& v : mesh.vertices) points.emplace_back(v[0], v[1], v[2]);
   std::vector<openvdb::Vec3I> tris;
   tris.reserve(mesh.triangles.size());
   for (const auto& t : mesh.triangles) tris.emplace_back(t[0], t[1], t[2]);
@@ -116,10 +91,43 @@ VdbTraceResult openvdb_trace_mesh(const BenchMesh& mesh, double h, int half_widt
   arena.execute([&] {
     grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xform, points, tris, float(half_width));
   });
-  const double build = since(t0);
-  VdbTraceResult res = trace(*grid, rays, threads, repetitions);
-  res.build_seconds = build;
-  return res;
+  VdbLevelSet out;
+  out.impl_ = std::make_shared<const Impl>(Impl{grid});
+  out.build_seconds_ = since(t0);
+  return out;
+}
+
+size_t VdbLevelSet::active_voxels() const { return size_t(impl_->grid->activeVoxelCount()); }
+size_t VdbLevelSet::bytes() const { return size_t(impl_->grid->memUsage()); }
+
+double VdbLevelSet::trace(const std::vector<BenchRay>& rays, int threads, BenchHits& out) const {
+  using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid>;
+  out.t.assign(rays.size(), std::numeric_limits<float>::infinity());
+  out.point.assign(rays.size(), {0.0f, 0.0f, 0.0f});
+  out.normal.assign(rays.size(), {0.0f, 0.0f, 0.0f});
+  const Intersector proto(*impl_->grid);
+  tbb::enumerable_thread_specific<Intersector> isects(proto);
+  tbb::task_arena arena(threads);
+  const auto t0 = Clock::now();
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+      Intersector& isect = isects.local();
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        const BenchRay& br = rays[i];
+        const openvdb::math::Ray<double> ray(openvdb::Vec3d(br.o[0], br.o[1], br.o[2]),
+                                             openvdb::Vec3d(br.d[0], br.d[1], br.d[2]));
+        openvdb::Vec3d p, n;
+        double t = 0.0;
+        if (isect.intersectsWS(ray, p, n, t)) {
+          out.t[i] = float(t);
+          out.point[i] = {float(p.x()), float(p.y()), float(p.z())};
+          n.normalize();
+          out.normal[i] = {float(n.x()), float(n.y()), float(n.z())};
+        }
+      }
+    });
+  });
+  return since(t0);
 }
 
 VdbEnrightResult openvdb_enright(double h, int threads) {

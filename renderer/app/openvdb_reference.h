@@ -1,12 +1,14 @@
 /// @file openvdb_reference.h
-/// @brief OpenVDB's side of `pbls bench vs-openvdb`: its grid level sets
-/// built, advected and ray-traced with its own best tools, so the two
-/// representations are measured on the same surfaces and rays in one run.
-/// OpenVDB's headers stay inside openvdb_reference.cpp.
+/// @brief OpenVDB's side of `pbls bench render` and `pbls bench vs-openvdb`:
+/// its grid level sets built, advected and ray-traced with its own best
+/// tools, so the two representations are measured on the same surfaces and
+/// rays in one run. OpenVDB's headers stay inside openvdb_reference.cpp.
 #pragma once
 
 #include <array>
 #include <cstddef>
+#include <functional>
+#include <memory>
 #include <vector>
 
 namespace pbls::app {
@@ -21,24 +23,41 @@ struct BenchMesh {
   std::vector<std::array<unsigned, 3>> triangles;
 };
 
-struct VdbTraceResult {
-  size_t active_voxels = 0;
-  size_t bytes = 0;               ///< the grid's memUsage()
-  double build_seconds = 0.0;     ///< building the grid from the shape
-  double trace_seconds = 0.0;     ///< median over the repetitions
-  double rays_per_second = 0.0;
-  std::vector<float> t;           ///< hit distance per ray, +inf on a miss
+/// What tracing a set of rays found: per ray, the hit distance (+inf on a
+/// miss), and the hit point and unit normal (zero on a miss).
+struct BenchHits {
+  std::vector<float> t;
+  std::vector<std::array<float, 3>> point, normal;
 };
 
-/// Level set of the torus (major R, minor r, about z through the origin) on
-/// voxels of size h, half-width `half_width` voxels, from the exact
-/// distance; traced with tools::LevelSetRayIntersector (one per thread).
-VdbTraceResult openvdb_trace_torus(double R, double r, double h, int half_width, const std::vector<BenchRay>& rays,
-                                   int threads, int repetitions);
+/// A narrow-band FloatGrid level set (OpenVDB's GRID_LEVEL_SET class) and
+/// its tools::LevelSetRayIntersector.
+class VdbLevelSet {
+ public:
+  /// Exact distances at the voxel centres (voxel size h) within
+  /// `half_width` voxels of the zero set of `sdf`, a 1-Lipschitz signed
+  /// distance (negative inside) whose zero set lies in [lo, hi]; the rest
+  /// is flood-filled with the sign. Blocks of 8^3 voxels are skipped when
+  /// the distance at their centre proves them outside the band.
+  static VdbLevelSet from_sdf(const std::function<double(double, double, double)>& sdf,
+                              const std::array<double, 3>& lo, const std::array<double, 3>& hi, double h,
+                              int half_width);
+  /// tools::meshToLevelSet of a triangle mesh at voxel size h.
+  static VdbLevelSet from_mesh(const BenchMesh& mesh, double h, int half_width, int threads);
 
-/// The same for a triangle mesh, converted with tools::meshToLevelSet.
-VdbTraceResult openvdb_trace_mesh(const BenchMesh& mesh, double h, int half_width, const std::vector<BenchRay>& rays,
-                                  int threads, int repetitions);
+  size_t active_voxels() const;
+  size_t bytes() const;  ///< the grid's memUsage()
+  double build_seconds() const { return build_seconds_; }
+
+  /// Traces every ray once with `threads` threads (one intersector per
+  /// thread: they hold value accessors); returns the seconds taken.
+  double trace(const std::vector<BenchRay>& rays, int threads, BenchHits& out) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<const Impl> impl_;
+  double build_seconds_ = 0.0;
+};
 
 struct VdbEnrightResult {
   double voxel_size = 0.0;

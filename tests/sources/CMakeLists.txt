@@ -8,6 +8,7 @@ pbls_add_test_suite(test_sources
   test_mesh_source.cpp
   test_vdb_source.cpp
   test_silhouette.cpp
+  test_shipped.cpp
 )
 target_link_libraries(test_sources PRIVATE pbls::render pbls::mesh pbls::core OpenVDB::openvdb TBB::tbb
                       nlohmann_json::nlohmann_json)
