@@ -19,6 +19,7 @@
 //
 // --markdown FILE writes the comparison table (docs/vs-openvdb.md) from the
 // results; with --from-json RESULTS.json it does so without running.
+// --note TEXT is a line about the machine, kept in the JSON and the table.
 #include "bench_evolution.h"
 #include "bench_rays.h"
 #include "cli.h"
@@ -239,6 +240,7 @@ std::string markdown(const Json& j) {
      << "```\n\n(`--from-json docs/vs-openvdb.json --markdown docs/vs-openvdb.md` rewrites it from the saved "
      << "results; `--quick` runs smaller, `--no-enright` skips the advection).\n\n"
      << "Matching: " << j["matching"].get<std::string>() << "\n\n";
+  if (j.contains("note") && !j["note"].get<std::string>().empty()) md << j["note"].get<std::string>() << "\n\n";
   for (const Json& s : j["surfaces"]) {
     const Json &o = s["openvdb"], &p = s["pbls"];
     md << "## " << s["surface"].get<std::string>() << "\n\n"
@@ -296,7 +298,7 @@ void write_markdown(const std::string& path, const Json& j) {
 int bench_vs_openvdb(int argc, char** argv) {
   Args args("pbls bench vs-openvdb", argc, argv,
             {"threads", "reps", "resolution", "spacing", "half-width", "mesh", "enright-spacing", "markdown",
-             "from-json"},
+             "from-json", "note"},
             {"json", "quick", "no-enright"});
   if (auto from = args.get("from-json")) {
     const auto md = args.get("markdown");
@@ -306,6 +308,7 @@ int bench_vs_openvdb(int argc, char** argv) {
     Json j;
     try {
       j = Json::parse(in);
+      if (auto note = args.get("note")) j["note"] = *note;
       write_markdown(*md, j);
     } catch (const Json::exception& e) {
       throw Error(*from + ": not the JSON of pbls bench vs-openvdb: " + e.what());
@@ -333,8 +336,8 @@ int bench_vs_openvdb(int argc, char** argv) {
   std::string command = "pbls bench vs-openvdb";
   for (int i = 0; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--markdown" || a == "--json") {
-      i += a == "--markdown";
+    if (a == "--markdown" || a == "--note" || a == "--json") {
+      i += a != "--json";
       continue;
     }
     command += " " + a;
@@ -405,6 +408,7 @@ int bench_vs_openvdb(int argc, char** argv) {
           {"seconds", p["seconds"].get<double>() - p["seconds_measuring"].get<double>()}}}};
   }
   j["seconds"] = seconds_since(t_start);
+  j["note"] = args.get_or("note", "");
   if (auto md = args.get("markdown")) write_markdown(*md, j);
   if (args.flag("json")) std::cout << j.dump(2) << "\n";
   else std::cout << markdown(j);

@@ -60,8 +60,7 @@ ShapePtr<3> read_analytic(const JsonValue& v) {
   return shape;
 }
 
-// The level set's heavy work, timed into the build statistics; errors of
-// the level set itself are reported at the shape.
+// A level set's heavy work, timed into the build statistics.
 template <class F>
 void build_timed(BuildStats& stats, F&& f) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -88,6 +87,8 @@ void read_level_set(const JsonValue& v, SceneBuilder& b) {
            "'mesh' (a triangle mesh file) or 'vdb' (an OpenVDB level-set grid)");
   Scene& scene = *b.job.scene;
   BuildStats& stats = b.job.build;
+  // Builds the level set and its bricks; their errors (a bad point, a
+  // failed fit) are reported at `at`.
   auto add = [&scene, gp, xf, material](const JsonValue& at, auto make_level_set) {
     try {
       auto ls = std::make_shared<const LevelSet<3>>(make_level_set());

@@ -36,7 +36,7 @@ TEST_CASE("shipped scenes: armadillo.json loads with every key known when the me
   CHECK(b.hi.y() > 1.4f);
 }
 
-TEST_CASE("bench vs-openvdb: both sides match Embree's silhouettes; the table is written from the JSON") {
+TEST_CASE("bench vs-openvdb: both sides match Embree's silhouettes, and the table is written from the JSON") {
   const fs::path dir = scratch_dir("vs_openvdb");
   const std::string pbls = (fs::path(PBLS_BINARY_DIR) / "renderer" / "pbls").string();
   const fs::path json = dir / "vs.json", md = dir / "vs.md", md2 = dir / "vs2.md";

@@ -47,7 +47,7 @@ std::string default_cache_dir();
 /// Work done while building the scene, for `pbls render --stats`.
 struct BuildStats {
   double seconds = 0.0;                  ///< the whole load, meshes and level sets included
-  double level_set_build_seconds = 0.0;  ///< sampling, MLS fits and bricks of every level set
+  double level_set_build_seconds = 0.0;  ///< every level set: sampling, conversion or import, MLS fits, bricks
   size_t level_set_points = 0;
   /// Level sets from meshes: converted here, or read from the cache (a
   /// cache entry is keyed by the mesh file's bytes and every conversion
