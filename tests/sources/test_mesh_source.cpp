@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 
 #include <cstdlib>
+#include <optional>
 
 using namespace pbls;
 using namespace pbls::render;
@@ -153,4 +154,32 @@ TEST_CASE("mesh sources: pbls render --stats reports the conversion, then the ca
   CHECK(b["cache_dir"] == (dir / "cache").string());
   CHECK(b["cache_files"] == a["cache_files"]);
   CHECK(a["level_set_points"] == b["level_set_points"]);
+}
+
+TEST_CASE("mesh sources: the default cache directory follows PBLS_CACHE_DIR, then XDG_CACHE_HOME, then HOME") {
+  // Saved and restored: other tests in this process read the defaults.
+  auto saved = [](const char* name) -> std::optional<std::string> {
+    const char* v = std::getenv(name);
+    return v ? std::optional<std::string>(v) : std::nullopt;
+  };
+  const auto pbls_dir = saved("PBLS_CACHE_DIR"), xdg = saved("XDG_CACHE_HOME"), home = saved("HOME");
+  ::setenv("HOME", "/home/someone", 1);
+  ::setenv("XDG_CACHE_HOME", "/var/cache/someone", 1);
+  ::setenv("PBLS_CACHE_DIR", "/scratch/pbls", 1);
+  CHECK(default_cache_dir() == "/scratch/pbls");
+  ::setenv("PBLS_CACHE_DIR", "", 1);
+  CHECK(default_cache_dir() == "");  // set but empty: caching off
+  ::unsetenv("PBLS_CACHE_DIR");
+  CHECK(default_cache_dir() == "/var/cache/someone/pbls");
+  ::unsetenv("XDG_CACHE_HOME");
+  CHECK(default_cache_dir() == "/home/someone/.cache/pbls");
+  ::unsetenv("HOME");
+  CHECK(default_cache_dir() == "");
+  auto restore = [](const char* name, const std::optional<std::string>& v) {
+    if (v) ::setenv(name, v->c_str(), 1);
+    else ::unsetenv(name);
+  };
+  restore("PBLS_CACHE_DIR", pbls_dir);
+  restore("XDG_CACHE_HOME", xdg);
+  restore("HOME", home);
 }
