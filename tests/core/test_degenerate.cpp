@@ -88,7 +88,7 @@ TEST_CASE("degenerate: an isolated point and a sparse region widen, then fall ba
   CHECK(none.gradient.norm() == 0.0f);
 }
 
-TEST_CASE("bad input: NaN or Inf names the point; bad radius; empty cloud") {
+TEST_CASE("bad input: NaN or Inf names the point, bad radius, empty cloud") {
   PointCloud<3> c;
   for (int i = 0; i < 40; ++i) c.push_back(Vec3f(float(i) * 0.01f, 0, 0), 0.0f);
   PointCloud<3> bad_value = c;
