@@ -1,13 +1,17 @@
 // pbls render SCENE.json: builds the scene, renders it and writes
 // <out>/<scene name>.exr (linear, with the layers the film asks for) and
-// <out>/<scene name>.png (the display view). Command-line options override
-// the scene file. Nothing is written when the scene has an error.
+// <out>/<scene name>.png (the display view). A scene with a "sequence" key
+// renders its frames instead (render/sequence.h): <out>/<name>.<frame>.exr,
+// .png and, when simulated, .ply, for every frame or those --frames names.
+// Command-line options override the scene file. Nothing is written when the
+// scene has an error.
 #include "cli.h"
 #include "commands.h"
 
 #include "pbls/atomic_file.h"
 #include "render/renderer.h"
 #include "render/scene_file.h"
+#include "render/sequence.h"
 
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -42,6 +46,13 @@ std::string clock_text(double seconds) {
 class ProgressBar {
  public:
   explicit ProgressBar(bool enabled) : enabled_(enabled), start_(Clock::now()) {}
+  /// A new bar (a sequence's next frame), labelled.
+  void restart(std::string label) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    label_ = std::move(label);
+    start_ = Clock::now();
+    last_ = {};
+  }
   void update(double fraction) {
     if (!enabled_) return;
     std::lock_guard<std::mutex> lock(mutex_);
@@ -53,7 +64,7 @@ class ProgressBar {
     std::string bar(size_t(filled), '#');
     bar.resize(size_t(width), '.');
     const std::string left = fraction > 0.0 ? clock_text(elapsed * (1.0 - fraction) / fraction) + " left" : "";
-    std::fprintf(stderr, "\r[%s] %3d%%  %s elapsed  %s   ", bar.c_str(), int(fraction * 100.0 + 0.5),
+    std::fprintf(stderr, "\r%s[%s] %3d%%  %s elapsed  %s   ", label_.c_str(), bar.c_str(), int(fraction * 100.0 + 0.5),
                  clock_text(elapsed).c_str(), left.c_str());
     if (fraction >= 1.0) std::fprintf(stderr, "\n");
     std::fflush(stderr);
@@ -61,18 +72,77 @@ class ProgressBar {
 
  private:
   bool enabled_;
+  std::string label_;
   Clock::time_point start_, last_{};
   std::mutex mutex_;
 };
 
+void write_stats(const std::string& path, const nlohmann::json& j) {
+  write_atomically(path, [&](const std::string& tmp) {
+    std::ofstream f(tmp);
+    f << j.dump(2) << "\n";
+    if (!f) throw Error("pbls render: cannot write " + tmp);
+  });
+}
+
+// The frames of a sequence scene.
+int render_frames(const Args& args, const std::string& scene_path, const render::SceneOverrides& over,
+                  const std::filesystem::path& out_dir, bool quiet, int threads) {
+  render::SequenceOptions opt;
+  opt.out = out_dir;
+  opt.frames = args.get("frames");
+  opt.force = args.flag("force");
+  opt.overrides = over;
+  ProgressBar bar(!quiet && isatty(fileno(stderr)));
+  std::mutex mutex;
+  int bar_frame = -1;
+  opt.progress = [&](int frame, double f) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (frame != bar_frame) {
+        bar_frame = frame;
+        bar.restart("frame " + std::to_string(frame) + " ");
+      }
+    }
+    bar.update(f);
+  };
+  if (!quiet) opt.log = [](const std::string& s) { std::fprintf(stderr, "pbls render: %s\n", s.c_str()); };
+  const render::SequenceReport report = render::render_sequence(scene_path, opt);
+  uint64_t nan = 0;
+  nlohmann::json frames = nlohmann::json::array();
+  for (const auto& f : report.frames) {
+    nan += f.nan_samples;
+    frames.push_back({{"frame", f.frame},
+                      {"time", f.time},
+                      {"rendered", f.rendered},
+                      {"build_seconds", f.build_seconds},
+                      {"seconds", f.render_seconds},
+                      {"rays", f.rays},
+                      {"outputs", f.ply.empty() ? nlohmann::json{f.exr, f.png} : nlohmann::json{f.exr, f.png, f.ply}}});
+  }
+  if (auto stats_path = args.get("stats")) {
+    write_stats(*stats_path, {{"scene", scene_path},
+                              {"threads", threads},
+                              {"first_frame", report.range.first},
+                              {"last_frame", report.range.last},
+                              {"resumed_from", report.resumed_from},
+                              {"simulated_steps", report.simulated_steps},
+                              {"frames", frames}});
+  }
+  if (nan > 0)
+    std::fprintf(stderr, "pbls render: warning: %llu samples had non-finite radiance and were counted as black\n",
+                 static_cast<unsigned long long>(nan));
+  return 0;
+}
+
 }  // namespace
 
 int render_scene(int argc, char** argv) {
-  Args args("pbls render", argc, argv, {"out", "spp", "resolution", "threads", "integrator", "seed", "stats"},
-            {"quiet"});
+  Args args("pbls render", argc, argv,
+            {"out", "spp", "resolution", "threads", "integrator", "seed", "stats", "frames"}, {"quiet", "force"});
   if (args.positional().size() != 1)
     throw Error("usage: pbls render SCENE.json [--out DIR] [--spp N] [--resolution WxH] [--threads N] "
-                "[--integrator NAME] [--seed N] [--stats FILE.json] [--quiet]");
+                "[--integrator NAME] [--seed N] [--stats FILE.json] [--frames N | A-B] [--force] [--quiet]");
   const std::string scene_path = args.positional()[0];
   render::SceneOverrides over;
   if (auto v = args.get_int("spp", 1, 1 << 24)) over.spp = int(*v);
@@ -104,6 +174,14 @@ int render_scene(int argc, char** argv) {
   }
   const std::filesystem::path out_dir = args.get_or("out", "out");
   const bool quiet = args.flag("quiet");
+
+  // Validated (not built) first: a sequence takes the other path.
+  render::LoadOptions probe;
+  probe.build = false;
+  if (render::load_scene(scene_path, over, probe).sequence)
+    return render_frames(args, scene_path, over, out_dir, quiet, threads);
+  if (args.get("frames"))
+    throw Error("pbls render: --frames is for scenes with a 'sequence' key; " + scene_path + " is a still");
 
   render::RenderJob job = render::load_scene(scene_path, over);
   const render::Camera camera(job.camera, job.settings.width, job.settings.height);
@@ -148,11 +226,7 @@ int render_scene(int argc, char** argv) {
         {"triangles", ss.triangles},
         {"outputs", {exr, png}},
     };
-    write_atomically(*stats_path, [&](const std::string& tmp) {
-      std::ofstream f(tmp);
-      f << j.dump(2) << "\n";
-      if (!f) throw Error("pbls render: cannot write " + tmp);
-    });
+    write_stats(*stats_path, j);
   }
   if (!quiet) {
     std::fprintf(stderr, "pbls render: wrote %s and %s (%dx%d, %d spp, %s; build %.2f s, render %.2f s, %.3g rays/s)\n",

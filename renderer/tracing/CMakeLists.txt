@@ -1,7 +1,7 @@
 # pbls::render — Embree scene, level-set user geometry, cameras, film,
-# integrators, scene files. Embree's headers are included by scene.cpp only
-# and nlohmann-json's by the scene-file reader (json_document.h), to keep
-# compile times down.
+# integrators, scene files, sequences. Embree's headers are included by
+# scene.cpp only and nlohmann-json's by the scene-file reader
+# (json_document.h), to keep compile times down.
 find_package(assimp REQUIRED)
 
 add_library(pbls_render STATIC
@@ -14,8 +14,10 @@ add_library(pbls_render STATIC
   renderer.cpp
   scene.cpp
   scene_file.cpp
+  scene_sequence.cpp
   scene_shapes.cpp
   segment_dolbow.cpp
+  sequence.cpp
 )
 add_library(pbls::render ALIAS pbls_render)
 target_include_directories(pbls_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)

@@ -66,15 +66,23 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-void read_camera(const JsonValue& v, CameraParams& cam) {
+void read_camera(const JsonValue& v, CameraParams& cam, CameraAnimation& anim) {
   const std::string type = v.type({"pinhole", "thin_lens"}, "camera");
-  cam.eye = v.at("eye").vec3();
-  cam.target = v.at("target").vec3();
+  // A keyframed camera takes eye and target from its keys only.
+  if (!v.has("keyframes")) {
+    cam.eye = v.at("eye").vec3();
+    cam.target = v.at("target").vec3();
+  }
   cam.up = v.vec3_or("up", Vec3f(0, 1, 0));
   cam.fov_degrees = v.real_or("fov", 40.0f, 1e-3, 179.0);
   if (type == "thin_lens") {
     cam.aperture_radius = v.at("aperture").real(0.0, 1e6);
     cam.focus_distance = v.real_or("focus_distance", 0.0f, 0.0, 1e9);
+  }
+  read_camera_animation(v, cam, anim);
+  if (anim.type == CameraAnimation::Type::Keyframes) {
+    cam.eye = anim.keys.front().eye;
+    cam.target = anim.keys.front().target;
   }
 }
 
@@ -234,19 +242,29 @@ void read_light(const JsonValue& v, SceneBuilder& b) {
 namespace pbls::render {
 
 RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, double time) {
+  LoadOptions options;
+  options.time = time;
+  return load_scene(path, overrides, options);
+}
+
+RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, const LoadOptions& options) {
   const auto t0 = detail::Clock::now();
-  const JsonDocument doc(path);
+  // Shared: a simulated sequence keeps the document (its closures hold
+  // values of it) for as long as the simulation runs.
+  const auto doc_ptr = std::make_shared<const JsonDocument>(path);
+  const JsonDocument& doc = *doc_ptr;
   RenderJob job;
   job.path = path;
   job.name = std::filesystem::path(path).stem().string();
   job.scene = std::make_unique<Scene>(overrides.threads);
-  detail::SceneBuilder b{doc, std::filesystem::path(path).parent_path(), time, job, {}, {}};
+  detail::SceneBuilder b{doc, std::filesystem::path(path).parent_path(), options.time, job, {}, {}, {}, {}, {}};
 
   const JsonValue root = doc.root();
   if (!root.is_object()) root.fail("a scene file holds one JSON object");
   if (const auto version = root.find("version"); version && version->integer(1, 1000) != 1)
     version->fail("this renderer reads scene format version 1");
-  detail::read_camera(root.at("camera"), job.camera);
+  CameraAnimation animation;
+  detail::read_camera(root.at("camera"), job.camera, animation);
   if (const auto f = root.find("film")) detail::read_film(*f, job);
   if (const auto i = root.find("integrator")) detail::read_integrator(*i, job);
   if (const auto ms = root.find("materials")) {
@@ -256,8 +274,17 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, d
   }
   if (const auto ls = root.find("lights"))
     for (const JsonValue& l : ls->elements()) detail::read_light(l, b);
-  if (const auto ss = root.find("shapes"))
-    for (const JsonValue& s : ss->elements()) detail::read_shape(s, b);
+  if (const auto ss = root.find("shapes")) {
+    const auto shapes = ss->elements();
+    for (size_t k = 0; k < shapes.size(); ++k) detail::read_shape(shapes[k], b, k);
+  }
+  const JsonValue camera_json = root.at("camera");
+  if (const auto seq = root.find("sequence")) {
+    job.sequence = detail::read_sequence(*seq, b, job.camera, animation, doc_ptr);
+  } else if (animation.type != CameraAnimation::Type::None) {
+    camera_json.fail_member(animation.type == CameraAnimation::Type::Turntable ? "animation" : "keyframes",
+                            "an animated camera needs a 'sequence' (frames and fps) at the top level");
+  }
   doc.check_all_known();
 
   if (overrides.spp) job.settings.spp = *overrides.spp;
@@ -265,16 +292,33 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, d
   if (overrides.height) job.settings.height = *overrides.height;
   if (overrides.seed) job.settings.seed = *overrides.seed;
   if (overrides.integrator) job.integrator.type = *overrides.integrator;
-  try {
-    // The camera validates itself; report its complaints at the camera.
-    const Camera check(job.camera, job.settings.width, job.settings.height);
-    (void)check;
-  } catch (const Error& e) {
-    root.at("camera").fail(e.what());
+  // The camera validates itself; report its complaints at the camera, for
+  // every frame of a sequence (an orbit may pass through a degenerate view).
+  auto check_camera = [&](const CameraParams& params, const std::string& when) {
+    try {
+      const Camera check(params, job.settings.width, job.settings.height);
+      (void)check;
+    } catch (const Error& e) {
+      camera_json.fail(when + e.what());
+    }
+  };
+  if (job.sequence) {
+    for (int k = 0; k < job.sequence->frames; ++k) {
+      const double t = job.sequence->time_of(k);
+      check_camera(job.sequence->camera_at(t), "at frame " + std::to_string(k) + ": ");
+    }
+    job.camera = job.sequence->camera_at(options.time);
+    if (options.simulated && job.sequence->simulation) {
+      b.simulated = options.simulated;
+      b.simulated_shape = job.sequence->simulation->shape;
+    }
   }
+  check_camera(job.camera, "");
 
-  for (auto& work : b.heavy) work();
-  job.scene->commit();
+  if (options.build) {
+    for (auto& work : b.heavy) work();
+    job.scene->commit();
+  }
   job.build.seconds = std::chrono::duration<double>(detail::Clock::now() - t0).count();
   job.build.level_set_points = job.scene->stats().level_set_points;
   return job;

@@ -5,9 +5,13 @@
 #include "render/scene_file.h"
 #include "render/transform.h"
 
+#include "pbls/simulation.h"
+#include "pbls/shapes.h"
+
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -20,6 +24,19 @@ struct SceneBuilder {
   RenderJob& job;
   std::map<std::string, int> materials;      ///< name -> index in job.scene
   std::vector<std::function<void()>> heavy;  ///< work run after validation, in order
+
+  /// A level set shape's source: builds its points and fits (errors located
+  /// at its keys), and the JSON of the keys that decide them.
+  struct LevelSetSource {
+    std::function<LevelSet<3>()> build;
+    nlohmann::json identity;
+  };
+  std::map<size_t, LevelSetSource> level_sets;  ///< by index in /shapes
+  /// A simulated sequence's level set at `time`, drawn in place of the
+  /// source of shape `simulated_shape` (the shape keeps its material,
+  /// transform and tracing parameters).
+  std::shared_ptr<const LevelSet<3>> simulated;
+  size_t simulated_shape = size_t(-1);
 
   /// The file named by v (a string), resolved; an error at v if missing.
   std::string resolve_file(const JsonValue& v) const;
@@ -34,6 +51,41 @@ Mat3f read_rotation(const JsonValue& r);
 /// "translate": [..]} as translate * rotate * scale; rigid forbids scale.
 Transform read_transform(const JsonValue& v, bool rigid);
 
-void read_shape(const JsonValue& v, SceneBuilder& b);
+void read_shape(const JsonValue& v, SceneBuilder& b, size_t index);
+
+/// The keys of a level set that say what it is (shape or points, spacing,
+/// kernel_radius, band, fill, jitter, seed), not where or how it is drawn.
+/// Returns the (deferred) build; `identity`, if given, gets those keys.
+std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuilder& b,
+                                                   nlohmann::json* identity = nullptr);
+
+/// What a simulated sequence runs (sequence.cpp reads it from "simulation").
+struct SimulationPlan {
+  std::shared_ptr<const JsonDocument> doc;  ///< keeps the closures' JsonValues valid
+  size_t shape = 0;                         ///< index in /shapes of the simulated level set
+  std::function<LevelSet<3>()> initial;     ///< that shape's level set at the sequence's start
+  std::vector<OperationSpec> operations;    ///< the continuous operations (pbls::Simulation)
+  /// An instantaneous CSG with another level set, applied at the first
+  /// simulation step boundary at or after `at`.
+  struct CsgEvent {
+    double at = 0.0;
+    CsgOp op = CsgOp::Union;
+    std::function<LevelSet<3>()> operand;
+  };
+  std::vector<CsgEvent> events;  ///< in time order (list order for equal times)
+  /// Hex hash of everything that decides the simulated level sets; point
+  /// caches carry it so a cache of an edited scene is not resumed from.
+  std::string key;
+};
+
+/// Reads /sequence (after the camera and shapes): frames, timing, the
+/// camera's animation and the simulation.
+std::shared_ptr<const Sequence> read_sequence(const JsonValue& v, SceneBuilder& b, const CameraParams& base_camera,
+                                              const CameraAnimation& animation,
+                                              std::shared_ptr<const JsonDocument> doc);
+/// Reads a camera's "animation" (turntable) or "keyframes", if either, into
+/// `a`; `cam` holds the camera's other keys (the turntable's default centre
+/// is its target, a key's default fov its fov).
+void read_camera_animation(const JsonValue& camera, const CameraParams& cam, CameraAnimation& a);
 
 }  // namespace pbls::render::detail

@@ -57,17 +57,18 @@ ShapePtr<3> read_analytic(const JsonValue& v) {
   return shape;
 }
 
-void read_level_set(const JsonValue& v, SceneBuilder& b) {
-  const int material = b.material(v);
-  const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
-  LevelSetGeometryParams gp;
-  gp.brick_cells = int(v.integer_or("brick_cells", gp.brick_cells, 1, 4));
-  gp.min_step = v.real_or("min_step", 0.0f, 0.0, 1e9);
-  gp.tolerance = v.real_or("tolerance", 0.0f, 0.0, 1e9);
+}  // namespace
+
+std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuilder& b, nlohmann::json* identity) {
   const bool has_shape = v.has("shape"), has_points = v.has("points");
   if (has_shape == has_points) v.fail("a level set needs exactly one of 'shape' (analytic) and 'points' (a PLY file)");
-  Scene& scene = *b.job.scene;
-  BuildStats& stats = b.job.build;
+  if (identity) {
+    // The keys that decide the level set's points and fits, for the point
+    // cache's sequence key (sequence.cpp).
+    *identity = nlohmann::json::object();
+    for (const char* k : {"shape", "points", "spacing", "kernel_radius", "band", "fill", "jitter", "seed"})
+      if (v.raw().contains(k)) (*identity)[k] = v.raw()[k];
+  }
   if (has_shape) {
     const ShapePtr<3> shape = read_analytic(v.at("shape"));
     SampleParams<3> sp;
@@ -81,63 +82,85 @@ void read_level_set(const JsonValue& v, SceneBuilder& b) {
     else v.fail_member("fill", "unknown fill '" + fill + "'; valid: band, inside");
     sp.jitter = v.real_or("jitter", sp.jitter, 0.0, 1.0);
     sp.seed = uint64_t(v.integer_or("seed", 1, 0, LLONG_MAX));
-    b.heavy.push_back([&scene, &stats, v, shape, sp, lp, gp, xf, material] {
-      const auto t0 = std::chrono::steady_clock::now();
-      std::shared_ptr<const LevelSetGeometry> geom;
+    return [v, shape, sp, lp] {
       try {
-        auto ls = std::make_shared<const LevelSet<3>>(sample_shape<3>(*shape, sp), lp);
-        geom = std::make_shared<const LevelSetGeometry>(ls, gp);
-        scene.add_level_set(geom, xf, material);
+        return LevelSet<3>(sample_shape<3>(*shape, sp), lp);
       } catch (const Error& e) {
         v.fail(e.what());
       }
-      stats.level_set_build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    });
-  } else {
-    const JsonValue file = v.at("points");
-    const std::string path = b.resolve_file(file);
-    const auto kr = v.find("kernel_radius");
-    const float radius = kr ? kr->real(1e-6, 1e6) : 0.0f;
-    b.heavy.push_back([&scene, &stats, v, file, path, radius, gp, xf, material] {
-      const auto t0 = std::chrono::steady_clock::now();
-      PlyInfo info;
-      PointCloud<3> cloud;
-      try {
-        cloud = read_ply<3>(path, &info);
-      } catch (const Error& e) {
-        file.fail(e.what());
-      }
-      LevelSetParams lp;
-      lp.radius = radius;
-      if (!(lp.radius > 0.0f)) {
-        // A point cache may say which radius it was made for.
-        const auto it = info.comments.find("kernel_radius");
-        if (it == info.comments.end())
-          v.fail("no 'kernel_radius' here and no 'comment kernel_radius' in " + path);
-        try {
-          lp.radius = std::stof(it->second);
-        } catch (...) {
-          file.fail("its kernel_radius comment is not a number: '" + it->second + "'");
-        }
-      }
-      try {
-        auto ls = std::make_shared<const LevelSet<3>>(std::move(cloud), lp);
-        scene.add_level_set(std::make_shared<const LevelSetGeometry>(ls, gp), xf, material);
-      } catch (const Error& e) {
-        v.fail(e.what());
-      }
-      stats.level_set_build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    });
+    };
   }
+  const JsonValue file = v.at("points");
+  const std::string path = b.resolve_file(file);
+  const auto kr = v.find("kernel_radius");
+  const float radius = kr ? kr->real(1e-6, 1e6) : 0.0f;
+  return [v, file, path, radius] {
+    PlyInfo info;
+    PointCloud<3> cloud;
+    try {
+      cloud = read_ply<3>(path, &info);
+    } catch (const Error& e) {
+      file.fail(e.what());
+    }
+    LevelSetParams lp;
+    lp.radius = radius;
+    if (!(lp.radius > 0.0f)) {
+      // A point cache may say which radius it was made for.
+      const auto it = info.comments.find("kernel_radius");
+      if (it == info.comments.end()) v.fail("no 'kernel_radius' here and no 'comment kernel_radius' in " + path);
+      try {
+        lp.radius = std::stof(it->second);
+      } catch (...) {
+        file.fail("its kernel_radius comment is not a number: '" + it->second + "'");
+      }
+    }
+    try {
+      return LevelSet<3>(std::move(cloud), lp);
+    } catch (const Error& e) {
+      v.fail(e.what());
+    }
+  };
+}
+
+namespace {
+
+void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
+  const int material = b.material(v);
+  const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
+  LevelSetGeometryParams gp;
+  gp.brick_cells = int(v.integer_or("brick_cells", gp.brick_cells, 1, 4));
+  gp.min_step = v.real_or("min_step", 0.0f, 0.0, 1e9);
+  gp.tolerance = v.real_or("tolerance", 0.0f, 0.0, 1e9);
+  nlohmann::json identity;
+  auto source = read_level_set_source(v, b, &identity);
+  b.level_sets[index] = {source, identity};
+  Scene& scene = *b.job.scene;
+  BuildStats& stats = b.job.build;
+  const SceneBuilder* builder = &b;
+  // The heavy work runs inside load_scene, while the builder lives; a
+  // simulated sequence hands the frame's level set in place of the source.
+  b.heavy.push_back([&scene, &stats, builder, index, v, source, gp, xf, material] {
+    const auto t0 = std::chrono::steady_clock::now();
+    // The source reports its own errors at its keys.
+    const std::shared_ptr<const LevelSet<3>> ls = builder->simulated && builder->simulated_shape == index
+                                                      ? builder->simulated
+                                                      : std::make_shared<const LevelSet<3>>(source());
+    try {
+      scene.add_level_set(std::make_shared<const LevelSetGeometry>(ls, gp), xf, material);
+    } catch (const Error& e) {
+      v.fail(e.what());
+    }
+    stats.level_set_build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  });
 }
 
 }  // namespace
 
-void read_shape(const JsonValue& v, SceneBuilder& b) {
+void read_shape(const JsonValue& v, SceneBuilder& b, size_t index) {
   const std::string type = v.type({"level_set", "mesh", "sphere", "quad"}, "shape");
   Scene& scene = *b.job.scene;
   if (type == "level_set") {
-    read_level_set(v, b);
+    read_level_set(v, b, index);
   } else if (type == "mesh") {
     const int material = b.material(v);
     const JsonValue file = v.at("file");

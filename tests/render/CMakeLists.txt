@@ -6,6 +6,7 @@ pbls_add_test_suite(test_render
   test_furnace.cpp
   test_regression.cpp
   test_scene_file.cpp
+  test_sequence.cpp
 )
 target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core TBB::tbb)
 # test_scene_file runs the program on the bad scenes.

@@ -9,9 +9,10 @@
 /// directory.
 ///
 /// Scene construction is a function of (file, time): time is the instant
-/// of a sequence to build (seconds). Every key of this version is static,
-/// so time changes nothing yet; animated keys (keyframed cameras, point
-/// caches per frame, simulations) are meant to take it as their argument.
+/// of a sequence to build (seconds). A camera's "animation" or "keyframes"
+/// are evaluated at it. A simulated level set is not a closed-form function
+/// of time; the sequence driver (render/sequence.h) steps the simulation and
+/// hands the level set of the frame's time to load_scene (LoadOptions).
 #pragma once
 
 #include "render/camera.h"
@@ -21,11 +22,18 @@
 #include "render/renderer.h"
 #include "render/scene.h"
 
+#include "pbls/level_set.h"
+
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace pbls::render {
+
+namespace detail {
+struct SimulationPlan;
+}
 
 /// Command-line options that take precedence over the file's values.
 struct SceneOverrides {
@@ -43,6 +51,49 @@ struct BuildStats {
   size_t level_set_points = 0;
 };
 
+/// A camera position in a keyframed camera path.
+struct CameraKeyframe {
+  double time = 0.0;  ///< seconds, on the sequence's clock
+  Vec3f eye = Vec3f::Zero(), target = Vec3f::Zero();
+  float fov_degrees = 40.0f;
+};
+
+struct CameraAnimation {
+  enum class Type { None, Turntable, Keyframes } type = Type::None;
+  /// Turntable: eye, target and up turn about the axis through `center` by
+  /// degrees * (t - start) / duration, right-handed; frame k of N is at
+  /// degrees * k / N, so 360 degrees loops without a repeated frame.
+  Vec3f center = Vec3f::Zero(), axis = Vec3f(0, 1, 0);
+  float degrees = 360.0f;
+  /// Keyframes: strictly increasing times. Between two keys eye, target and
+  /// fov follow a cubic Hermite segment with Catmull-Rom tangents for
+  /// uneven times, m_i = (p_{i+1} - p_{i-1}) / (t_{i+1} - t_{i-1}) (one-sided
+  /// at the ends): C1, and exactly the key at each key's time. Before the
+  /// first key and after the last the camera holds still.
+  std::vector<CameraKeyframe> keys;
+};
+
+/// The camera at time t: `base` (type, up, lens) moved by the animation.
+/// `start` and `duration` are the sequence's (turntable only).
+CameraParams animate_camera(const CameraParams& base, const CameraAnimation& anim, double start, double duration,
+                            double t);
+
+/// The "sequence" key of a scene: frame k is at time start + k / fps.
+struct Sequence {
+  int frames = 1;
+  double fps = 24.0;
+  double start = 0.0;
+  int steps_per_frame = 1;  ///< simulation steps between consecutive frames
+  CameraParams base_camera;
+  CameraAnimation camera;
+  /// Null when nothing but the camera moves (geometry is built once).
+  std::shared_ptr<const detail::SimulationPlan> simulation;
+
+  double time_of(int frame) const { return start + double(frame) / fps; }
+  double duration() const { return double(frames) / fps; }
+  CameraParams camera_at(double t) const { return animate_camera(base_camera, camera, start, duration(), t); }
+};
+
 struct RenderJob {
   std::string name;  ///< the scene file's stem, used for output names
   std::string path;
@@ -53,10 +104,23 @@ struct RenderJob {
   RenderSettings settings;
   DisplaySettings display;
   BuildStats build;
+  /// Set when the file has a "sequence" key.
+  std::shared_ptr<const Sequence> sequence;
+};
+
+struct LoadOptions {
+  double time = 0.0;  ///< the instant to build (seconds)
+  /// A simulated sequence's level set at `time`, drawn in place of the
+  /// simulated shape's own source (render/sequence.h).
+  std::shared_ptr<const LevelSet<3>> simulated;
+  /// false: read and validate only; the scene is left empty (no level-set
+  /// fits, meshes or maps are loaded).
+  bool build = true;
 };
 
 /// Reads, validates and builds the scene at `time`. Throws pbls::Error (see
 /// the file comment); nothing is written anywhere.
 RenderJob load_scene(const std::string& path, const SceneOverrides& overrides = {}, double time = 0.0);
+RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, const LoadOptions& options);
 
 }  // namespace pbls::render

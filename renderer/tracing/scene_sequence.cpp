@@ -1,0 +1,250 @@
+// Scene files, part 3: the "sequence" key (frames and their times, the
+// simulation of one level set) and the camera's "animation" and
+// "keyframes". Everything here is read and checked in the cheap phase: the
+// simulation's operations go through pbls::Simulation's own validation
+// (against a stand-in level set of a few points), and its complaints are
+// reported at the operation's keys.
+#include "scene_file_detail.h"
+
+#include "pbls/error.h"
+#include "pbls/sampling.h"
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+
+namespace pbls::render {
+
+namespace {
+
+// Cubic Hermite on [t0, t1] with end tangents m0, m1 (per unit time).
+template <class T>
+T hermite(const T& p0, const T& m0, const T& p1, const T& m1, double t0, double t1, double t) {
+  const double h = t1 - t0, s = (t - t0) / h;
+  const double s2 = s * s, s3 = s2 * s;
+  const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
+  return T(p0 * float(h00) + m0 * float(h10 * h) + p1 * float(h01) + m1 * float(h11 * h));
+}
+
+// Catmull-Rom tangent at key i for uneven times (one-sided at the ends).
+template <class Get>
+auto tangent(const std::vector<CameraKeyframe>& k, size_t i, Get get) {
+  const size_t a = i == 0 ? 0 : i - 1, b = i + 1 == k.size() ? i : i + 1;
+  return decltype(get(k[0]))((get(k[b]) - get(k[a])) * float(1.0 / (k[b].time - k[a].time)));
+}
+
+}  // namespace
+
+CameraParams animate_camera(const CameraParams& base, const CameraAnimation& anim, double start, double duration,
+                            double t) {
+  CameraParams c = base;
+  if (anim.type == CameraAnimation::Type::Turntable) {
+    const float degrees = float(double(anim.degrees) * (t - start) / duration);
+    const Mat3f r = Transform::rotate(anim.axis, degrees).linear;
+    c.eye = anim.center + r * (base.eye - anim.center);
+    c.target = anim.center + r * (base.target - anim.center);
+    c.up = r * base.up;
+  } else if (anim.type == CameraAnimation::Type::Keyframes) {
+    const auto& k = anim.keys;
+    if (t <= k.front().time || k.size() == 1) {
+      c.eye = k.front().eye, c.target = k.front().target, c.fov_degrees = k.front().fov_degrees;
+    } else if (t >= k.back().time) {
+      c.eye = k.back().eye, c.target = k.back().target, c.fov_degrees = k.back().fov_degrees;
+    } else {
+      size_t i = 0;
+      while (k[i + 1].time <= t) ++i;  // k[i].time <= t < k[i + 1].time
+      const auto eye = [](const CameraKeyframe& f) { return f.eye; };
+      const auto target = [](const CameraKeyframe& f) { return f.target; };
+      const auto fov = [](const CameraKeyframe& f) { return Vec3f(f.fov_degrees, 0, 0); };
+      const double t0 = k[i].time, t1 = k[i + 1].time;
+      if (t == t0) {
+        // Exactly the key (the Hermite basis is 1 and 0 there, but in floats
+        // the sum of four products need not round back to it).
+        c.eye = k[i].eye, c.target = k[i].target, c.fov_degrees = k[i].fov_degrees;
+      } else {
+        c.eye = hermite(k[i].eye, tangent(k, i, eye), k[i + 1].eye, tangent(k, i + 1, eye), t0, t1, t);
+        c.target = hermite(k[i].target, tangent(k, i, target), k[i + 1].target, tangent(k, i + 1, target), t0, t1, t);
+        // An overshooting fov is kept inside the valid range.
+        const float f = hermite(fov(k[i]), tangent(k, i, fov), fov(k[i + 1]), tangent(k, i + 1, fov), t0, t1, t)[0];
+        c.fov_degrees = std::clamp(f, 1e-3f, 179.0f);
+      }
+    }
+  }
+  return c;
+}
+
+namespace detail {
+
+void read_camera_animation(const JsonValue& camera, const CameraParams& cam, CameraAnimation& a) {
+  const auto anim = camera.find("animation");
+  const auto keys = camera.find("keyframes");
+  if (anim && keys) camera.fail("give one of 'animation' (a turntable) and 'keyframes'");
+  if (anim) {
+    anim->type({"turntable"}, "camera animation");
+    a.type = CameraAnimation::Type::Turntable;
+    a.center = anim->vec3_or("center", cam.target);
+    a.axis = anim->vec3_or("axis", Vec3f(0, 1, 0));
+    if (!(a.axis.norm() > 0.0f)) anim->fail_member("axis", "the turntable axis must not be zero");
+    a.degrees = anim->real_or("degrees", 360.0f, -1e6, 1e6);
+  } else if (keys) {
+    a.type = CameraAnimation::Type::Keyframes;
+    const auto list = keys->elements();
+    if (list.empty()) keys->fail("a keyframed camera needs at least one keyframe");
+    for (size_t i = 0; i < list.size(); ++i) {
+      const JsonValue& v = list[i];
+      CameraKeyframe k;
+      k.time = v.at("time").number(-1e9, 1e9);
+      k.eye = v.at("eye").vec3();
+      k.target = v.at("target").vec3();
+      k.fov_degrees = v.real_or("fov", cam.fov_degrees, 1e-3, 179.0);
+      if (i > 0 && !(k.time > a.keys.back().time)) {
+        char b[64];
+        std::snprintf(b, sizeof b, "%g", a.keys.back().time);
+        v.fail_member("time", std::string("keyframe times must increase strictly; the previous key is at ") + b);
+      }
+      a.keys.push_back(k);
+    }
+  }
+}
+
+namespace {
+
+// A JSON value as pbls::Simulation's parameter text: numbers exactly
+// (17 significant digits round-trip a double), strings as they are, arrays
+// of numbers comma separated (centres, axes).
+std::string parameter_text(const JsonValue& v) {
+  auto num = [](const JsonValue& x) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", x.number());
+    return std::string(b);
+  };
+  if (v.is_number()) return num(v);
+  if (v.is_string()) return v.string();
+  if (v.is_array()) {
+    std::string s;
+    for (const JsonValue& e : v.elements()) {
+      if (!s.empty()) s += ',';
+      s += num(e);
+    }
+    return s;
+  }
+  v.fail("expected a number, a string or an array of numbers");
+}
+
+// pbls::Simulation reports "simulation: operation I (kind): message", and
+// "parameter 'key'" for a parameter; report it at that key when the
+// operation has it, else at the operation.
+[[noreturn]] void fail_at_operation(const JsonValue& op, const std::string& what) {
+  std::string msg = what;
+  if (const size_t p = msg.find("): "); msg.rfind("simulation: operation", 0) == 0 && p != std::string::npos)
+    msg = msg.substr(p + 3);
+  for (const char* marker : {"unknown parameter '", "parameter '"}) {
+    const size_t at = msg.find(marker);
+    if (at == std::string::npos) continue;
+    const size_t from = at + std::string(marker).size(), to = msg.find('\'', from);
+    const std::string key = msg.substr(from, to - from);
+    if (op.raw().contains(key)) op.fail_member(key, msg);
+  }
+  if (msg.rfind("unknown operation", 0) == 0)
+    op.fail_member("type", "unknown operation type '" + op.at("type").string() +
+                               "'; valid types: advect, mean_curvature, normal_motion, union, intersection, difference");
+  op.fail(msg);
+}
+
+// A small ball of points: enough for pbls::Simulation's constructor, which
+// needs a non-empty level set but only validates the operations.
+LevelSet<3> stand_in() {
+  SampleParams<3> sp;
+  sp.spacing = 0.5f;
+  sp.jitter = 0.0f;
+  LevelSetParams lp;
+  lp.radius = 1.0f;
+  return LevelSet<3>(sample_shape<3>(Sphere<3>(Vec3d::Zero(), 1.0), sp), lp);
+}
+
+// FNV-1a, 64 bits: a cheap fingerprint (not a security hash).
+std::string fingerprint(const std::string& text) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  char b[20];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
+std::shared_ptr<const SimulationPlan> read_simulation(const JsonValue& v, SceneBuilder& b, const Sequence& seq,
+                                                      std::shared_ptr<const JsonDocument> doc) {
+  auto plan = std::make_shared<SimulationPlan>();
+  plan->doc = std::move(doc);
+  const JsonValue ls = v.at("level_set");
+  const long long index = ls.integer(0, LLONG_MAX);
+  const auto src = b.level_sets.find(size_t(index));
+  if (src == b.level_sets.end())
+    ls.fail("shape " + std::to_string(index) + " is not a level set" +
+            (b.level_sets.empty() ? std::string("; the file has no level set shapes") : ""));
+  plan->shape = size_t(index);
+  plan->initial = src->second.build;
+  nlohmann::json identity = {{"level_set", src->second.identity},
+                             {"simulation", v.raw()},
+                             {"fps", seq.fps},
+                             {"start", seq.start},
+                             {"steps_per_frame", seq.steps_per_frame}};
+
+  std::vector<JsonValue> continuous;
+  const auto ops = v.at("operations").elements();
+  for (const JsonValue& op : ops) {
+    const std::string type = op.at("type").string();
+    if (type == "union" || type == "intersection" || type == "difference") {
+      SimulationPlan::CsgEvent e;
+      e.op = type == "union" ? CsgOp::Union : (type == "intersection" ? CsgOp::Intersection : CsgOp::Difference);
+      e.at = op.at("at").number(-1e9, 1e9);
+      e.operand = read_level_set_source(op.at("level_set"), b);
+      plan->events.push_back(e);
+      continue;
+    }
+    OperationSpec spec;
+    spec.kind = type;
+    for (const auto& [key, value] : op.members()) {
+      if (key == "type") continue;
+      if (key == "start") spec.start = value.number();
+      else if (key == "end") spec.end = value.number();
+      else spec.params[key] = parameter_text(value);
+    }
+    plan->operations.push_back(spec);
+    continuous.push_back(op);
+  }
+  // Validate each operation alone, so that the error names its place.
+  const LevelSet<3> dummy = stand_in();
+  for (size_t k = 0; k < continuous.size(); ++k) {
+    try {
+      Simulation<3> check(dummy, {plan->operations[k]}, seq.start);
+    } catch (const Error& e) {
+      fail_at_operation(continuous[k], e.what());
+    }
+  }
+  std::stable_sort(plan->events.begin(), plan->events.end(),
+                   [](const SimulationPlan::CsgEvent& a, const SimulationPlan::CsgEvent& c) { return a.at < c.at; });
+  plan->key = fingerprint(identity.dump());
+  return plan;
+}
+
+}  // namespace
+
+std::shared_ptr<const Sequence> read_sequence(const JsonValue& v, SceneBuilder& b, const CameraParams& base_camera,
+                                              const CameraAnimation& animation,
+                                              std::shared_ptr<const JsonDocument> doc) {
+  auto seq = std::make_shared<Sequence>();
+  seq->frames = int(v.at("frames").integer(1, 1000000));
+  // Doubles, not floats: frame times k / fps must not drift (29.97 fps).
+  if (const auto fps = v.find("fps")) seq->fps = fps->number(1e-6, 1e6);
+  if (const auto start = v.find("start")) seq->start = start->number(-1e9, 1e9);
+  seq->steps_per_frame = int(v.integer_or("steps_per_frame", 1, 1, 1000000));
+  seq->base_camera = base_camera;
+  seq->camera = animation;
+  if (const auto sim = v.find("simulation")) seq->simulation = read_simulation(*sim, b, *seq, std::move(doc));
+  return seq;
+}
+
+}  // namespace detail
+
+}  // namespace pbls::render

@@ -1,0 +1,295 @@
+// Sequences: the frame loop of render/sequence.h. The scene file is read
+// once to validate it (nothing built), then built per frame: once for a
+// sequence in which only the camera moves, at every frame's time with the
+// frame's simulated level set otherwise.
+#include "render/sequence.h"
+
+#include "scene_file_detail.h"
+
+#include "pbls/csg.h"
+#include "pbls/error.h"
+#include "pbls/ply.h"
+#include "pbls/simulation.h"
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace pbls::render {
+
+namespace fs = std::filesystem;
+
+FrameRange parse_frame_range(const std::string& text, int frames) {
+  auto number = [&](const std::string& s, int* out) {
+    if (s.empty() || s.size() > 9 || !std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); }))
+      return false;
+    *out = std::stoi(s);
+    return true;
+  };
+  FrameRange r;
+  const size_t dash = text.find('-');
+  const bool ok = dash == std::string::npos
+                      ? number(text, &r.first) && number(text, &r.last)
+                      : number(text.substr(0, dash), &r.first) && number(text.substr(dash + 1), &r.last);
+  if (!ok) throw Error("--frames must be N or A-B (frame numbers count from 0), got '" + text + "'");
+  if (r.first > r.last) throw Error("--frames A-B needs A <= B, got '" + text + "'");
+  if (r.last >= frames)
+    throw Error("--frames " + text + " is outside the sequence: it has " + std::to_string(frames) +
+                " frame" + (frames == 1 ? "" : "s") + ", 0-" + std::to_string(frames - 1));
+  return r;
+}
+
+fs::path frame_file(const fs::path& dir, const std::string& name, int frame, const std::string& ext) {
+  char digits[16];
+  std::snprintf(digits, sizeof digits, "%04d", frame);
+  return dir / (name + "." + digits + "." + ext);
+}
+
+void write_point_cache(const std::string& path, const LevelSet<3>& ls, int frame, double time,
+                       const std::string& key) {
+  PlyInfo info;
+  char b[40];
+  std::snprintf(b, sizeof b, "%.9g", double(ls.radius()));  // 9 digits round-trip a float
+  info.comments["kernel_radius"] = b;
+  info.comments["pbls_frame"] = std::to_string(frame);
+  std::snprintf(b, sizeof b, "%.17g", time);  // 17 digits round-trip a double
+  info.comments["pbls_time"] = b;
+  if (!key.empty()) info.comments["pbls_sequence"] = key;
+  write_ply<3>(path, ls.points(), info);
+}
+
+PointCache read_point_cache(const std::string& path) {
+  PlyInfo info;
+  PointCloud<3> cloud = read_ply<3>(path, &info);
+  auto comment = [&](const char* k) -> const std::string* {
+    const auto it = info.comments.find(k);
+    return it == info.comments.end() ? nullptr : &it->second;
+  };
+  const std::string* radius = comment("kernel_radius");
+  if (!radius) throw Error(path + ": not a point cache: no 'comment kernel_radius'");
+  PointCache c;
+  LevelSetParams lp;
+  try {
+    lp.radius = std::stof(*radius);
+    if (const std::string* f = comment("pbls_frame")) c.frame = std::stoi(*f);
+    if (const std::string* t = comment("pbls_time")) c.time = std::stod(*t);
+  } catch (const std::exception&) {
+    throw Error(path + ": a point cache comment is not a number");
+  }
+  if (const std::string* k = comment("pbls_sequence")) c.key = *k;
+  c.level_set = LevelSet<3>(std::move(cloud), lp);
+  return c;
+}
+
+// ---------------------------------------------------------------------------
+// The simulation
+
+SequenceSimulation::SequenceSimulation(std::shared_ptr<const Sequence> sequence) : seq_(std::move(sequence)) {
+  if (!seq_ || !seq_->simulation) throw Error("sequence: no simulation");
+  restart(seq_->simulation->initial(), seq_->start);
+  apply_events(seq_->start);
+}
+
+SequenceSimulation::SequenceSimulation(std::shared_ptr<const Sequence> sequence, PointCache cache)
+    : seq_(std::move(sequence)) {
+  if (!seq_ || !seq_->simulation) throw Error("sequence: no simulation");
+  if (cache.frame < 0 || cache.frame >= seq_->frames) throw Error("sequence: the point cache's frame is not in the sequence");
+  frame_ = cache.frame;
+  const double t = seq_->time_of(frame_);
+  const auto& events = seq_->simulation->events;
+  // Events up to the cache's time were applied before it was written.
+  const double slack = 1e-6 / (seq_->fps * seq_->steps_per_frame);
+  while (next_event_ < events.size() && events[next_event_].at <= t + slack) ++next_event_;
+  restart(std::move(cache.level_set), t);
+}
+
+SequenceSimulation::~SequenceSimulation() = default;
+
+void SequenceSimulation::restart(LevelSet<3> ls, double t) {
+  sim_ = std::make_unique<Simulation<3>>(std::move(ls), seq_->simulation->operations, t);
+  current_.reset();
+}
+
+void SequenceSimulation::apply_events(double t) {
+  const auto& events = seq_->simulation->events;
+  // Step boundaries are sums of doubles; an event at a boundary's nominal
+  // time must not slip to the next one by rounding.
+  const double slack = 1e-6 / (seq_->fps * seq_->steps_per_frame);
+  while (next_event_ < events.size() && events[next_event_].at <= t + slack) {
+    const auto& e = events[next_event_++];
+    LevelSet<3> result = csg(sim_->level_set(), e.operand(), e.op);
+    restart(std::move(result), t);
+  }
+}
+
+void SequenceSimulation::advance() {
+  if (frame_ + 1 >= seq_->frames) throw Error("sequence: no frame after the last");
+  const double t0 = seq_->time_of(frame_), t1 = seq_->time_of(frame_ + 1);
+  const int n = seq_->steps_per_frame;
+  double t = t0;
+  for (int j = 1; j <= n; ++j) {
+    // Boundaries from the frame times, so that frame k ends at t_k exactly.
+    const double next = j == n ? t1 : t0 + (t1 - t0) * double(j) / double(n);
+    sim_->step(next - t);
+    t = next;
+    apply_events(t);
+  }
+  ++frame_;
+  current_.reset();
+}
+
+std::shared_ptr<const LevelSet<3>> SequenceSimulation::level_set() {
+  if (!current_) current_ = std::make_shared<const LevelSet<3>>(sim_->level_set());
+  return current_;
+}
+
+// ---------------------------------------------------------------------------
+// The frame loop
+
+namespace {
+
+void render_frame(const RenderJob& job, const CameraParams& params, int frame, double time,
+                  const SequenceOptions& options, FrameOutcome& out) {
+  const Camera camera(params, job.settings.width, job.settings.height);
+  const Filter filter(job.filter);
+  const auto integrator = make_integrator(job.integrator, *job.scene);
+  RenderStats stats;
+  RenderLayers layers = render(*job.scene, camera, filter, *integrator, job.settings, &stats, [&](double f) {
+    if (options.progress) options.progress(frame, f);
+  });
+  layers.metadata["pbls:scene"] = job.path;
+  layers.metadata["pbls:resolution"] = std::to_string(job.settings.width) + "x" + std::to_string(job.settings.height);
+  layers.metadata["pbls:frame"] = std::to_string(frame);
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", time);
+  layers.metadata["pbls:time"] = b;
+  // EXR first: a frame counts as done only when both exist, and the PNG is
+  // written last.
+  write_exr(out.exr, layers);
+  write_display_png(out.png, layers.color, job.display);
+  out.rendered = true;
+  out.render_seconds = stats.seconds;
+  out.rays = stats.trace.rays;
+  out.nan_samples = stats.nan_samples;
+}
+
+}  // namespace
+
+SequenceReport render_sequence(const std::string& scene_path, const SequenceOptions& options) {
+  const std::shared_ptr<const Sequence> seq = [&] {
+    LoadOptions lo;
+    lo.build = false;
+    RenderJob probe = load_scene(scene_path, options.overrides, lo);
+    if (!probe.sequence)
+      throw Error(scene_path + ": the scene has no 'sequence' key: it is a still, rendered without --frames");
+    return probe.sequence;
+  }();
+  const std::string name = fs::path(scene_path).stem().string();
+  SequenceReport report;
+  report.range = options.frames ? parse_frame_range(*options.frames, seq->frames) : FrameRange{0, seq->frames - 1};
+  auto log = [&](const std::string& s) {
+    if (options.log) options.log(s);
+  };
+
+  auto log_frame = [&](const FrameOutcome& o) {
+    char b[64];
+    std::snprintf(b, sizeof b, " (build %.2f s, render %.2f s)", o.build_seconds, o.render_seconds);
+    std::ostringstream os;
+    os << "frame " << o.frame << " (t = " << o.time << " s): wrote " << o.exr << " and " << o.png
+       << (o.ply.empty() ? "" : ", cache " + o.ply) << b;
+    log(os.str());
+  };
+
+  std::vector<int> todo;
+  for (int k = report.range.first; k <= report.range.last; ++k) {
+    FrameOutcome o;
+    o.frame = k;
+    o.time = seq->time_of(k);
+    o.exr = frame_file(options.out, name, k, "exr").string();
+    o.png = frame_file(options.out, name, k, "png").string();
+    if (seq->simulation) o.ply = frame_file(options.out, name, k, "ply").string();
+    std::error_code ec;
+    const bool done = fs::exists(o.exr, ec) && fs::exists(o.png, ec);
+    if (options.force || !done) todo.push_back(k);
+    report.frames.push_back(o);
+  }
+  auto outcome = [&](int k) -> FrameOutcome& { return report.frames[size_t(k - report.range.first)]; };
+  const int skipped = report.range.count() - int(todo.size());
+  if (skipped > 0)
+    log("skipping " + std::to_string(skipped) + " frame" + (skipped == 1 ? "" : "s") +
+        " whose EXR and PNG exist (--force renders them again)");
+  if (todo.empty()) return report;
+
+  std::error_code ec;
+  fs::create_directories(options.out, ec);
+  if (ec) throw Error("cannot create the output directory " + options.out.string() + ": " + ec.message());
+
+  if (!seq->simulation) {
+    // Only the camera moves: the geometry is built once.
+    LoadOptions lo;
+    lo.time = seq->time_of(todo.front());
+    const auto t0 = std::chrono::steady_clock::now();
+    const RenderJob job = load_scene(scene_path, options.overrides, lo);
+    const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (const int k : todo) {
+      FrameOutcome& o = outcome(k);
+      o.build_seconds = k == todo.front() ? build : 0.0;
+      render_frame(job, seq->camera_at(o.time), k, o.time, options, o);
+      log_frame(o);
+    }
+    return report;
+  }
+
+  const std::string& key = seq->simulation->key;
+  std::unique_ptr<SequenceSimulation> sim;
+  if (!options.force) {
+    for (int c = todo.front(); c >= 0 && !sim; --c) {
+      const fs::path ply = frame_file(options.out, name, c, "ply");
+      if (!fs::exists(ply, ec)) continue;
+      try {
+        PointCache cache = read_point_cache(ply.string());
+        if (cache.key != key || cache.frame != c) {
+          log("not resuming from " + ply.string() + ": it was made by " +
+              (cache.key != key ? std::string("another version of the scene") : "another frame"));
+          continue;
+        }
+        sim = std::make_unique<SequenceSimulation>(seq, std::move(cache));
+        report.resumed_from = c;
+        log("resuming the simulation from " + ply.string());
+      } catch (const Error& e) {
+        log(std::string("not resuming from ") + e.what());
+      }
+    }
+  }
+  if (!sim) sim = std::make_unique<SequenceSimulation>(seq);
+  const int last = todo.back();
+  size_t next = 0;
+  while (next < todo.size() && todo[next] < sim->frame()) ++next;
+  for (;;) {
+    const int k = sim->frame();
+    const double t = seq->time_of(k);
+    if (k != report.resumed_from)
+      write_point_cache(frame_file(options.out, name, k, "ply").string(), *sim->level_set(), k, t, key);
+    if (next < todo.size() && todo[next] == k) {
+      ++next;
+      FrameOutcome& o = outcome(k);
+      LoadOptions lo;
+      lo.time = t;
+      lo.simulated = sim->level_set();
+      const auto t0 = std::chrono::steady_clock::now();
+      const RenderJob job = load_scene(scene_path, options.overrides, lo);
+      o.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      render_frame(job, job.camera, k, t, options, o);
+      log_frame(o);
+    }
+    if (k >= last) break;
+    sim->advance();
+    ++report.simulated_steps;
+  }
+  return report;
+}
+
+}  // namespace pbls::render
