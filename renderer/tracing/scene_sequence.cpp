@@ -57,18 +57,13 @@ CameraParams animate_camera(const CameraParams& base, const CameraAnimation& ani
       const auto eye = [](const CameraKeyframe& f) { return f.eye; };
       const auto target = [](const CameraKeyframe& f) { return f.target; };
       const auto fov = [](const CameraKeyframe& f) { return Vec3f(f.fov_degrees, 0, 0); };
+      // At t = t0 the Hermite basis is exactly (1, 0, 0, 0): the key itself.
       const double t0 = k[i].time, t1 = k[i + 1].time;
-      if (t == t0) {
-        // Exactly the key (the Hermite basis is 1 and 0 there, but in floats
-        // the sum of four products need not round back to it).
-        c.eye = k[i].eye, c.target = k[i].target, c.fov_degrees = k[i].fov_degrees;
-      } else {
-        c.eye = hermite(k[i].eye, tangent(k, i, eye), k[i + 1].eye, tangent(k, i + 1, eye), t0, t1, t);
-        c.target = hermite(k[i].target, tangent(k, i, target), k[i + 1].target, tangent(k, i + 1, target), t0, t1, t);
-        // An overshooting fov is kept inside the valid range.
-        const float f = hermite(fov(k[i]), tangent(k, i, fov), fov(k[i + 1]), tangent(k, i + 1, fov), t0, t1, t)[0];
-        c.fov_degrees = std::clamp(f, 1e-3f, 179.0f);
-      }
+      c.eye = hermite(k[i].eye, tangent(k, i, eye), k[i + 1].eye, tangent(k, i + 1, eye), t0, t1, t);
+      c.target = hermite(k[i].target, tangent(k, i, target), k[i + 1].target, tangent(k, i + 1, target), t0, t1, t);
+      // An overshooting fov is kept inside the valid range.
+      const float f = hermite(fov(k[i]), tangent(k, i, fov), fov(k[i + 1]), tangent(k, i + 1, fov), t0, t1, t)[0];
+      c.fov_degrees = std::clamp(f, 1e-3f, 179.0f);
     }
   }
   return c;

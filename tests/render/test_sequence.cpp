@@ -132,6 +132,17 @@ TEST_CASE("sequence: a turntable camera is where it should be at frame 0 and at 
   CHECK((c4.up - Vec3f(0, 1, 0)).norm() < 1e-6f);
   // A full turn after the last frame: back at the start.
   CHECK((s.camera_at(s.time_of(8)).eye - c0.eye).norm() < 1e-4f);
+  // About another axis the up vector turns with the eye: a quarter turn
+  // about +x takes the eye (0, 0, 5) to (0, -5, 0) and up (0, 1, 0) to
+  // (0, 0, 1) (an up left alone would be parallel to the view).
+  write_text(dir / "x.json", R"({
+    "camera": {"type": "pinhole", "eye": [0, 0, 5], "target": [0, 0, 0],
+               "animation": {"type": "turntable", "axis": [1, 0, 0], "degrees": 360}},
+    "sequence": {"frames": 4}})");
+  const RenderJob xjob = load_scene((dir / "x.json").string(), {}, lo);
+  const CameraParams q = xjob.sequence->camera_at(xjob.sequence->time_of(1));
+  CHECK((q.eye - Vec3f(0, -5, 0)).norm() < 1e-5f);
+  CHECK((q.up - Vec3f(0, 0, 1)).norm() < 1e-6f);
   // load_scene at a frame's time puts the camera there.
   lo.time = s.time_of(4);
   CHECK((load_scene((dir / "t.json").string(), {}, lo).camera.eye - c4.eye).norm() == 0.0f);
@@ -295,8 +306,8 @@ TEST_CASE("sequence: a run resumed from a point cache matches the uninterrupted 
   CHECK_FALSE(resumed.frames[1].rendered);
   for (int k = 2; k < 6; ++k) {
     CHECK(resumed.frames[size_t(k)].rendered);
-    CHECK_MESSAGE(read_bytes(frame_file(part, "flow", k, "ply")) == read_bytes(frame_file(dir / "full", "flow", k, "ply")),
-                  "frame ", k);
+    const bool same = read_bytes(frame_file(part, "flow", k, "ply")) == read_bytes(frame_file(dir / "full", "flow", k, "ply"));
+    CHECK_MESSAGE(same, "frame ", k);
   }
   // Rendering a later range resumes from the latest cache before it.
   opt.frames = "5";
@@ -306,7 +317,8 @@ TEST_CASE("sequence: a run resumed from a point cache matches the uninterrupted 
   const SequenceReport late = render_sequence((dir / "flow.json").string(), opt);
   CHECK(late.resumed_from == 3);
   CHECK(late.simulated_steps == 2);
-  CHECK(read_bytes(frame_file(part, "flow", 5, "ply")) == read_bytes(frame_file(dir / "full", "flow", 5, "ply")));
+  const bool same5 = read_bytes(frame_file(part, "flow", 5, "ply")) == read_bytes(frame_file(dir / "full", "flow", 5, "ply"));
+  CHECK(same5);
 
   // A cache of an edited simulation is not resumed from.
   write_text(dir / "flow.json", curvature_scene(R"([{"type": "mean_curvature"}])"));
@@ -353,7 +365,7 @@ TEST_CASE("sequence: a resumed advection restarts from the cached level set and 
     CHECK(std::abs(vb) < 0.1 * h);
     max_diff = std::max(max_diff, double(std::abs(va - vb)));
   }
-  CHECK(max_diff < 0.05 * h);
+  CHECK(max_diff < 0.01 * h);
   MESSAGE("advection resume: largest difference on the exact surface ", max_diff / h, " h");
 }
 
