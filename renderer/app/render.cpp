@@ -108,6 +108,9 @@ int render_frames(const Args& args, const std::string& scene_path, const render:
   };
   if (!quiet) opt.log = [](const std::string& s) { std::fprintf(stderr, "pbls render: %s\n", s.c_str()); };
   const render::SequenceReport report = render::render_sequence(scene_path, opt);
+  if (!quiet && report.simulated_steps > 0)
+    std::fprintf(stderr, "pbls render: simulated %d frame%s in %.2f s\n", report.simulated_steps,
+                 report.simulated_steps == 1 ? "" : "s", report.simulation_seconds);
   uint64_t nan = 0;
   nlohmann::json frames = nlohmann::json::array();
   for (const auto& f : report.frames) {
@@ -127,6 +130,7 @@ int render_frames(const Args& args, const std::string& scene_path, const render:
                               {"last_frame", report.range.last},
                               {"resumed_from", report.resumed_from},
                               {"simulated_steps", report.simulated_steps},
+                              {"simulation_seconds", report.simulation_seconds},
                               {"frames", frames}});
   }
   if (nan > 0)

@@ -251,9 +251,14 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
       if (!fs::exists(ply, ec)) continue;
       try {
         PointCache cache = read_point_cache(ply.string());
-        if (cache.key != key || cache.frame != c) {
-          log("not resuming from " + ply.string() + ": it was made by " +
-              (cache.key != key ? std::string("another version of the scene") : "another frame"));
+        if (cache.key != key) {
+          // Older caches are from the same edited scene, most likely: not
+          // worth reading them all.
+          log("not resuming from " + ply.string() + ": it was made by another version of the simulation");
+          break;
+        }
+        if (cache.frame != c) {
+          log("not resuming from " + ply.string() + ": it holds frame " + std::to_string(cache.frame));
           continue;
         }
         sim = std::make_unique<SequenceSimulation>(seq, std::move(cache));
@@ -264,21 +269,27 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
       }
     }
   }
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  auto sim_t0 = Clock::now();
   if (!sim) sim = std::make_unique<SequenceSimulation>(seq);
+  report.simulation_seconds += seconds_since(sim_t0);
   const int last = todo.back();
   size_t next = 0;
   while (next < todo.size() && todo[next] < sim->frame()) ++next;
   for (;;) {
     const int k = sim->frame();
     const double t = seq->time_of(k);
-    if (k != report.resumed_from)
-      write_point_cache(frame_file(options.out, name, k, "ply").string(), *sim->level_set(), k, t, key);
+    sim_t0 = Clock::now();
+    const std::shared_ptr<const LevelSet<3>> ls = sim->level_set();
+    report.simulation_seconds += seconds_since(sim_t0);
+    if (k != report.resumed_from) write_point_cache(frame_file(options.out, name, k, "ply").string(), *ls, k, t, key);
     if (next < todo.size() && todo[next] == k) {
       ++next;
       FrameOutcome& o = outcome(k);
       LoadOptions lo;
       lo.time = t;
-      lo.simulated = sim->level_set();
+      lo.simulated = ls;
       const auto t0 = std::chrono::steady_clock::now();
       const RenderJob job = load_scene(scene_path, options.overrides, lo);
       o.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -286,7 +297,9 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
       log_frame(o);
     }
     if (k >= last) break;
+    sim_t0 = Clock::now();
     sim->advance();
+    report.simulation_seconds += seconds_since(sim_t0);
     ++report.simulated_steps;
   }
   return report;

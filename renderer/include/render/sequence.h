@@ -138,6 +138,9 @@ struct SequenceReport {
   /// ran from frame 0, or there is no simulation, or nothing to render).
   int resumed_from = -1;
   int simulated_steps = 0;  ///< frames the simulation advanced
+  /// Building the starting level set, stepping and fitting (not the cache
+  /// reads or writes, nor rendering).
+  double simulation_seconds = 0.0;
   std::vector<FrameOutcome> frames;
 };
 
