@@ -32,6 +32,7 @@ struct SceneBuilder {
     nlohmann::json identity;
   };
   std::map<size_t, LevelSetSource> level_sets;  ///< by index in /shapes
+  std::map<std::string, size_t> shape_names;    ///< a shape's optional "name" -> its index
   /// A simulated sequence's level set at `time`, drawn in place of the
   /// source of shape `simulated_shape` (the shape keeps its material,
   /// transform and tracing parameters).

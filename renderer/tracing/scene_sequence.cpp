@@ -171,13 +171,30 @@ std::shared_ptr<const SimulationPlan> read_simulation(const JsonValue& v, SceneB
                                                       std::shared_ptr<const JsonDocument> doc) {
   auto plan = std::make_shared<SimulationPlan>();
   plan->doc = std::move(doc);
+  // The simulated shape: its index in /shapes, or its name.
   const JsonValue ls = v.at("level_set");
-  const long long index = ls.integer(0, LLONG_MAX);
-  const auto src = b.level_sets.find(size_t(index));
-  if (src == b.level_sets.end())
-    ls.fail("shape " + std::to_string(index) + " is not a level set" +
-            (b.level_sets.empty() ? std::string("; the file has no level set shapes") : ""));
-  plan->shape = size_t(index);
+  size_t index = 0;
+  if (ls.is_string()) {
+    const std::string name = ls.string();
+    const auto it = b.shape_names.find(name);
+    if (it == b.shape_names.end()) {
+      std::string names;
+      for (const auto& [n, i] : b.shape_names) names += (names.empty() ? "" : ", ") + n;
+      ls.fail("no shape is named '" + name + "'; " +
+              (names.empty() ? std::string("no shape has a name") : "named shapes: " + names));
+    }
+    index = it->second;
+  } else {
+    index = size_t(ls.integer(0, LLONG_MAX));
+  }
+  const auto src = b.level_sets.find(index);
+  if (src == b.level_sets.end()) {
+    std::string valid;
+    for (const auto& [i, s] : b.level_sets) valid += (valid.empty() ? "" : ", ") + std::to_string(i);
+    ls.fail("shape " + std::to_string(index) + " is not a level set; " +
+            (valid.empty() ? std::string("the file has no level set shapes") : "level sets: " + valid));
+  }
+  plan->shape = index;
   plan->initial = src->second.build;
   nlohmann::json identity = {{"level_set", src->second.identity},
                              {"simulation", v.raw()},

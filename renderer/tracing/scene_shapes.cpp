@@ -158,6 +158,13 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
 
 void read_shape(const JsonValue& v, SceneBuilder& b, size_t index) {
   const std::string type = v.type({"level_set", "mesh", "sphere", "quad"}, "shape");
+  if (const auto name = v.find("name")) {
+    // A label other keys refer to (a sequence's simulation).
+    const std::string n = name->string();
+    if (n.empty()) name->fail("a shape's name must not be empty");
+    if (!b.shape_names.emplace(n, index).second)
+      name->fail("another shape (" + std::to_string(b.shape_names[n]) + ") is already named '" + n + "'");
+  }
   Scene& scene = *b.job.scene;
   if (type == "level_set") {
     read_level_set(v, b, index);

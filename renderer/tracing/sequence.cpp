@@ -275,8 +275,7 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
   if (!sim) sim = std::make_unique<SequenceSimulation>(seq);
   report.simulation_seconds += seconds_since(sim_t0);
   const int last = todo.back();
-  size_t next = 0;
-  while (next < todo.size() && todo[next] < sim->frame()) ++next;
+  size_t next = 0;  // todo[next]: the next frame to render (the start is at or before todo[0])
   for (;;) {
     const int k = sim->frame();
     const double t = seq->time_of(k);

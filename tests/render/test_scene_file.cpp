@@ -187,4 +187,18 @@ TEST_CASE("scene files: the shipped scenes load with every key known") {
     over.height = 8;
     CHECK_NOTHROW(load_scene(p.string(), over));
   }
+  // Every shipped scene validates, sequences included (their simulations are
+  // validated, not run: the frames cost seconds to minutes each).
+  LoadOptions validate_only;
+  validate_only.build = false;
+  size_t sequences = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(PBLS_SOURCE_DIR) / "scenes")) {
+    if (e.path().extension() != ".json") continue;
+    try {
+      sequences += bool(load_scene(e.path().string(), {}, validate_only).sequence);
+    } catch (const Error& err) {
+      FAIL_CHECK(err.what());
+    }
+  }
+  CHECK(sequences >= 5);
 }
