@@ -196,8 +196,11 @@ std::shared_ptr<const SimulationPlan> read_simulation(const JsonValue& v, SceneB
   }
   plan->shape = index;
   plan->initial = src->second.build;
+  // The simulated shape enters by its source keys, not by how it is named.
+  nlohmann::json simulation = v.raw();
+  simulation.erase("level_set");
   nlohmann::json identity = {{"level_set", src->second.identity},
-                             {"simulation", v.raw()},
+                             {"simulation", simulation},
                              {"fps", seq.fps},
                              {"start", seq.start},
                              {"steps_per_frame", seq.steps_per_frame}};
