@@ -10,6 +10,7 @@
 #include "pbls/shapes.h"
 
 #include <doctest/doctest.h>
+#include <tbb/task_arena.h>
 
 #include <sys/wait.h>
 
@@ -367,6 +368,27 @@ TEST_CASE("sequence: a resumed advection restarts from the cached level set and 
   }
   CHECK(max_diff < 0.01 * h);
   MESSAGE("advection resume: largest difference on the exact surface ", max_diff / h, " h");
+}
+
+TEST_CASE("sequence: simulated frames are the same for any number of threads") {
+  const fs::path dir = scratch_dir("threads");
+  write_text(dir / "mix.json", curvature_scene(R"([
+      {"type": "advect", "field": "rotation", "period": 0.8, "axis": [0, 1, 0], "spacing": 0.2, "max_dt": 0.02,
+       "end": 0.1},
+      {"type": "mean_curvature", "start": 0.1}])"));
+  for (const int threads : {1, 3}) {
+    SequenceOptions opt;
+    opt.out = dir / ("t" + std::to_string(threads));
+    opt.frames = "0-3";
+    tbb::task_arena arena(threads);
+    arena.execute([&] { render_sequence((dir / "mix.json").string(), opt); });
+  }
+  for (int k = 0; k <= 3; ++k) {
+    for (const char* ext : {"ply", "png"}) {
+      const bool same = read_bytes(frame_file(dir / "t1", "mix", k, ext)) == read_bytes(frame_file(dir / "t3", "mix", k, ext));
+      CHECK_MESSAGE(same, "frame ", k, " ", ext);
+    }
+  }
 }
 
 TEST_CASE("sequence: bad frames, and frames of a still, are refused before anything is written") {
