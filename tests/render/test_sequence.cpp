@@ -288,7 +288,17 @@ TEST_CASE("sequence: a run resumed from a point cache matches the uninterrupted 
   {
     const PointCache c2 = read_point_cache(frame_file(opt.out, "flow", 2, "ply").string());
     CHECK(c2.time == doctest::Approx(0.1));
-    CHECK(std::abs(c2.level_set.value(Vec3f(0, 0, float(std::sqrt(0.6)))) ) < 0.02f);
+    CHECK(std::abs(c2.level_set.value(Vec3f(0, 0, float(std::sqrt(0.6))))) < 0.02f);
+    // The CSG at t = 0.17 lands between frames 3 (t = 0.15) and 4 (0.2): the
+    // flows move no points, the CSG brings the operand's.
+    const PointCache c3 = read_point_cache(frame_file(opt.out, "flow", 3, "ply").string());
+    const PointCache c4 = read_point_cache(frame_file(opt.out, "flow", 4, "ply").string());
+    CHECK(c3.level_set.size() == c2.level_set.size());
+    CHECK(c4.level_set.size() > c3.level_set.size());
+    // And it cut: (0.55, 0, 0), inside the shrunk ball and the operand
+    // (radius 0.4 about (0.8, 0, 0)), is outside the result.
+    CHECK(c3.level_set.value(Vec3f(0.55f, 0, 0)) < 0.0f);
+    CHECK(c4.level_set.value(Vec3f(0.55f, 0, 0)) > 0.0f);
   }
 
   // An interrupted run: frames 0-1 finished, frame 2's cache never written.
