@@ -60,21 +60,10 @@ ShapePtr<3> read_analytic(const JsonValue& v) {
   return shape;
 }
 
-// A level set's heavy work, timed into the build statistics.
-template <class F>
-void build_timed(BuildStats& stats, F&& f) {
-  const auto t0 = std::chrono::steady_clock::now();
-  f();
-  stats.level_set_build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
+}  // namespace
 
-void read_level_set(const JsonValue& v, SceneBuilder& b) {
-  const int material = b.material(v);
-  const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
-  LevelSetGeometryParams gp;
-  gp.brick_cells = int(v.integer_or("brick_cells", gp.brick_cells, 1, 4));
-  gp.min_step = v.real_or("min_step", 0.0f, 0.0, 1e9);
-  gp.tolerance = v.real_or("tolerance", 0.0f, 0.0, 1e9);
+std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuilder& b, nlohmann::json* identity,
+                                                   std::shared_ptr<SourceLog>* log) {
   // Four sources. "points" is a PLY file (a string) on its own, and a
   // point budget (a number) beside "mesh".
   const auto points = v.find("points");
@@ -85,18 +74,15 @@ void read_level_set(const JsonValue& v, SceneBuilder& b) {
   if (int(has_shape) + int(points_file) + int(has_mesh) + int(has_vdb) != 1)
     v.fail("a level set needs exactly one source: 'shape' (analytic), 'points' (a PLY point cache), "
            "'mesh' (a triangle mesh file) or 'vdb' (an OpenVDB level-set grid)");
-  Scene& scene = *b.job.scene;
-  BuildStats& stats = b.job.build;
-  // Builds the level set and its bricks; their errors (a bad point, a
-  // failed fit) are reported at `at`.
-  auto add = [&scene, gp, xf, material](const JsonValue& at, auto make_level_set) {
-    try {
-      auto ls = std::make_shared<const LevelSet<3>>(make_level_set());
-      scene.add_level_set(std::make_shared<const LevelSetGeometry>(ls, gp), xf, material);
-    } catch (const Error& e) {
-      at.fail(e.what());
-    }
-  };
+  if (identity) {
+    // The keys that decide the level set's points and fits, for the point
+    // cache's sequence key (sequence.cpp). A mesh or grid file is named,
+    // not hashed: editing the file under a cached sequence is not detected.
+    *identity = nlohmann::json::object();
+    for (const char* k : {"shape", "points", "mesh", "vdb", "grid", "spacing", "kernel_radius", "band", "fill",
+                          "jitter", "seed", "levels", "radius_factor"})
+      if (v.raw().contains(k)) (*identity)[k] = v.raw()[k];
+  }
   if (has_shape) {
     const ShapePtr<3> shape = read_analytic(v.at("shape"));
     SampleParams<3> sp;
@@ -110,40 +96,47 @@ void read_level_set(const JsonValue& v, SceneBuilder& b) {
     else v.fail_member("fill", "unknown fill '" + fill + "'; valid: band, inside");
     sp.jitter = v.real_or("jitter", sp.jitter, 0.0, 1.0);
     sp.seed = uint64_t(v.integer_or("seed", 1, 0, LLONG_MAX));
-    b.heavy.push_back([&stats, v, shape, sp, lp, add] {
-      build_timed(stats, [&] { add(v, [&] { return LevelSet<3>(sample_shape<3>(*shape, sp), lp); }); });
-    });
-  } else if (points_file) {
+    return [v, shape, sp, lp] {
+      try {
+        return LevelSet<3>(sample_shape<3>(*shape, sp), lp);
+      } catch (const Error& e) {
+        v.fail(e.what());
+      }
+    };
+  }
+  if (points_file) {
     const JsonValue file = *points;
     const std::string path = b.resolve_file(file);
     const auto kr = v.find("kernel_radius");
     const float radius = kr ? kr->real(1e-6, 1e6) : 0.0f;
-    b.heavy.push_back([&stats, v, file, path, radius, add] {
-      build_timed(stats, [&] {
-        PlyInfo info;
-        PointCloud<3> cloud;
+    return [v, file, path, radius] {
+      PlyInfo info;
+      PointCloud<3> cloud;
+      try {
+        cloud = read_ply<3>(path, &info);
+      } catch (const Error& e) {
+        file.fail(e.what());
+      }
+      LevelSetParams lp;
+      lp.radius = radius;
+      if (!(lp.radius > 0.0f)) {
+        // A point cache may say which radius it was made for.
+        const auto it = info.comments.find("kernel_radius");
+        if (it == info.comments.end()) v.fail("no 'kernel_radius' here and no 'comment kernel_radius' in " + path);
         try {
-          cloud = read_ply<3>(path, &info);
-        } catch (const Error& e) {
-          file.fail(e.what());
+          lp.radius = std::stof(it->second);
+        } catch (...) {
+          file.fail("its kernel_radius comment is not a number: '" + it->second + "'");
         }
-        LevelSetParams lp;
-        lp.radius = radius;
-        if (!(lp.radius > 0.0f)) {
-          // A point cache may say which radius it was made for.
-          const auto it = info.comments.find("kernel_radius");
-          if (it == info.comments.end())
-            v.fail("no 'kernel_radius' here and no 'comment kernel_radius' in " + path);
-          try {
-            lp.radius = std::stof(it->second);
-          } catch (...) {
-            file.fail("its kernel_radius comment is not a number: '" + it->second + "'");
-          }
-        }
-        add(v, [&] { return LevelSet<3>(std::move(cloud), lp); });
-      });
-    });
-  } else if (has_mesh) {
+      }
+      try {
+        return LevelSet<3>(std::move(cloud), lp);
+      } catch (const Error& e) {
+        v.fail(e.what());
+      }
+    };
+  }
+  if (has_mesh) {
     const JsonValue file = v.at("mesh");
     const std::string path = b.resolve_file(file);
     MeshConvertParams mp;
@@ -158,60 +151,113 @@ void read_level_set(const JsonValue& v, SceneBuilder& b) {
     mp.sizing.levels = int(v.integer_or("levels", mp.sizing.levels, 0, 6));
     mp.sampling.seed = uint64_t(v.integer_or("seed", 1, 0, LLONG_MAX));
     const std::string cache = b.cache_dir;
-    b.heavy.push_back([&stats, v, file, path, mp, cache, add] {
-      build_timed(stats, [&] {
-        const auto t0 = std::chrono::steady_clock::now();
-        MeshConversion info;
-        std::optional<LevelSet<3>> converted;
-        try {
-          converted.emplace(level_set_from_mesh(path, mp, cache, &info));
-        } catch (const Error& e) {
-          file.fail(e.what());
-        }
-        ++(info.cached ? stats.mesh_cache_hits : stats.meshes_converted);
-        stats.mesh_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (!info.cache_file.empty()) stats.cache_files.push_back(info.cache_file);
-        if (!info.cache_error.empty())
-          stats.warnings.push_back(file.pointer() + ": the converted level set was not cached: " + info.cache_error);
-        add(v, [&] { return std::move(*converted); });
-      });
-    });
-  } else {
-    const JsonValue file = v.at("vdb");
-    const std::string path = b.resolve_file(file);
-    const auto grid_key = v.find("grid");
-    const std::string grid = grid_key ? grid_key->string() : "";
-    const auto kr = v.find("kernel_radius");
-    const float radius = kr ? kr->real(1e-6, 1e6) : 0.0f;
-    b.heavy.push_back([&stats, v, file, grid_key, path, grid, radius, add] {
-      build_timed(stats, [&] {
-        VdbGridInfo info;
-        PointCloud<3> cloud;
-        try {
-          cloud = read_vdb_level_set(path, grid, &info);
-        } catch (const Error& e) {
-          // A grid the file lacks is the 'grid' key's fault (vdb.h's message
-          // lists the grids present); anything else is the file's.
-          const std::string m = e.what();
-          if (grid_key && m.find("no grid named") != std::string::npos) grid_key->fail(m);
-          file.fail(m);
-        }
-        LevelSetParams lp;
-        // The voxels are the point lattice: R = 2 h as for sampled shapes.
-        lp.radius = radius > 0.0f ? radius : float(2.0 * info.voxel_size);
-        add(v, [&] { return LevelSet<3>(std::move(cloud), lp); });
-      });
-    });
+    // The closure may outlive load_scene (a simulation's initial level set),
+    // so it reports the conversion into a log it shares, not into the job.
+    auto shared_log = std::make_shared<SourceLog>();
+    if (log) *log = shared_log;
+    return [v, file, path, mp, cache, shared_log] {
+      const auto t0 = std::chrono::steady_clock::now();
+      MeshConversion info;
+      std::optional<LevelSet<3>> converted;
+      try {
+        converted.emplace(level_set_from_mesh(path, mp, cache, &info));
+      } catch (const Error& e) {
+        file.fail(e.what());
+      }
+      SourceLog& s = *shared_log;
+      ++(info.cached ? s.mesh_cache_hits : s.meshes_converted);
+      s.mesh_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (!info.cache_file.empty()) s.cache_files.push_back(info.cache_file);
+      if (!info.cache_error.empty())
+        s.warnings.push_back(file.pointer() + ": the converted level set was not cached: " + info.cache_error);
+      return std::move(*converted);
+    };
   }
+  const JsonValue file = v.at("vdb");
+  const std::string path = b.resolve_file(file);
+  const auto grid_key = v.find("grid");
+  const std::string grid = grid_key ? grid_key->string() : "";
+  const auto kr = v.find("kernel_radius");
+  const float radius = kr ? kr->real(1e-6, 1e6) : 0.0f;
+  return [v, file, grid_key, path, grid, radius] {
+    VdbGridInfo info;
+    PointCloud<3> cloud;
+    try {
+      cloud = read_vdb_level_set(path, grid, &info);
+    } catch (const Error& e) {
+      // A grid the file lacks is the 'grid' key's fault (vdb.h's message
+      // lists the grids present); anything else is the file's.
+      const std::string m = e.what();
+      if (grid_key && m.find("no grid named") != std::string::npos) grid_key->fail(m);
+      file.fail(m);
+    }
+    LevelSetParams lp;
+    // The voxels are the point lattice: R = 2 h as for sampled shapes.
+    lp.radius = radius > 0.0f ? radius : float(2.0 * info.voxel_size);
+    try {
+      return LevelSet<3>(std::move(cloud), lp);
+    } catch (const Error& e) {
+      v.fail(e.what());
+    }
+  };
+}
+
+namespace {
+
+void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
+  const int material = b.material(v);
+  const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
+  LevelSetGeometryParams gp;
+  gp.brick_cells = int(v.integer_or("brick_cells", gp.brick_cells, 1, 4));
+  gp.min_step = v.real_or("min_step", 0.0f, 0.0, 1e9);
+  gp.tolerance = v.real_or("tolerance", 0.0f, 0.0, 1e9);
+  nlohmann::json identity;
+  std::shared_ptr<SourceLog> log;
+  auto source = read_level_set_source(v, b, &identity, &log);
+  b.level_sets[index] = {source, identity};
+  Scene& scene = *b.job.scene;
+  BuildStats& stats = b.job.build;
+  const SceneBuilder* builder = &b;
+  // The heavy work runs inside load_scene, while the builder lives; a
+  // simulated sequence hands the frame's level set in place of the source.
+  b.heavy.push_back([&scene, &stats, builder, index, v, source, log, gp, xf, material] {
+    const auto t0 = std::chrono::steady_clock::now();
+    // The source reports its own errors at its keys.
+    const std::shared_ptr<const LevelSet<3>> ls = builder->simulated && builder->simulated_shape == index
+                                                      ? builder->simulated
+                                                      : std::make_shared<const LevelSet<3>>(source());
+    if (log) {
+      // A mesh source's conversion and cache use, for --stats.
+      stats.meshes_converted += log->meshes_converted;
+      stats.mesh_cache_hits += log->mesh_cache_hits;
+      stats.mesh_seconds += log->mesh_seconds;
+      stats.cache_files.insert(stats.cache_files.end(), log->cache_files.begin(), log->cache_files.end());
+      stats.warnings.insert(stats.warnings.end(), log->warnings.begin(), log->warnings.end());
+      *log = SourceLog{};
+    }
+    try {
+      scene.add_level_set(std::make_shared<const LevelSetGeometry>(ls, gp), xf, material);
+    } catch (const Error& e) {
+      v.fail(e.what());
+    }
+    stats.level_set_build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  });
 }
 
 }  // namespace
 
-void read_shape(const JsonValue& v, SceneBuilder& b) {
+void read_shape(const JsonValue& v, SceneBuilder& b, size_t index) {
   const std::string type = v.type({"level_set", "mesh", "sphere", "quad"}, "shape");
+  if (const auto name = v.find("name")) {
+    // A label other keys refer to (a sequence's simulation).
+    const std::string n = name->string();
+    if (n.empty()) name->fail("a shape's name must not be empty");
+    if (!b.shape_names.emplace(n, index).second)
+      name->fail("another shape (" + std::to_string(b.shape_names[n]) + ") is already named '" + n + "'");
+  }
   Scene& scene = *b.job.scene;
   if (type == "level_set") {
-    read_level_set(v, b);
+    read_level_set(v, b, index);
   } else if (type == "mesh") {
     const int material = b.material(v);
     const JsonValue file = v.at("file");
