@@ -191,14 +191,23 @@ TEST_CASE("scene files: the shipped scenes load with every key known") {
   // validated, not run: the frames cost seconds to minutes each).
   LoadOptions validate_only;
   validate_only.build = false;
-  size_t sequences = 0;
+  size_t sequences = 0, skipped = 0;
   for (const auto& e : fs::directory_iterator(fs::path(PBLS_SOURCE_DIR) / "scenes")) {
     if (e.path().extension() != ".json") continue;
     try {
       sequences += bool(load_scene(e.path().string(), {}, validate_only).sequence);
     } catch (const Error& err) {
-      FAIL_CHECK(err.what());
+      // The mesh scenes read CGAL's meshes from the release build's test
+      // data (scenes/README.md); without them (offline, another preset)
+      // that one missing file is the only acceptable error.
+      const std::string m = err.what();
+      if (m.find("/mesh: no such file") != std::string::npos && m.find("test-data/cgal-meshes") != std::string::npos) {
+        MESSAGE("skipped (CGAL mesh absent): " << m);
+        ++skipped;
+      } else {
+        FAIL_CHECK(m);
+      }
     }
   }
-  CHECK(sequences >= 5);
+  CHECK(sequences + skipped >= 7);
 }
