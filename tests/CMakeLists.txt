@@ -8,12 +8,16 @@ target_link_libraries(pbls_test_main PUBLIC doctest::doctest)
 # pbls_add_test_suite(NAME sources...): a doctest executable registered with
 # ctest, test names prefixed by the suite name. PBLS_SOURCE_DIR and
 # PBLS_BINARY_DIR let tests find scenes, reference images and build outputs.
+# Tests run with PBLS_CACHE_DIR set to <build>/test-cache.
 function(pbls_add_test_suite name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE pbls_test_main pbls_options)
   target_compile_definitions(${name} PRIVATE PBLS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              PBLS_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  doctest_discover_tests(${name} TEST_PREFIX "${name}: ")
+  # Mesh conversions a test triggers through the default cache stay in the
+  # build tree, never in the user's ~/.cache.
+  doctest_discover_tests(${name} TEST_PREFIX "${name}: "
+                         PROPERTIES ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache")
 endfunction()
 
 add_subdirectory(core)
