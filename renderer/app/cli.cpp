@@ -25,6 +25,14 @@ Args::Args(std::string command, int argc, char** argv, const std::vector<std::st
     return std::find(v.begin(), v.end(), s) != v.end();
   };
   for (int i = 0; i < argc; ++i) {
+    const std::string a0 = argv[i];
+    // A command with its own help flag prints its own page.
+    if (has(flags, "help") || has(flags, "h") || has(value_options, "h")) break;
+    if (a0 == "--help" || a0 == "-h")
+      throw HelpRequested(command_ + ": options " + join_options(value_options, flags) +
+                          " (pbls --help lists the commands)");
+  }
+  for (int i = 0; i < argc; ++i) {
     std::string a = argv[i];
     // One-letter options may also be written with one dash: -o OUT.
     const bool short_opt = a.size() == 2 && a[0] == '-' && a[1] != '-' && !std::isdigit(static_cast<unsigned char>(a[1]));
@@ -45,6 +53,8 @@ Args::Args(std::string command, int argc, char** argv, const std::vector<std::st
           value = argv[++i];
         }
         values_[name] = value;
+      } else if (name == "h" && has(flags, "help")) {
+        flags_set_.push_back("help");
       } else {
         throw Error(command_ + ": unknown option --" + name + "; valid options: " + join_options(value_options, flags));
       }

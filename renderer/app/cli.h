@@ -15,6 +15,13 @@
 
 namespace pbls::app {
 
+/// Thrown by Args for --help or -h: main prints what() (the command and its
+/// options) on stdout and exits 0.
+class HelpRequested : public Error {
+ public:
+  using Error::Error;
+};
+
 class Args {
  public:
   /// `command` names the subcommand in messages ("pbls render").

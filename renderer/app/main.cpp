@@ -1,6 +1,7 @@
 // pbls: point-based level sets, rendered. The program is a thin dispatcher:
 // every subcommand lives in its own file and throws pbls::Error on bad input;
 // only this file prints errors and chooses exit codes.
+#include "cli.h"
 #include "commands.h"
 
 #include "pbls/error.h"
@@ -70,6 +71,9 @@ int main(int argc, char** argv) {
     if (cmd == "bench")
       return dispatch(kBenchmarks, std::size(kBenchmarks), "benchmark", argc - 2, argv + 2);
     return dispatch(kCommands, std::size(kCommands), "command", argc - 1, argv + 1);
+  } catch (const pbls::app::HelpRequested& e) {
+    std::printf("%s\n", e.what());
+    return 0;
   } catch (const pbls::app::CommandError& e) {
     std::fprintf(stderr, "pbls: error: %s\n", e.what());
     return e.exit_code();

@@ -111,6 +111,21 @@ TEST_CASE("scene files: pbls render exits 1 on bad cases and writes nothing") {
   }
 }
 
+TEST_CASE("scene files: pbls render --help lists the options on stdout and exits 0") {
+  const fs::path out = scratch_dir("help_out");
+  const std::string pbls = (fs::path(PBLS_BINARY_DIR) / "renderer" / "pbls").string();
+  for (const char* opt : {"--help", "-h"}) {
+    const std::string cmd = "'" + pbls + "' render " + opt + " > '" + (out / "stdout.txt").string() + "'";
+    const int status = std::system(cmd.c_str());
+    REQUIRE(WIFEXITED(status));
+    CHECK_MESSAGE(WEXITSTATUS(status) == 0, opt);
+    std::ifstream f(out / "stdout.txt");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    CHECK_MESSAGE(ss.str().find("--frames") != std::string::npos, opt, ": stdout was\n", ss.str());
+  }
+}
+
 TEST_CASE("scene files: relative paths resolve against the scene file's directory") {
   const fs::path dir = scratch_dir("relative");
   fs::create_directories(dir / "meshes");
