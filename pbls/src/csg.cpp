@@ -6,6 +6,8 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
+#include <string>
 
 namespace pbls {
 
@@ -25,6 +27,12 @@ float value_or_extrapolate(const LevelSet<D>& ls, const Vec<D>& x, bool* extrapo
 template <int D>
 LevelSet<D> csg(const LevelSet<D>& a, const LevelSet<D>& b, CsgOp op, const CsgParams& params, CsgReport* report) {
   if (a.empty() || b.empty()) throw Error("csg: both level sets must have points");
+  if (!(params.keep_band >= 0.0f) || !std::isfinite(params.keep_band))
+    throw Error("csg: keep_band must be finite and >= 0, got " + std::to_string(params.keep_band));
+  if (params.keep_band > 0.0f && !params.remarch) throw Error("csg: keep_band needs remarch (trimming reads distances)");
+  if (params.keep_band > 0.0f && params.keep_band < std::max(a.radius(), b.radius()))
+    throw Error("csg: keep_band (" + std::to_string(params.keep_band) +
+                ") must be at least the kernel radius, or trimming would change the zero set");
   CsgReport rep;
   rep.points_a = a.size();
   rep.points_b = b.size();
@@ -74,6 +82,27 @@ LevelSet<D> csg(const LevelSet<D>& a, const LevelSet<D>& b, CsgOp op, const CsgP
   if (params.remarch) {
     rep.redistance = redistance(res, params.projection);
     rep.remarched = true;
+  }
+  if (params.keep_band > 0.0f) {
+    const float band = params.keep_band;
+    // res is in cell order; input_index() maps back to the order of `out`
+    // (a's points, then b's).
+    const std::vector<uint32_t>& from = res.input_index();
+    auto own = [&](size_t i) {
+      const size_t k = from[i];
+      return k < na ? a.points().value[k] : b.points().value[k - na];
+    };
+    const PointCloud<D>& all = res.points();
+    PointCloud<D> kept;
+    if (per_point) kept.radius_enabled = true;
+    for (size_t i = 0; i < all.size(); ++i) {
+      if (std::abs(all.value[i]) > band && std::abs(own(i)) <= band) {
+        ++rep.trimmed;
+        continue;
+      }
+      kept.push_back(all.position(i), all.value[i], per_point ? all.radius[i] : 0.0f);
+    }
+    if (rep.trimmed > 0) res = LevelSet<D>(std::move(kept), lp);
   }
   if (report) *report = rep;
   return res;

@@ -120,7 +120,14 @@ void SequenceSimulation::apply_events(double t) {
   const double slack = 1e-6 / (seq_->fps * seq_->steps_per_frame);
   while (next_event_ < events.size() && events[next_event_].at <= t + slack) {
     const auto& e = events[next_event_++];
-    LevelSet<3> result = csg(sim_->level_set(), e.operand(), e.op);
+    const LevelSet<3>& current = sim_->level_set();
+    const LevelSet<3> operand = e.operand();
+    // Trimmed to the band a sampled shape has by default (3 R): without it
+    // each event keeps every operand's whole band, and the cloud, the
+    // tracing and every later step only grow (csg.h).
+    CsgParams params;
+    params.keep_band = 3.0f * std::max(current.radius(), operand.radius());
+    LevelSet<3> result = csg(current, operand, e.op, params);
     restart(std::move(result), t);
   }
 }

@@ -105,3 +105,86 @@ TEST_CASE("csg: an empty operand is an error") {
   const Spheres s;
   CHECK_THROWS_WITH_AS(csg(s.la, LevelSet<3>(), CsgOp::Union), "csg: both level sets must have points", Error);
 }
+
+TEST_CASE("csg: trimming drops band points far from the result and leaves the surface as it was") {
+  const Spheres s;
+  const float band = 6 * kH;  // the spheres' own band: every input point has |own value| <= band
+  for (const CsgOp op : {CsgOp::Union, CsgOp::Intersection, CsgOp::Difference}) {
+    CsgParams keep_all, trim;
+    trim.keep_band = band;
+    CsgReport rep_all, rep;
+    const LevelSet<3> full = csg(s.la, s.lb, op, keep_all, &rep_all);
+    const LevelSet<3> cut = csg(s.la, s.lb, op, trim, &rep);
+    INFO("op ", int(op), ": ", cut.size(), " of ", full.size(), " points kept");
+    CHECK(rep_all.trimmed == 0);
+    CHECK(rep.trimmed > 0);
+    CHECK(cut.size() + rep.trimmed == full.size());
+    // Every band point kept lies within the band of the result.
+    size_t outside = 0;
+    for (size_t i = 0; i < cut.size(); ++i) outside += std::abs(cut.points().value[i]) > band;
+    CHECK(outside == 0);
+    // Near the surface the two agree: no kernel that reaches a probe within
+    // h of the zero set (R = 2h, fits of points within 3R) lost a point.
+    // Tolerance: float rounding of refits that see the same neighbours.
+    Rng rng(5);
+    double worst = 0.0;
+    const Csg<3> exact(op, s.a, s.b);
+    for (int k = 0; k < 5000; ++k) {
+      const Vec3d x(0.1 + 0.8 * rng.uniform_double(), 0.2 + 0.6 * rng.uniform_double(),
+                    0.2 + 0.6 * rng.uniform_double());
+      if (std::abs(exact.sdf(x)) > kH) continue;
+      const auto p = full.dolbow<kValue>(x.cast<float>()), q = cut.dolbow<kValue>(x.cast<float>());
+      REQUIRE(p.valid());
+      REQUIRE(q.valid());
+      worst = std::max(worst, double(std::abs(p.value - q.value)));
+    }
+    CHECK(worst < 1e-6);
+  }
+  // Carving, as a CSG sequence does: a ball of radius 0.2 cut by four
+  // large balls (radius 0.35, centres 0.3 from its centre along +-x, +-y).
+  // Untrimmed, every cutter's whole band stays in the cloud although most
+  // of it lies far outside the result.
+  const Sphere<3> ball(Vec3d(0.5, 0.5, 0.5), kR);
+  SampleParams<3> sp;
+  sp.spacing = kH;
+  sp.band = band;
+  LevelSetParams lp;
+  lp.radius = 2 * kH;
+  LevelSet<3> kept(sample_shape<3>(ball, sp), lp);
+  LevelSet<3> trimmed = kept;
+  CsgParams trim;
+  trim.keep_band = band;
+  const Vec3d offsets[4] = {{0.3, 0, 0}, {-0.3, 0, 0}, {0, 0.3, 0}, {0, -0.3, 0}};
+  for (const Vec3d& o : offsets) {
+    const LevelSet<3> cutter(sample_shape<3>(Sphere<3>(Vec3d(0.5, 0.5, 0.5) + o, 0.35), sp), lp);
+    kept = csg(kept, cutter, CsgOp::Intersection);
+    trimmed = csg(trimmed, cutter, CsgOp::Intersection, trim);
+  }
+  INFO(trimmed.size(), " points after four trimmed intersections, ", kept.size(), " untrimmed");
+  // Measured 17,368 against 136,800 points.
+  CHECK(double(trimmed.size()) < 0.5 * double(kept.size()));
+  // An operand filled inside keeps its interior: only points that were in
+  // their own set's band are trimmed.
+  SampleParams<3> fill = sp;
+  fill.fill = SampleFill::Inside;
+  const LevelSet<3> solid(sample_shape<3>(*s.a, fill), lp);
+  const LevelSet<3> u = csg(solid, s.lb, CsgOp::Union, trim);
+  size_t deep_in = 0, deep_out = 0;
+  for (size_t i = 0; i < solid.size(); ++i) deep_in += solid.points().value[i] < -band;
+  for (size_t i = 0; i < u.size(); ++i) deep_out += u.points().value[i] < -band;
+  INFO(deep_out, " interior points after the union, ", deep_in, " before");
+  CHECK(deep_in > 0);
+  CHECK(deep_out >= deep_in);
+}
+
+TEST_CASE("csg: a bad keep_band is an error") {
+  const Spheres s;
+  CsgParams p;
+  p.keep_band = kH;  // less than R = 2h
+  CHECK_THROWS_AS(csg(s.la, s.lb, CsgOp::Union, p), Error);
+  p.keep_band = -1.0f;
+  CHECK_THROWS_AS(csg(s.la, s.lb, CsgOp::Union, p), Error);
+  p.keep_band = 6 * kH;
+  p.remarch = false;
+  CHECK_THROWS_AS(csg(s.la, s.lb, CsgOp::Union, p), Error);
+}

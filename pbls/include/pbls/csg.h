@@ -33,6 +33,17 @@ namespace pbls {
 
 struct CsgParams {
   bool remarch = true;
+  /// Trimming (needs remarch): a point that lay within keep_band of its own
+  /// set's surface (|own value| <= keep_band) but ends farther than
+  /// keep_band from the result's surface is dropped, e.g. a band point of a
+  /// buried deep inside b by a union. Points that were already farther
+  /// than keep_band in their own set (a volume fill) are kept, so each
+  /// operand's fill survives. Without trimming, repeated operations
+  /// accumulate every operand's band (the point count, and the cost of
+  /// tracing and of every later step, only grows). The zero set is not
+  /// changed: the points dropped are more than keep_band >= R from it, out
+  /// of reach of every kernel that touches it. 0: keep every point.
+  float keep_band = 0.0f;
   ProjectionParams projection;
 };
 
@@ -41,6 +52,7 @@ struct CsgReport {
   size_t a_outside_b = 0;  ///< points of a that b's support does not reach (extrapolated)
   size_t b_outside_a = 0;
   bool remarched = false;
+  size_t trimmed = 0;  ///< points dropped by keep_band
   RedistanceReport redistance;
 };
 
