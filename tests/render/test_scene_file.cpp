@@ -126,6 +126,25 @@ TEST_CASE("scene files: pbls render --help lists the options on stdout and exits
   }
 }
 
+TEST_CASE("scene files: the README's example scene loads") {
+  // The first ```json block of README.md, written out and built at 8x8.
+  std::ifstream in(fs::path(PBLS_SOURCE_DIR) / "README.md");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  const size_t start = text.find("```json\n");
+  REQUIRE(start != std::string::npos);
+  const size_t body = start + 8, end = text.find("```", body);
+  REQUIRE(end != std::string::npos);
+  const fs::path p = scratch_dir("readme") / "example.json";
+  std::ofstream(p) << text.substr(body, end - body);
+  SceneOverrides over;
+  over.width = 8;
+  over.height = 8;
+  const RenderJob job = load_scene(p.string(), over);
+  CHECK(job.build.level_set_points > 0);
+}
+
 TEST_CASE("scene files: relative paths resolve against the scene file's directory") {
   const fs::path dir = scratch_dir("relative");
   fs::create_directories(dir / "meshes");
