@@ -131,6 +131,7 @@ int render_frames(const Args& args, const std::string& scene_path, const render:
                               {"resumed_from", report.resumed_from},
                               {"simulated_steps", report.simulated_steps},
                               {"simulation_seconds", report.simulation_seconds},
+                              {"level_sets_reused", report.level_sets_reused},
                               {"frames", frames}});
   }
   if (nan > 0)

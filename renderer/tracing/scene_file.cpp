@@ -317,6 +317,7 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, c
       check_camera(job.sequence->camera_at(t), "at frame " + std::to_string(k) + ": ");
     }
     job.camera = job.sequence->camera_at(options.time);
+    b.reuse = options.reuse;
     if (options.simulated && job.sequence->simulation) {
       b.simulated = options.simulated;
       b.simulated_shape = job.sequence->simulation->shape;

@@ -39,6 +39,7 @@ struct SceneBuilder {
   /// transform and tracing parameters).
   std::shared_ptr<const LevelSet<3>> simulated;
   size_t simulated_shape = size_t(-1);
+  std::shared_ptr<LevelSetReuse> reuse;  ///< LoadOptions::reuse
 
   /// The file named by v (a string), resolved; an error at v if missing.
   std::string resolve_file(const JsonValue& v) const;

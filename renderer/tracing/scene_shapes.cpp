@@ -220,23 +220,45 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
   const SceneBuilder* builder = &b;
   // The heavy work runs inside load_scene, while the builder lives; a
   // simulated sequence hands the frame's level set in place of the source.
-  b.heavy.push_back([&scene, &stats, builder, index, v, source, log, gp, xf, material] {
+  // Tracing parameters are part of what a kept geometry is.
+  const std::string reuse_key = identity.dump() + " " + std::to_string(gp.brick_cells) + " " +
+                                std::to_string(gp.min_step) + " " + std::to_string(gp.tolerance);
+  b.heavy.push_back([&scene, &stats, builder, index, v, source, log, gp, xf, material, reuse_key] {
     const auto t0 = std::chrono::steady_clock::now();
-    // The source reports its own errors at its keys.
-    const std::shared_ptr<const LevelSet<3>> ls = builder->simulated && builder->simulated_shape == index
-                                                      ? builder->simulated
-                                                      : std::make_shared<const LevelSet<3>>(source());
-    if (log) {
-      // A mesh source's conversion and cache use, for --stats.
-      stats.meshes_converted += log->meshes_converted;
-      stats.mesh_cache_hits += log->mesh_cache_hits;
-      stats.mesh_seconds += log->mesh_seconds;
-      stats.cache_files.insert(stats.cache_files.end(), log->cache_files.begin(), log->cache_files.end());
-      stats.warnings.insert(stats.warnings.end(), log->warnings.begin(), log->warnings.end());
-      *log = SourceLog{};
+    const bool simulated = builder->simulated && builder->simulated_shape == index;
+    LevelSetReuse* reuse = simulated ? nullptr : builder->reuse.get();
+    std::shared_ptr<const LevelSetGeometry> geometry;
+    if (reuse) {
+      const auto it = reuse->geometry.find(reuse_key);
+      if (it != reuse->geometry.end()) {
+        geometry = it->second;
+        ++reuse->reused;
+      }
+    }
+    if (!geometry) {
+      // A simulated sequence hands the frame's level set in place of the
+      // source; otherwise the source builds it (and reports its own errors
+      // at its keys).
+      const std::shared_ptr<const LevelSet<3>> ls =
+          simulated ? builder->simulated : std::make_shared<const LevelSet<3>>(source());
+      if (log) {
+        // A mesh source's conversion and cache use, for --stats.
+        stats.meshes_converted += log->meshes_converted;
+        stats.mesh_cache_hits += log->mesh_cache_hits;
+        stats.mesh_seconds += log->mesh_seconds;
+        stats.cache_files.insert(stats.cache_files.end(), log->cache_files.begin(), log->cache_files.end());
+        stats.warnings.insert(stats.warnings.end(), log->warnings.begin(), log->warnings.end());
+        *log = SourceLog{};
+      }
+      try {
+        geometry = std::make_shared<const LevelSetGeometry>(ls, gp);
+      } catch (const Error& e) {
+        v.fail(e.what());
+      }
+      if (reuse) reuse->geometry.emplace(reuse_key, geometry);
     }
     try {
-      scene.add_level_set(std::make_shared<const LevelSetGeometry>(ls, gp), xf, material);
+      scene.add_level_set(geometry, xf, material);
     } catch (const Error& e) {
       v.fail(e.what());
     }

@@ -280,6 +280,9 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
   auto seconds_since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   auto sim_t0 = Clock::now();
   if (!sim) sim = std::make_unique<SequenceSimulation>(seq);
+  // Level sets that are not simulated are built at the first frame rendered
+  // and kept for the others.
+  const auto reuse = std::make_shared<LevelSetReuse>();
   report.simulation_seconds += seconds_since(sim_t0);
   const int last = todo.back();
   size_t next = 0;  // todo[next]: the next frame to render (the start is at or before todo[0])
@@ -296,6 +299,7 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
       LoadOptions lo;
       lo.time = t;
       lo.simulated = ls;
+      lo.reuse = reuse;
       const auto t0 = std::chrono::steady_clock::now();
       const RenderJob job = load_scene(scene_path, options.overrides, lo);
       o.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -308,6 +312,7 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
     report.simulation_seconds += seconds_since(sim_t0);
     ++report.simulated_steps;
   }
+  report.level_sets_reused = reuse->reused;
   return report;
 }
 

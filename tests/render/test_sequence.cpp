@@ -431,3 +431,30 @@ TEST_CASE("sequence: bad frames, and frames of a still, are refused before anyth
   CHECK(fs::exists(out / "spin.0009.png"));
   CHECK_FALSE(fs::exists(out / "spin.0007.exr"));
 }
+
+TEST_CASE("sequence: a level set that is not simulated is built once and gives the same frames") {
+  const fs::path dir = scratch_dir("reuse");
+  // The curvature scene plus a static level-set torus beside the ball.
+  std::string scene = curvature_scene(R"([{"type": "mean_curvature"}])");
+  const std::string ball = R"("spacing": 0.2}])";
+  const size_t at = scene.find(ball);
+  REQUIRE(at != std::string::npos);
+  scene.replace(at, ball.size(),
+                R"("spacing": 0.2}, {"type": "level_set", "material": "grey", "spacing": 0.1,
+                   "shape": {"type": "torus", "major": 0.5, "minor": 0.2, "center": [1.6, 0, 0]}}])");
+  write_text(dir / "still_torus.json", scene);
+  SequenceOptions all;
+  all.out = dir / "all";
+  all.frames = "0-3";
+  const SequenceReport r = render_sequence((dir / "still_torus.json").string(), all);
+  CHECK(r.level_sets_reused == 3);  // frames 1, 2 and 3 take frame 0's torus
+  // Frame 3 alone (another directory: no caches, no reuse) builds the torus
+  // afresh; the images must not differ.
+  SequenceOptions one;
+  one.out = dir / "one";
+  one.frames = "3";
+  const SequenceReport r1 = render_sequence((dir / "still_torus.json").string(), one);
+  CHECK(r1.level_sets_reused == 0);
+  CHECK(read_bytes(frame_file(all.out, "still_torus", 3, "png")) == read_bytes(frame_file(one.out, "still_torus", 3, "png")));
+  CHECK(read_bytes(frame_file(all.out, "still_torus", 3, "exr")) == read_bytes(frame_file(one.out, "still_torus", 3, "exr")));
+}

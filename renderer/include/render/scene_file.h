@@ -24,6 +24,7 @@
 
 #include "pbls/level_set.h"
 
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -124,8 +125,21 @@ struct RenderJob {
   std::shared_ptr<const Sequence> sequence;
 };
 
+class LevelSetGeometry;
+
+/// Level-set geometry a sequence keeps from frame to frame: a level set
+/// whose source is not simulated is the same at every time (its keys are
+/// static), so it is built once, at the first frame, and reused.
+struct LevelSetReuse {
+  /// By the source's identity (its keys as JSON) and the tracing parameters.
+  std::map<std::string, std::shared_ptr<const LevelSetGeometry>> geometry;
+  size_t reused = 0;  ///< builds avoided
+};
+
 struct LoadOptions {
   double time = 0.0;  ///< the instant to build (seconds)
+  /// Where static level sets are kept between loads (sequences); null: none.
+  std::shared_ptr<LevelSetReuse> reuse;
   /// A simulated sequence's level set at `time`, drawn in place of the
   /// simulated shape's own source (render/sequence.h).
   std::shared_ptr<const LevelSet<3>> simulated;

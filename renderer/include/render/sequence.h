@@ -141,6 +141,9 @@ struct SequenceReport {
   /// Building the starting level set, stepping and fitting (not the cache
   /// reads or writes, nor rendering).
   double simulation_seconds = 0.0;
+  /// Builds of level sets that are not simulated which later frames of a
+  /// simulated sequence took from the first one (LevelSetReuse).
+  size_t level_sets_reused = 0;
   std::vector<FrameOutcome> frames;
 };
 
