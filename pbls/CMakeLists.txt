@@ -11,6 +11,7 @@ add_library(pbls_core STATIC
   src/normal_flow.cpp
   src/ply.cpp
   src/point_cloud.cpp
+  src/poisson.cpp
   src/reinitialize.cpp
   src/resampling.cpp
   src/sampling.cpp

@@ -1,0 +1,5 @@
+# Particle fluids (thesis ch. 7): MLS Poisson solve, approximate projection.
+pbls_add_test_suite(test_fluids
+  test_poisson.cpp
+)
+target_link_libraries(test_fluids PRIVATE pbls::core)
