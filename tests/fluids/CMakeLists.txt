@@ -1,5 +1,6 @@
 # Particle fluids (thesis ch. 7): MLS Poisson solve, approximate projection.
 pbls_add_test_suite(test_fluids
   test_poisson.cpp
+  test_projection.cpp
 )
 target_link_libraries(test_fluids PRIVATE pbls::core)
