@@ -203,3 +203,53 @@ TEST_CASE("poisson: bad input gives errors naming the point") {
     CHECK_THROWS_WITH_AS(solve_poisson(p), doctest::Contains("point 8 lies outside the periodic box"), Error);
   }
 }
+
+TEST_CASE("poisson: BiCGSTAB agrees with SparseLU to its stated tolerance") {
+  auto u = [](const V2& x) { return std::sin(kPi * x[0]) * std::sin(kPi * x[1]); };
+  const PoissonProblem<2> p = dirichlet_problem(32, u, [&](const V2& x) { return -2.0 * kPi * kPi * u(x); });
+  PoissonStats lu_stats, it_stats;
+  const std::vector<double> a = solve_poisson(p, {}, &lu_stats);
+  SolverParams it;
+  it.method = SolverParams::Method::BiCGSTAB;
+  it.tolerance = 1e-10;
+  const std::vector<double> b = solve_poisson(p, it, &it_stats);
+  double d = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  MESSAGE("BiCGSTAB: ", it_stats.iterations, " iterations, residual ", it_stats.residual, ", max difference ", d);
+  CHECK(it_stats.iterations > 0);
+  CHECK(it_stats.residual <= 1e-10);
+  CHECK(lu_stats.residual < 1e-12);
+  // |x - x_lu| <= cond * tolerance |x|; measured far below 1e-6 (|u| <= 1).
+  CHECK(d < 1e-6);
+}
+
+TEST_CASE("poisson: the 3D operator rows are exact on a quadratic") {
+  // u = x^2 + 2 y^2 + 2 z^2 + x y - y z + 4 x: lap u = 2 + 4 + 4 = 10,
+  // du/dz = 4 z - y. Only points well inside the lattice are fitted.
+  auto u = [](const VecD<3>& x) {
+    return x[0] * x[0] + 2 * x[1] * x[1] + 2 * x[2] * x[2] + x[0] * x[1] - x[1] * x[2] + 4 * x[0];
+  };
+  const double h = 1.0 / 8;
+  const auto pts = jittered_lattice<3>(VecD<3>::Zero(), h, Eigen::Vector3i(9, 9, 9), 0.3, 4, true, false);
+  std::vector<bool> fit(pts.size());
+  std::vector<double> v;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    fit[i] = (pts[i].array() > 0.3).all() && (pts[i].array() < 0.7).all();
+    v.push_back(u(pts[i]));
+  }
+  MlsOperatorParams<3> mp;
+  mp.radius = 2.5 * h;
+  const MlsOperators<3> ops = build_mls_operators<3>(pts, mp, fit);
+  const Eigen::Map<const Eigen::VectorXd> uv(v.data(), Eigen::Index(v.size()));
+  const Eigen::VectorXd lu = ops.laplacian * uv, gz = ops.gradient[2] * uv;
+  int checked = 0;
+  double worst = 0.0;
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (fit[i]) {
+      ++checked;
+      worst = std::max(worst, std::abs(lu[Eigen::Index(i)] - 10.0));
+      worst = std::max(worst, std::abs(gz[Eigen::Index(i)] - (4 * pts[i][2] - pts[i][1])));
+    }
+  CHECK(checked > 20);
+  CHECK(worst < 1e-9);
+}
