@@ -25,6 +25,7 @@ add_executable(pbls
   app/render.cpp
   app/bench_render.cpp
   app/bench_evolution.cpp
+  app/bench_poisson.cpp
   app/bench_vs_openvdb.cpp
   app/openvdb_reference.cpp
 )

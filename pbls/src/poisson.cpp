@@ -357,8 +357,9 @@ std::vector<double> solve_sparse(const SparseRowMatrix& a, const std::vector<dou
 namespace {
 
 // Bordered periodic system [L 1; 1^T 0] [u; l] = [f; n mean] (see poisson.h).
+// stats->assembly_seconds is set to the time since t0 once the system is built.
 std::vector<double> solve_bordered(const SparseRowMatrix& lap, const std::vector<double>& f, double mean,
-                                   const SolverParams& solver, PoissonStats* stats) {
+                                   const SolverParams& solver, PoissonStats* stats, Clock::time_point t0) {
   const Eigen::Index n = lap.rows();
   using Trip = Eigen::Triplet<double>;
   std::vector<Trip> t;
@@ -378,6 +379,7 @@ std::vector<double> solve_bordered(const SparseRowMatrix& lap, const std::vector
   a.setFromTriplets(t.begin(), t.end());
   std::vector<double> b(f);
   b.push_back(scale * double(n) * mean);
+  if (stats) stats->assembly_seconds = seconds_since(t0);
   std::vector<double> x = solve_sparse(a, b, solver, stats);
   x.pop_back();
   return x;
@@ -419,8 +421,7 @@ std::vector<double> solve_poisson(const PoissonProblem<D>& pr, const SolverParam
   st.max_neighbors = ops.max_neighbors;
   st.nonzeros = ops.nonzeros;
   if (periodic) {
-    st.assembly_seconds = seconds_since(t0);
-    return solve_bordered(ops.laplacian, pr.rhs, pr.mean, solver, &st);
+    return solve_bordered(ops.laplacian, pr.rhs, pr.mean, solver, &st, t0);
   }
   // Dirichlet: L rows at interior points, identity rows at boundary points.
   using Trip = Eigen::Triplet<double>;
@@ -485,8 +486,7 @@ std::array<std::vector<double>, D> project_velocity(const std::vector<VecD<D>>& 
   // Eq. 7.12 with rho = 1: L p = div u*.
   const std::vector<double> div = mls_divergence<D>(ops, velocity);
   st.divergence_rms_before = rms(div);
-  st.poisson.assembly_seconds = seconds_since(t0);
-  std::vector<double> p = solve_bordered(ops.laplacian, div, 0.0, solver, &st.poisson);
+  std::vector<double> p = solve_bordered(ops.laplacian, div, 0.0, solver, &st.poisson, t0);
   // Eq. 7.13: u = u* - grad p.
   std::array<std::vector<double>, D> out;
   const Eigen::Map<const Eigen::VectorXd> pv(p.data(), Eigen::Index(n));

@@ -33,6 +33,7 @@ int bench_enright(int argc, char** argv);
 int bench_zalesak(int argc, char** argv);
 int bench_vortex(int argc, char** argv);
 int bench_march(int argc, char** argv);
+int bench_poisson(int argc, char** argv);
 int bench_vs_openvdb(int argc, char** argv);
 
 }  // namespace pbls::app

@@ -26,6 +26,8 @@ const Entry kBenchmarks[] = {
     {"zalesak", "3D Zalesak sphere, one revolution: volume loss, shape error", pbls::app::bench_zalesak},
     {"vortex", "2D single vortex, T = 8: area loss, shape error", pbls::app::bench_vortex},
     {"march", "signed distance marching time over three sizes growing by 10x", pbls::app::bench_march},
+    {"poisson", "2D MLS Poisson solve: orders (Dirichlet, periodic), timings, projection divergence cut",
+     pbls::app::bench_poisson},
     {"vs-openvdb", "against OpenVDB at matched resolution: rays, silhouettes, Enright, bytes (--markdown FILE)",
      pbls::app::bench_vs_openvdb},
 };

@@ -90,8 +90,8 @@ struct SolverParams {
 };
 
 struct PoissonStats {
-  double assembly_seconds = 0.0;
-  double solve_seconds = 0.0;
+  double assembly_seconds = 0.0;  ///< MLS fits and the sparse system, up to the solver call
+  double solve_seconds = 0.0;     ///< factorisation (or iteration) and solve
   int iterations = 0;         ///< BiCGSTAB iterations (0 for SparseLU)
   double residual = 0.0;      ///< |A x - b| / |b| of the solved system
   size_t max_neighbors = 0;
