@@ -9,6 +9,7 @@
 #include <functional>
 #include <limits>
 #include <numbers>
+#include <string>
 
 using namespace pbls;
 
@@ -172,7 +173,17 @@ TEST_CASE("poisson: bad input gives errors naming the point") {
     // Point 10 = node (1, 1) is the first interior point.
     PoissonProblem<2> p = good;
     p.mls.radius = 1.2 / 8;
-    CHECK_THROWS_WITH_AS(solve_poisson(p), doctest::Contains("point 10 has"), Error);
+    // The count check, not the singular-fit check behind it, must fire.
+    std::string msg;
+    try {
+      solve_poisson(p);
+    } catch (const Error& e) {
+      msg = e.what();
+    }
+    MESSAGE(msg);
+    CHECK(msg.find("point 10 has ") != std::string::npos);
+    CHECK(msg.find("neighbours within the kernel radius") != std::string::npos);
+    CHECK(msg.find("needs 12") != std::string::npos);
   }
   {
     // Every interior neighbour on one line: the quadratic fit is singular.
