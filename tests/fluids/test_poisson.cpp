@@ -69,7 +69,9 @@ Errors dirichlet_error(int n) {
 // Periodic unit box, all n^2 nodes jittered and wrapped into the box.
 // Errors are compared with the means removed (the solve fixes mean 0; the
 // exact solution's mean over the jittered points is only near 0).
-Errors periodic_error(int n) {
+// `offset` is added to the exact solution (lap unchanged), so the solve
+// must get the constant from the prescribed mean alone.
+Errors periodic_error(int n, double offset = 0.0) {
   const double h = 1.0 / n;
   auto u = [](const V2& x) { return std::sin(2 * kPi * x[0]) * std::cos(2 * kPi * x[1]); };
   PoissonProblem<2> p;
@@ -79,9 +81,9 @@ Errors periodic_error(int n) {
   std::vector<double> exact;
   double mean = 0.0;
   for (const V2& x : p.points) {
-    exact.push_back(u(x));
+    exact.push_back(u(x) + offset);
     mean += exact.back() / double(p.points.size());
-    p.rhs.push_back(-8.0 * kPi * kPi * exact.back());
+    p.rhs.push_back(-8.0 * kPi * kPi * u(x));
   }
   p.mean = mean;
   return compare(solve_poisson(p), exact);
@@ -146,6 +148,8 @@ TEST_CASE("poisson: periodic sin(2 pi x) cos(2 pi y) with the mean fixed converg
   CHECK(o1 >= 1.7);
   CHECK(o2 >= 1.7);
   CHECK(e64.max < 5e-3);
+  // The prescribed mean sets the constant: same error with u + 2.5.
+  CHECK(periodic_error(16, 2.5).max == doctest::Approx(e16.max).epsilon(1e-6));
 }
 
 TEST_CASE("poisson: bad input gives errors naming the point") {
