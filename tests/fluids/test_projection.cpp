@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <tuple>
 
 using namespace pbls;
 
@@ -98,4 +99,80 @@ TEST_CASE("projection: bad input") {
   mp.periodic = true;
   v[1][17] = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_WITH_AS(project_velocity<2>(pts, v, mp), doctest::Contains("velocity at point 17"), Error);
+}
+
+struct Decay {
+  double rate = 0.0, exact_rate = 0.0, worst_div = 0.0;
+};
+Decay taylor_green_decay(int n, double dt, int steps, double radius) {
+  // Lagrangian steps on the periodic unit box (velocity carried by the
+  // points, so advection adds no dissipation):
+  //   u* = u + dt nu L u          viscosity, explicit (dt nu |L| ~ 0.01 * 0.01 * 1e4: stable)
+  //   u  = project(u*)            sec. 7.7.1, eq. 7.11 to 7.13
+  //   x  = x + dt u, wrapped into the box
+  // u_tg = (sin kx cos ky, -cos kx sin ky), k = 2 pi, solves Navier-Stokes
+  // with lap u = -2 k^2 u, so |u| decays as exp(-2 nu k^2 t) and the kinetic
+  // energy as exp(-4 nu k^2 t). The mean of |u|^2 over the points stands
+  // for the energy integral: the flow is incompressible, so the points stay
+  // evenly spread.
+  const double h = 1.0 / n, nu = 0.01, k = 2 * kPi;
+  std::vector<V2> pts = jittered_lattice<2>(V2::Zero(), h, I2(n, n), 0.3, 5, true, true);
+  std::array<std::vector<double>, 2> u;
+  for (const V2& x : pts) {
+    u[0].push_back(std::sin(k * x[0]) * std::cos(k * x[1]));
+    u[1].push_back(-std::cos(k * x[0]) * std::sin(k * x[1]));
+  }
+  auto energy = [&] {
+    double e = 0.0;
+    for (size_t i = 0; i < pts.size(); ++i) e += 0.5 * (u[0][i] * u[0][i] + u[1][i] * u[1][i]);
+    return e / double(pts.size());
+  };
+  MlsOperatorParams<2> mp;
+  mp.radius = radius * h;
+  mp.periodic = true;
+  // BiCGSTAB: the bordered periodic system's dense row and column make
+  // SparseLU fill in (0.4 s at n = 64 against 0.2 s).
+  SolverParams solver;
+  solver.method = SolverParams::Method::BiCGSTAB;
+  solver.tolerance = 1e-10;
+  const double e0 = energy();
+  double worst_div = 0.0;
+  for (int s = 0; s < steps; ++s) {
+    const MlsOperators<2> ops = build_mls_operators<2>(pts, mp);
+    for (int c = 0; c < 2; ++c) {
+      const Eigen::Map<const Eigen::VectorXd> uc(u[c].data(), Eigen::Index(pts.size()));
+      const Eigen::VectorXd lu = ops.laplacian * uc;
+      for (size_t i = 0; i < pts.size(); ++i) u[c][i] += dt * nu * lu[Eigen::Index(i)];
+    }
+    ProjectionStats st;
+    u = project_velocity<2>(pts, u, mp, solver, &st);
+    worst_div = std::max(worst_div, st.divergence_rms_after);
+    for (size_t i = 0; i < pts.size(); ++i)
+      for (int c = 0; c < 2; ++c) {
+        double x = pts[i][c] + dt * u[c][i];
+        x -= std::floor(x);
+        pts[i][c] = x >= 1.0 ? 0.0 : x;
+      }
+  }
+  const double t = steps * dt, e1 = energy();
+  return {-std::log(e1 / e0) / t, 4 * nu * k * k, worst_div};
+}
+
+TEST_CASE("projection: viscous Taylor-Green on moving points decays at the analytic rate, first order in dt") {
+  // Up to t = 0.1 only: the vortex's strain (rate k = 2 pi at its
+  // stagnation points) stretches the point spacing by exp(k t) along one
+  // axis. At t = 0.2 (dt = 0.005, R = 2.5 h) a point was left with 9
+  // neighbours (< 12) and the fit failed: longer runs need particle
+  // shifting or adaptive radii (DESIGN.md sec. 6). R = 3 h leaves margin.
+  // Measured at n = 32: energy decay rate 1.7236 (dt = 0.01), 1.6397
+  // (0.005), 1.5928 (0.0025) against 4 nu k^2 = 1.5791: errors 9.1%, 3.8%,
+  // 0.9%, shrinking 2.4x and 4.4x per halving (first order or better: the
+  // forward Euler point motion). At n = 64, dt = 0.0025: 1.6125 (2.1%).
+  const Decay a = taylor_green_decay(32, 0.01, 10, 3.0), b = taylor_green_decay(32, 0.005, 20, 3.0);
+  MESSAGE("decay rate ", a.rate, " (dt 0.01), ", b.rate, " (dt 0.005) vs ", b.exact_rate, "; divergence rms <= ",
+          a.worst_div, ", ", b.worst_div);
+  CHECK(std::abs(b.rate - b.exact_rate) < 0.06 * b.exact_rate);
+  CHECK(std::abs(a.rate - a.exact_rate) > 1.8 * std::abs(b.rate - b.exact_rate));
+  // Against 15 for the perturbed field above: the steps stay projected.
+  CHECK(b.worst_div < 0.05);
 }
