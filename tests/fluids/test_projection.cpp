@@ -57,7 +57,7 @@ Result project_taylor_green(int n, bool perturb = true) {
 
 }  // namespace
 
-TEST_CASE("projection: Taylor-Green plus a gradient; the gradient is removed at order >= 1.5, divergence cut 50x at h = 1/64") {
+TEST_CASE("projection: Taylor-Green plus a gradient: the gradient is removed at order >= 1.5, divergence cut 50x at h = 1/64") {
   const Result r16 = project_taylor_green(16), r32 = project_taylor_green(32), r64 = project_taylor_green(64);
   const double o1 = std::log2(r16.max_error / r32.max_error), o2 = std::log2(r32.max_error / r64.max_error);
   MESSAGE("projection max error ", r16.max_error, " ", r32.max_error, " ", r64.max_error, " orders ", o1, " ", o2,
