@@ -1,17 +1,34 @@
-// Helpers shared by the render tests: rendering a scene file with a given
-// number of threads, and a block-mean test that complements the per-pixel
-// comparison of the imaging library.
+// Helpers shared by the render tests: scratch directories and files,
+// rendering a scene file with a given number of threads, and a block-mean
+// test that complements the per-pixel comparison of the imaging library.
 #pragma once
 
 #include "render/image.h"
 #include "render/scene_file.h"
 
+#include <doctest/doctest.h>
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace pbls::render::test {
+
+/// An empty directory <build>/tests/render/scratch/<name>, made afresh.
+inline std::filesystem::path scratch_dir(const std::string& name) {
+  const std::filesystem::path d = std::filesystem::path(PBLS_BINARY_DIR) / "tests" / "render" / "scratch" / name;
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+inline void write_text(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream out(p);
+  out << text;
+  REQUIRE(out.good());
+}
 
 /// Loads and renders a scene file in a task arena of `threads` threads.
 inline RenderLayers render_file(const std::string& path, const SceneOverrides& over = {}, int threads = 0,

@@ -9,6 +9,8 @@
 #include "pbls/sampling.h"
 #include "pbls/shapes.h"
 
+#include "render_test_util.h"
+
 #include <doctest/doctest.h>
 
 #include <sys/wait.h>
@@ -23,6 +25,8 @@
 using namespace pbls;
 using namespace pbls::render;
 namespace fs = std::filesystem;
+using pbls::render::test::scratch_dir;
+using pbls::render::test::write_text;
 
 namespace {
 
@@ -52,19 +56,6 @@ std::string load_error(const std::string& path, const SceneOverrides& over = {})
     return e.what();
   }
   return "";
-}
-
-fs::path scratch_dir(const std::string& name) {
-  const fs::path d = fs::path(PBLS_BINARY_DIR) / "tests" / "render" / "scratch" / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream out(p);
-  out << text;
-  REQUIRE(out.good());
 }
 
 const char* kCameraJson = R"("camera": {"type": "pinhole", "eye": [0, 0, 5], "target": [0, 0, 0]})";

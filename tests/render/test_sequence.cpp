@@ -9,6 +9,9 @@
 #include "pbls/sampling.h"
 #include "pbls/shapes.h"
 
+#include "render/image.h"
+#include "render_test_util.h"
+
 #include <doctest/doctest.h>
 #include <tbb/task_arena.h>
 
@@ -25,21 +28,10 @@
 using namespace pbls;
 using namespace pbls::render;
 namespace fs = std::filesystem;
+using pbls::render::test::scratch_dir;
+using pbls::render::test::write_text;
 
 namespace {
-
-fs::path scratch_dir(const std::string& name) {
-  const fs::path d = fs::path(PBLS_BINARY_DIR) / "tests" / "render" / "scratch" / ("sequence_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream out(p);
-  out << text;
-  REQUIRE(out.good());
-}
 
 std::string read_bytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -107,7 +99,7 @@ TEST_CASE("sequence: frame files are named with four digits") {
 }
 
 TEST_CASE("sequence: a turntable camera is where it should be at frame 0 and at half the frames") {
-  const fs::path dir = scratch_dir("turntable");
+  const fs::path dir = scratch_dir("sequence_turntable");
   write_text(dir / "t.json", R"({
     "camera": {"type": "pinhole", "eye": [1, 2, 5], "target": [1, 0, 0],
                "animation": {"type": "turntable", "axis": [0, 1, 0]}},
@@ -150,7 +142,7 @@ TEST_CASE("sequence: a turntable camera is where it should be at frame 0 and at 
 }
 
 TEST_CASE("sequence: keyframed cameras hit every keyframe exactly and are smooth between") {
-  const fs::path dir = scratch_dir("keyframes");
+  const fs::path dir = scratch_dir("sequence_keyframes");
   write_text(dir / "k.json", R"({
     "camera": {"type": "pinhole", "fov": 30, "keyframes": [
       {"time": 0, "eye": [0, 1, 5], "target": [0, 0, 0]},
@@ -188,7 +180,7 @@ TEST_CASE("sequence: keyframed cameras hit every keyframe exactly and are smooth
 }
 
 TEST_CASE("sequence: point caches round-trip the level set, frame, time and key, and the points key reads them") {
-  const fs::path dir = scratch_dir("cache");
+  const fs::path dir = scratch_dir("sequence_cache");
   SampleParams<3> sp;
   sp.spacing = 0.2f;
   LevelSetParams lp;
@@ -220,7 +212,7 @@ TEST_CASE("sequence: point caches round-trip the level set, frame, time and key,
 }
 
 TEST_CASE("sequence: finished frames are skipped, --force renders them again, a missing PNG is rendered") {
-  const fs::path dir = scratch_dir("skip");
+  const fs::path dir = scratch_dir("sequence_skip");
   write_text(dir / "spin.json", std::string("{") + kTinyFilm + R"(,
     "camera": {"type": "pinhole", "eye": [0, 0, 4], "target": [0, 0, 0], "animation": {"type": "turntable"}},
     "materials": {"grey": {"type": "diffuse"}},
@@ -269,7 +261,7 @@ TEST_CASE("sequence: finished frames are skipped, --force renders them again, a 
 }
 
 TEST_CASE("sequence: a run resumed from a point cache matches the uninterrupted run bit for bit (value flows)") {
-  const fs::path dir = scratch_dir("resume");
+  const fs::path dir = scratch_dir("sequence_resume");
   // Curvature flow, then from t = 0.1 (frame 2) motion in the normal
   // direction, and a CSG event between frames 3 and 4: the cache restores
   // everything these carry.
@@ -340,7 +332,7 @@ TEST_CASE("sequence: a run resumed from a point cache matches the uninterrupted 
 }
 
 TEST_CASE("sequence: a resumed advection restarts from the cached level set and stays close to the uninterrupted run") {
-  const fs::path dir = scratch_dir("resume_advect");
+  const fs::path dir = scratch_dir("sequence_resume_advect");
   // A quarter turn of a ball about the z axis through (0.3, 0, 0) over the
   // first five frames (period 0.8 s; frame 4 is at t = 0.2 s).
   write_text(dir / "spin.json", curvature_scene(R"([
@@ -381,7 +373,7 @@ TEST_CASE("sequence: a resumed advection restarts from the cached level set and 
 }
 
 TEST_CASE("sequence: simulated frames are the same for any number of threads") {
-  const fs::path dir = scratch_dir("threads");
+  const fs::path dir = scratch_dir("sequence_threads");
   write_text(dir / "mix.json", curvature_scene(R"([
       {"type": "advect", "field": "rotation", "period": 0.8, "axis": [0, 1, 0], "spacing": 0.2, "max_dt": 0.02,
        "end": 0.1},
@@ -402,7 +394,7 @@ TEST_CASE("sequence: simulated frames are the same for any number of threads") {
 }
 
 TEST_CASE("sequence: bad frames, and frames of a still, are refused before anything is written") {
-  const fs::path dir = scratch_dir("bad_frames");
+  const fs::path dir = scratch_dir("sequence_bad_frames");
   write_text(dir / "spin.json", std::string("{") + kTinyFilm + R"(,
     "camera": {"type": "pinhole", "eye": [0, 0, 4], "target": [0, 0, 0], "animation": {"type": "turntable"}},
     "sequence": {"frames": 10}})");
@@ -433,7 +425,7 @@ TEST_CASE("sequence: bad frames, and frames of a still, are refused before anyth
 }
 
 TEST_CASE("sequence: a level set that is not simulated is built once and gives the same frames") {
-  const fs::path dir = scratch_dir("reuse");
+  const fs::path dir = scratch_dir("sequence_reuse");
   // The curvature scene plus a static level-set torus beside the ball.
   std::string scene = curvature_scene(R"([{"type": "mean_curvature"}])");
   const std::string ball = R"("spacing": 0.2}])";
@@ -456,5 +448,9 @@ TEST_CASE("sequence: a level set that is not simulated is built once and gives t
   const SequenceReport r1 = render_sequence((dir / "still_torus.json").string(), one);
   CHECK(r1.level_sets_reused == 0);
   CHECK(read_bytes(frame_file(all.out, "still_torus", 3, "png")) == read_bytes(frame_file(one.out, "still_torus", 3, "png")));
-  CHECK(read_bytes(frame_file(all.out, "still_torus", 3, "exr")) == read_bytes(frame_file(one.out, "still_torus", 3, "exr")));
+  // EXR bytes carry the DateTime OpenImageIO stamps; compare the pixels.
+  const RenderLayers a = read_layers(frame_file(all.out, "still_torus", 3, "exr").string());
+  const RenderLayers b = read_layers(frame_file(one.out, "still_torus", 3, "exr").string());
+  CHECK(a.color.data() == b.color.data());
+  CHECK(a.metadata == b.metadata);
 }
