@@ -114,8 +114,13 @@ double VdbLevelSet::trace(const std::vector<BenchRay>& rays, int threads, BenchH
       Intersector& isect = isects.local();
       for (size_t i = r.begin(); i != r.end(); ++i) {
         const BenchRay& br = rays[i];
-        const openvdb::math::Ray<double> ray(openvdb::Vec3d(br.o[0], br.o[1], br.o[2]),
-                                             openvdb::Vec3d(br.d[0], br.d[1], br.d[2]));
+        // OpenVDB's world-to-index ray map requires a unit direction (an
+        // assertion in debug builds); a float direction is only unit to
+        // about 1e-7, so normalise it in double. Distances stay in world
+        // units either way.
+        openvdb::Vec3d dir(br.d[0], br.d[1], br.d[2]);
+        dir.normalize();
+        const openvdb::math::Ray<double> ray(openvdb::Vec3d(br.o[0], br.o[1], br.o[2]), dir);
         openvdb::Vec3d p, n;
         double t = 0.0;
         if (isect.intersectsWS(ray, p, n, t)) {
