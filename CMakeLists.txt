@@ -23,10 +23,20 @@ find_package(TBB REQUIRED)
 find_package(PkgConfig REQUIRED)
 find_package(assimp REQUIRED)
 
-# OpenVDB's FindOpenVDB.cmake ships in a directory find_package does not
-# search on Debian 12, needs libboost-iostreams-dev, and sets
-# BUILD_SHARED_LIBS ON for the whole project as a side effect: undo that.
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+# OpenVDB installs a find module (FindOpenVDB.cmake), not a package config,
+# under <prefix>/lib/<multiarch>/cmake/OpenVDB, which find_package does not
+# search. Look for it under CMake's own prefixes (CMAKE_PREFIX_PATH, then the
+# system ones) and put its folder on the module path. The module needs
+# libboost-iostreams-dev and sets BUILD_SHARED_LIBS ON for the whole project
+# as a side effect: undo that.
+find_path(PBLS_OPENVDB_MODULE_DIR FindOpenVDB.cmake
+  PATH_SUFFIXES lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB lib/cmake/OpenVDB lib64/cmake/OpenVDB
+  DOC "Folder holding OpenVDB's FindOpenVDB.cmake")
+if(NOT PBLS_OPENVDB_MODULE_DIR)
+  message(FATAL_ERROR "FindOpenVDB.cmake not found: install libopenvdb-dev (and libboost-iostreams-dev), "
+                      "or set PBLS_OPENVDB_MODULE_DIR to the folder that holds it")
+endif()
+list(APPEND CMAKE_MODULE_PATH ${PBLS_OPENVDB_MODULE_DIR})
 find_package(OpenVDB REQUIRED COMPONENTS openvdb)
 set(BUILD_SHARED_LIBS OFF)
 

@@ -1,10 +1,11 @@
 // pbls convert MESH -o OUT.ply: a triangle mesh to a point-based level set
 // cache (thesis ch. 5; pbls/mesh_convert.h), with a summary of what was done.
-#include "cli.h"
+#include "render/cli/args.h"
+#include "pbls/base/timing.h"
 #include "commands.h"
 
-#include "pbls/mesh_accuracy.h"
-#include "pbls/mesh_convert.h"
+#include "pbls/mesh/accuracy.h"
+#include "pbls/mesh/convert.h"
 
 #include <nlohmann/json.hpp>
 
@@ -32,7 +33,6 @@ constexpr const char* kUsage =
     "  --check            build the level set and measure its zero set against the mesh\n"
     "  --json             print the summary as JSON\n";
 
-using Clock = std::chrono::steady_clock;
 
 nlohmann::json report_json(const MeshReport& r) {
   return {{"source", r.source},
@@ -104,14 +104,14 @@ int convert(int argc, char** argv) {
   info.comments["sign"] = to_string(params.sign);
   auto t0 = Clock::now();
   write_ply(*output, conv.cloud, info);
-  const double t_write = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double t_write = seconds_since(t0);
 
   ZeroSetReport acc;
   const bool check = args.flag("check");
   if (check) {
     t0 = Clock::now();
     const LevelSet<3> ls(conv.cloud, conv.level_set_params);
-    conv.times.level_set = std::chrono::duration<double>(Clock::now() - t0).count();
+    conv.times.level_set = seconds_since(t0);
     const MeshDistance md(mesh, params.winding);
     acc = measure_zero_set(ls, md, conv.stats.spacing);
   }

@@ -2,10 +2,10 @@
 // image_diff.h as a command for continuous integration. Exit codes follow
 // diff(1) and cmp(1): 0 same, 1 different, 2 trouble (bad options,
 // unreadable files, mismatched sizes).
-#include "cli.h"
+#include "render/cli/args.h"
 #include "commands.h"
-#include "render/image.h"
-#include "render/image_diff.h"
+#include "render/imaging/image.h"
+#include "render/imaging/image_diff.h"
 
 #include <cstdio>
 

@@ -1,10 +1,11 @@
 // pbls import / pbls export: OpenVDB level-set grids and polygon meshes in
 // and out of point-based level sets.
-#include "cli.h"
+#include "render/cli/args.h"
+#include "pbls/base/timing.h"
 #include "commands.h"
 
-#include "pbls/ply.h"
-#include "pbls/vdb.h"
+#include "pbls/io/ply.h"
+#include "pbls/io/vdb.h"
 
 #include <chrono>
 #include <cstdio>
@@ -18,10 +19,6 @@ std::string lower_ext(const std::string& path) {
   std::string e = std::filesystem::path(path).extension().string();
   for (auto& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
   return e;
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 // A point cloud and its kernel radius from a PLY point cache or a .vdb grid.
@@ -67,7 +64,7 @@ int import_command(int argc, char** argv) {
   const auto out = args.get("o") ? args.get("o") : args.get("out");
   if (!out) throw Error("pbls import: give the output point cache with -o OUT.ply");
   if (lower_ext(*out) != ".ply") throw Error("pbls import: the output must be a .ply point cache, got " + *out);
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   const LoadedCloud c = load_cloud(in, args);
   PlyInfo info;
   info.comments["kernel_radius"] = std::to_string(c.radius);
@@ -93,7 +90,7 @@ int export_command(int argc, char** argv) {
     throw Error("pbls export: unknown output type '" + oext + "'; use .vdb (level-set grid) or .obj, .ply, .stl (mesh)");
   if (*out == in) throw Error("pbls export: the output would overwrite the input " + in);
 
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   LoadedCloud c = load_cloud(in, args);
   LevelSetParams lp;
   lp.radius = c.radius;

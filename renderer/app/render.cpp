@@ -5,13 +5,14 @@
 // .png and, when simulated, .ply, for every frame or those --frames names.
 // Command-line options override the scene file. Nothing is written when the
 // scene has an error.
-#include "cli.h"
+#include "render/cli/args.h"
+#include "pbls/base/timing.h"
 #include "commands.h"
 
-#include "pbls/atomic_file.h"
-#include "render/renderer.h"
-#include "render/scene_file.h"
-#include "render/sequence.h"
+#include "pbls/base/atomic_file.h"
+#include "render/tracing/renderer.h"
+#include "render/tracing/scene_file.h"
+#include "render/tracing/sequence.h"
 
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -31,7 +32,6 @@ namespace pbls::app {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 
 std::string clock_text(double seconds) {
   const long s = long(seconds + 0.5);

@@ -25,8 +25,8 @@ add_library(pbls_imaging STATIC
 )
 add_library(pbls::imaging ALIAS pbls_imaging)
 target_include_directories(pbls_imaging
-  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pbls_imaging
-  PUBLIC pbls::core
-  PRIVATE PkgConfig::OIIO PkgConfig::OCIO Eigen3::Eigen TBB::tbb pbls_options)
+  PUBLIC pbls::base
+  PRIVATE PkgConfig::OIIO PkgConfig::OCIO TBB::tbb pbls_options)

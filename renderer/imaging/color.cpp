@@ -1,7 +1,7 @@
 // Display transforms through OpenColorIO (color.h) and the PNG of image.h.
-#include "render/color.h"
+#include "render/imaging/color.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <OpenColorIO/OpenColorIO.h>
 #include <tbb/blocked_range.h>

@@ -1,9 +1,9 @@
 // Pictures of an image comparison (image_diff.h): heat map and raw EXR.
 #include "exr_channels.h"
-#include "render/color.h"
-#include "render/image_diff.h"
+#include "render/imaging/color.h"
+#include "render/imaging/image_diff.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <algorithm>
 #include <cctype>

@@ -9,7 +9,7 @@ if(NOT clash EQUAL -1)
 endif()
 file(WRITE "${OUTPUT}"
   "// Generated from ${INPUT} by embed_ocio_config.cmake; do not edit.\n"
-  "#include \"render/color.h\"\n\n"
+  "#include \"render/imaging/color.h\"\n\n"
   "namespace pbls::render {\n\n"
   "std::string_view shipped_ocio_config() {\n"
   "  static constexpr char text[] = R\"${delim}(${text})${delim}\";\n"

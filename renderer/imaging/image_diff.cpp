@@ -1,7 +1,7 @@
 // Noise-aware image comparison (image_diff.h).
-#include "render/image_diff.h"
+#include "render/imaging/image_diff.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

@@ -1,10 +1,10 @@
 // EXR and PNG input and output through OpenImageIO (image.h, color.h).
 #include "exr_channels.h"
-#include "pbls/atomic_file.h"
-#include "render/color.h"
-#include "render/image.h"
+#include "pbls/base/atomic_file.h"
+#include "render/imaging/color.h"
+#include "render/imaging/image.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <OpenImageIO/imageio.h>
 

@@ -1,7 +1,7 @@
 // The distributions behind the Z-test of image_diff.h.
-#include "render/image_diff.h"
+#include "render/imaging/image_diff.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <cmath>
 

@@ -14,7 +14,7 @@ add_library(pbls_shading STATIC
   environment_map.cpp
 )
 add_library(pbls::shading ALIAS pbls_shading)
-target_include_directories(pbls_shading PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
+target_include_directories(pbls_shading PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_shading
-  PUBLIC pbls::core Eigen3::Eigen
+  PUBLIC pbls::base Eigen3::Eigen
   PRIVATE PkgConfig::OIIO pbls_options)

@@ -1,5 +1,5 @@
-#include "render/fresnel.h"
-#include "render/materials.h"
+#include "render/shading/fresnel.h"
+#include "render/shading/materials.h"
 #include "validate.h"
 
 #include <algorithm>

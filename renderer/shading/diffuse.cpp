@@ -1,5 +1,5 @@
-#include "render/materials.h"
-#include "render/warp.h"
+#include "render/shading/materials.h"
+#include "render/shading/warp.h"
 #include "validate.h"
 
 namespace pbls::render {

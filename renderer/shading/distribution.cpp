@@ -1,6 +1,6 @@
-#include "render/distribution.h"
+#include "render/shading/distribution.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <algorithm>
 #include <cmath>

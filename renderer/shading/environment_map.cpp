@@ -1,4 +1,4 @@
-#include "render/lights.h"
+#include "render/shading/lights.h"
 #include "validate.h"
 
 #include <OpenImageIO/imageio.h>

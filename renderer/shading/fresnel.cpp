@@ -1,4 +1,4 @@
-#include "render/fresnel.h"
+#include "render/shading/fresnel.h"
 
 #include <complex>
 

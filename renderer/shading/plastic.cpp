@@ -1,6 +1,6 @@
-#include "render/fresnel.h"
-#include "render/materials.h"
-#include "render/warp.h"
+#include "render/shading/fresnel.h"
+#include "render/shading/materials.h"
+#include "render/shading/warp.h"
 #include "validate.h"
 
 #include <algorithm>

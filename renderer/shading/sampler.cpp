@@ -16,11 +16,11 @@
 // PCG32 stream keyed on (seed, pixel, index, slot): at that depth a path
 // contributes through so many dimensions that stratification of one pair
 // no longer reduces the variance, and the hash is cheaper.
-#include "render/sampler.h"
+#include "render/shading/sampler.h"
 
-#include "pbls/error.h"
-#include "pbls/rng.h"
-#include "render/sobol.h"
+#include "pbls/base/error.h"
+#include "pbls/base/rng.h"
+#include "render/shading/sobol.h"
 
 #include <string>
 

@@ -1,5 +1,5 @@
-#include "render/lights.h"
-#include "render/warp.h"
+#include "render/shading/lights.h"
+#include "render/shading/warp.h"
 #include "validate.h"
 
 #include <cmath>

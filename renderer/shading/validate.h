@@ -2,8 +2,8 @@
 // pbls::Error as "<owner>: <name> must be <condition>, got <value>".
 #pragma once
 
-#include "pbls/error.h"
-#include "render/math.h"
+#include "pbls/base/error.h"
+#include "render/shading/math.h"
 
 #include <cmath>
 #include <sstream>

@@ -21,7 +21,7 @@ add_library(pbls_render STATIC
   sequence.cpp
 )
 add_library(pbls::render ALIAS pbls_render)
-target_include_directories(pbls_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../include)
+target_include_directories(pbls_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_render
-  PUBLIC pbls::core pbls::shading pbls::imaging Eigen3::Eigen
-  PRIVATE pbls::mesh pbls::vdb embree assimp::assimp nlohmann_json::nlohmann_json TBB::tbb pbls_options)
+  PUBLIC pbls::core pbls::evolution pbls::shading pbls::imaging Eigen3::Eigen
+  PRIVATE pbls::mesh pbls::io embree assimp::assimp nlohmann_json::nlohmann_json TBB::tbb pbls_options)

@@ -1,7 +1,7 @@
-#include "render/camera.h"
-#include "render/warp.h"
+#include "render/tracing/camera.h"
+#include "render/shading/warp.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <cmath>
 

@@ -1,6 +1,6 @@
-#include "render/film.h"
+#include "render/tracing/film.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 #include "json_document.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <climits>
 #include <cmath>

@@ -7,7 +7,7 @@
 // errors. Private to pbls_render: the only place nlohmann-json is included.
 #pragma once
 
-#include "render/math.h"
+#include "render/shading/math.h"
 
 #include <nlohmann/json.hpp>
 

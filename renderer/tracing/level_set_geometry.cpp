@@ -1,8 +1,9 @@
-#include "render/level_set_geometry.h"
+#include "render/tracing/level_set_geometry.h"
+#include "pbls/base/timing.h"
 
 #include "segment_dolbow.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <tbb/parallel_for.h>
 
@@ -23,7 +24,7 @@ constexpr float kUndefined = std::numeric_limits<float>::infinity();
 
 LevelSetGeometry::LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set, const LevelSetGeometryParams& params)
     : ls_(std::move(level_set)), params_(params) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   if (!ls_ || ls_->empty()) throw Error("level-set geometry: the level set has no points");
   // Four cells make 16^3 sub-cells, a 512-byte mask per brick.
   if (params_.brick_cells < 1 || params_.brick_cells > 4)
@@ -49,7 +50,7 @@ LevelSetGeometry::LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set,
   sub_ = cell_ / float(kSubcellsPerCell);
   words_ = (sub_per_edge_ * sub_per_edge_ * sub_per_edge_ + 63) / 64;
   build_bricks();
-  build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  build_seconds_ = seconds_since(t0);
 }
 
 size_t LevelSetGeometry::memory_bytes() const {

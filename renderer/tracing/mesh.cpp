@@ -1,6 +1,6 @@
-#include "render/mesh.h"
+#include "render/tracing/mesh.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>

@@ -1,8 +1,8 @@
 // The unidirectional path tracer with next-event estimation and multiple
 // importance sampling (Veach 1997, ch. 9), and the primary-hit integrators.
-#include "render/integrator.h"
+#include "render/tracing/integrator.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,7 @@
-#include "render/renderer.h"
+#include "render/tracing/renderer.h"
+#include "pbls/base/timing.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -27,7 +28,7 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
   if (s.tile_size < 1) throw Error("render: tile_size must be at least 1");
   if (camera.width() != s.width || camera.height() != s.height)
     throw Error("render: the camera was set up for another resolution");
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   RenderLayers out;
   out.color = Image(s.width, s.height, 3);
   if (s.variance) out.variance = Image(s.width, s.height, 3);
@@ -99,7 +100,7 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
       stats->nan_samples += t.nan_samples;
     }
     stats->samples = uint64_t(s.width) * uint64_t(s.height) * uint64_t(s.spp);
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->seconds = seconds_since(t0);
   }
   out.metadata["pbls:spp"] = std::to_string(s.spp);
   out.metadata["pbls:seed"] = std::to_string(s.seed);

@@ -1,10 +1,10 @@
 // Embree 3 glue: device, geometry, the user-geometry callbacks of spheres
 // and level sets, and ray queries. The only translation unit of pbls_render
-// that includes Embree's headers. DESIGN.md sec. 4 lists the pitfalls of
+// that includes Embree's headers. docs/tracing.md sec. 3 lists the pitfalls of
 // Embree 3.13.5 that this file works around; each is marked "Embree:".
-#include "render/scene.h"
+#include "render/tracing/scene.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <embree3/rtcore.h>
 

@@ -5,11 +5,12 @@
 // only once the whole file has been validated, so a typo is reported in
 // milliseconds, not after the fits.
 #include "scene_file_detail.h"
+#include "pbls/base/timing.h"
 
-#include "render/lights.h"
-#include "render/materials.h"
+#include "render/shading/lights.h"
+#include "render/shading/materials.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <chrono>
 #include <cstdlib>
@@ -65,7 +66,6 @@ Transform read_transform(const JsonValue& v, bool rigid) {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 
 void read_camera(const JsonValue& v, CameraParams& cam, CameraAnimation& anim) {
   const std::string type = v.type({"pinhole", "thin_lens"}, "camera");
@@ -256,7 +256,7 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, d
 }
 
 RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, const LoadOptions& options) {
-  const auto t0 = detail::Clock::now();
+  const auto t0 = Clock::now();
   // Shared: a simulated sequence keeps the document (its closures hold
   // values of it) for as long as the simulation runs.
   const auto doc_ptr = std::make_shared<const JsonDocument>(path);
@@ -329,7 +329,7 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, c
     for (auto& work : b.heavy) work();
     job.scene->commit();
   }
-  job.build.seconds = std::chrono::duration<double>(detail::Clock::now() - t0).count();
+  job.build.seconds = seconds_since(t0);
   job.build.level_set_points = job.scene->stats().level_set_points;
   return job;
 }

@@ -2,11 +2,11 @@
 #pragma once
 
 #include "json_document.h"
-#include "render/scene_file.h"
-#include "render/transform.h"
+#include "render/tracing/scene_file.h"
+#include "render/tracing/transform.h"
 
-#include "pbls/simulation.h"
-#include "pbls/shapes.h"
+#include "pbls/evolution/simulation.h"
+#include "pbls/core/shapes.h"
 
 #include <filesystem>
 #include <functional>

@@ -6,8 +6,8 @@
 // reported at the operation's keys.
 #include "scene_file_detail.h"
 
-#include "pbls/error.h"
-#include "pbls/sampling.h"
+#include "pbls/base/error.h"
+#include "pbls/core/sampling.h"
 
 #include <algorithm>
 #include <climits>

@@ -2,13 +2,14 @@
 // read from a PLY point file, converted from a triangle mesh or imported
 // from an OpenVDB grid), triangle meshes, analytic spheres and quads.
 #include "scene_file_detail.h"
+#include "pbls/base/timing.h"
 
-#include "pbls/error.h"
-#include "pbls/mesh_convert.h"
-#include "pbls/ply.h"
-#include "pbls/sampling.h"
-#include "pbls/shapes.h"
-#include "pbls/vdb.h"
+#include "pbls/base/error.h"
+#include "pbls/mesh/convert.h"
+#include "pbls/io/ply.h"
+#include "pbls/core/sampling.h"
+#include "pbls/core/shapes.h"
+#include "pbls/io/vdb.h"
 
 #include <chrono>
 #include <cmath>
@@ -156,7 +157,7 @@ std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuil
     auto shared_log = std::make_shared<SourceLog>();
     if (log) *log = shared_log;
     return [v, file, path, mp, cache, shared_log] {
-      const auto t0 = std::chrono::steady_clock::now();
+      const auto t0 = Clock::now();
       MeshConversion info;
       std::optional<LevelSet<3>> converted;
       try {
@@ -166,7 +167,7 @@ std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuil
       }
       SourceLog& s = *shared_log;
       ++(info.cached ? s.mesh_cache_hits : s.meshes_converted);
-      s.mesh_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      s.mesh_seconds += seconds_since(t0);
       if (!info.cache_file.empty()) s.cache_files.push_back(info.cache_file);
       if (!info.cache_error.empty())
         s.warnings.push_back(file.pointer() + ": the converted level set was not cached: " + info.cache_error);
@@ -224,7 +225,7 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
   const std::string reuse_key = identity.dump() + " " + std::to_string(gp.brick_cells) + " " +
                                 std::to_string(gp.min_step) + " " + std::to_string(gp.tolerance);
   b.heavy.push_back([&scene, &stats, builder, index, v, source, log, gp, xf, material, reuse_key] {
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = Clock::now();
     const bool simulated = builder->simulated && builder->simulated_shape == index;
     LevelSetReuse* reuse = simulated ? nullptr : builder->reuse.get();
     std::shared_ptr<const LevelSetGeometry> geometry;
@@ -262,7 +263,7 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
     } catch (const Error& e) {
       v.fail(e.what());
     }
-    stats.level_set_build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.level_set_build_seconds += seconds_since(t0);
   });
 }
 

@@ -10,7 +10,7 @@
 // two sides (a brick face) use the level set's own evaluation there.
 #pragma once
 
-#include "pbls/level_set.h"
+#include "pbls/core/level_set.h"
 
 #include <vector>
 

@@ -2,14 +2,15 @@
 // once to validate it (nothing built), then built per frame: once for a
 // sequence in which only the camera moves, at every frame's time with the
 // frame's simulated level set otherwise.
-#include "render/sequence.h"
+#include "render/tracing/sequence.h"
+#include "pbls/base/timing.h"
 
 #include "scene_file_detail.h"
 
-#include "pbls/csg.h"
-#include "pbls/error.h"
-#include "pbls/ply.h"
-#include "pbls/simulation.h"
+#include "pbls/evolution/csg.h"
+#include "pbls/base/error.h"
+#include "pbls/io/ply.h"
+#include "pbls/evolution/simulation.h"
 
 #include <algorithm>
 #include <cctype>
@@ -238,9 +239,9 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
     // Only the camera moves: the geometry is built once.
     LoadOptions lo;
     lo.time = seq->time_of(todo.front());
-    const auto t0 = std::chrono::steady_clock::now();
+    const auto t0 = Clock::now();
     const RenderJob job = load_scene(scene_path, options.overrides, lo);
-    const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double build = seconds_since(t0);
     for (const int k : todo) {
       FrameOutcome& o = outcome(k);
       o.build_seconds = k == todo.front() ? build : 0.0;
@@ -276,8 +277,6 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
       }
     }
   }
-  using Clock = std::chrono::steady_clock;
-  auto seconds_since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   auto sim_t0 = Clock::now();
   if (!sim) sim = std::make_unique<SequenceSimulation>(seq);
   // Level sets that are not simulated are built at the first frame rendered
@@ -300,9 +299,9 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
       lo.time = t;
       lo.simulated = ls;
       lo.reuse = reuse;
-      const auto t0 = std::chrono::steady_clock::now();
+      const auto t0 = Clock::now();
       const RenderJob job = load_scene(scene_path, options.overrides, lo);
-      o.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      o.build_seconds = seconds_since(t0);
       render_frame(job, job.camera, k, t, options, o);
       log_frame(o);
     }

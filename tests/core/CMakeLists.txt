@@ -6,4 +6,4 @@ pbls_add_test_suite(test_core
   test_degenerate.cpp
   test_ply.cpp
 )
-target_link_libraries(test_core PRIVATE pbls::core)
+target_link_libraries(test_core PRIVATE pbls::core pbls::io pbls::testing)

@@ -6,7 +6,7 @@
 // asks at least 2.5, 1.5 and 0.8: the expected 3, 2 and 1 less a margin for
 // the noise that random jitter puts into a max-error measure over three
 // levels. Errors are the maxima over 4000 probes within h of the surface.
-#include "pbls/accuracy.h"
+#include "pbls/testing/accuracy.h"
 
 #include <doctest/doctest.h>
 

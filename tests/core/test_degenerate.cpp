@@ -1,8 +1,8 @@
 // Degenerate and bad inputs: every fit stays finite and says what it is;
 // bad values are rejected with the index of the point.
-#include "pbls/error.h"
-#include "pbls/level_set.h"
-#include "pbls/rng.h"
+#include "pbls/base/error.h"
+#include "pbls/core/level_set.h"
+#include "pbls/base/rng.h"
 
 #include <doctest/doctest.h>
 

@@ -1,7 +1,7 @@
 // The acceleration grid against brute force.
-#include "pbls/error.h"
-#include "pbls/grid.h"
-#include "pbls/rng.h"
+#include "pbls/base/error.h"
+#include "pbls/core/grid.h"
+#include "pbls/base/rng.h"
 
 #include <doctest/doctest.h>
 

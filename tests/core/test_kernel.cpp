@@ -1,5 +1,5 @@
 // The Wendland C2 kernel of thesis eq. 2.2.
-#include "pbls/kernel.h"
+#include "pbls/core/kernel.h"
 
 #include <doctest/doctest.h>
 

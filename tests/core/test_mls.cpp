@@ -1,6 +1,6 @@
 // MLS quadratic fits: exactness on quadratics, curvature formula.
-#include "pbls/level_set.h"
-#include "pbls/rng.h"
+#include "pbls/core/level_set.h"
+#include "pbls/base/rng.h"
 
 #include <doctest/doctest.h>
 
@@ -122,7 +122,7 @@ TEST_CASE("mean curvature of a quadratic: sphere, cylinder, saddle, and the prin
   // Zero gradient: defined as 0, not NaN.
   CHECK(mean_curvature<3>(Vec3f::Zero(), H) == 0.0f);
 
-  // The formula in the thesis' own coefficients (DESIGN.md) against ours on
+  // The formula in the thesis' own coefficients (docs/method.md sec. 1.6) against ours on
   // a generic quadratic, and the printed eq. 2.6 disagrees.
   const float B = 0.3f, C = -0.5f, Dd = 0.8f, E = 0.2f, F = -0.4f, G = 0.6f, Hh = 0.7f, I = -0.3f, J = 0.45f;
   Mat<3> Hq;

@@ -1,7 +1,7 @@
 // PLY point caches: round trips, foreign dialects, and bad files.
-#include "pbls/error.h"
-#include "pbls/ply.h"
-#include "pbls/rng.h"
+#include "pbls/base/error.h"
+#include "pbls/io/ply.h"
+#include "pbls/base/rng.h"
 
 #include <doctest/doctest.h>
 

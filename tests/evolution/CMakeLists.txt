@@ -10,4 +10,4 @@ pbls_add_test_suite(test_evolution
   test_velocity_field.cpp
   test_volume.cpp
 )
-target_link_libraries(test_evolution PRIVATE pbls::core)
+target_link_libraries(test_evolution PRIVATE pbls::evolution pbls::testing)

@@ -2,10 +2,10 @@
 // and Enright's deformation return to the initial shape with little volume
 // change, the thesis' regenerate mode accumulates its re-projection bias,
 // and bad input is refused.
-#include "pbls/advection.h"
-#include "pbls/error.h"
-#include "pbls/sampling.h"
-#include "pbls/volume.h"
+#include "pbls/evolution/advection.h"
+#include "pbls/base/error.h"
+#include "pbls/core/sampling.h"
+#include "pbls/evolution/volume.h"
 
 #include <doctest/doctest.h>
 #include <tbb/global_control.h>

@@ -1,10 +1,10 @@
 // CSG of two spheres (thesis sec. 4.2) against the analytic union,
 // intersection and difference.
-#include "pbls/csg.h"
-#include "pbls/error.h"
-#include "pbls/rng.h"
-#include "pbls/sampling.h"
-#include "pbls/volume.h"
+#include "pbls/evolution/csg.h"
+#include "pbls/base/error.h"
+#include "pbls/base/rng.h"
+#include "pbls/core/sampling.h"
+#include "pbls/evolution/volume.h"
 
 #include <doctest/doctest.h>
 

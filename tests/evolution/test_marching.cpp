@@ -1,10 +1,10 @@
 // Signed distance upkeep (thesis ch. 3): projection onto the zero set,
 // marching from a perturbed field, where PDE reinitialisation fails, and
 // isolated or unconnected points.
-#include "pbls/error.h"
-#include "pbls/marching.h"
-#include "pbls/reinitialize.h"
-#include "pbls/sampling.h"
+#include "pbls/base/error.h"
+#include "pbls/evolution/marching.h"
+#include "pbls/evolution/reinitialize.h"
+#include "pbls/core/sampling.h"
 
 #include <doctest/doctest.h>
 

@@ -1,9 +1,9 @@
 // Motion by mean curvature and in the normal direction (thesis sec. 4.3):
 // a circle and a sphere follow r^2 = r0^2 - 2(D - 1) t, with an observed
 // order under refinement; normal motion grows a circle at its speed.
-#include "pbls/error.h"
-#include "pbls/normal_flow.h"
-#include "pbls/sampling.h"
+#include "pbls/base/error.h"
+#include "pbls/evolution/normal_flow.h"
+#include "pbls/core/sampling.h"
 
 #include <doctest/doctest.h>
 

@@ -1,10 +1,10 @@
 // Resampling: what it conserves (sample positions and normals, the surface
 // to the Hermite error, the volume) and what density it keeps.
-#include "pbls/error.h"
-#include "pbls/marching.h"
-#include "pbls/resampling.h"
-#include "pbls/sampling.h"
-#include "pbls/volume.h"
+#include "pbls/base/error.h"
+#include "pbls/evolution/marching.h"
+#include "pbls/evolution/resampling.h"
+#include "pbls/core/sampling.h"
+#include "pbls/evolution/volume.h"
 
 #include <doctest/doctest.h>
 

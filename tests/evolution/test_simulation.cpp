@@ -1,8 +1,8 @@
 // The Simulation driver: every operation is validated before anything
 // runs; steps hand the state between advection and value flows.
-#include "pbls/error.h"
-#include "pbls/sampling.h"
-#include "pbls/simulation.h"
+#include "pbls/base/error.h"
+#include "pbls/core/sampling.h"
+#include "pbls/evolution/simulation.h"
 
 #include <doctest/doctest.h>
 

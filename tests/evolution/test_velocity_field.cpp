@@ -1,8 +1,8 @@
 // Velocity fields and time integrators: analytic Jacobians, incompressibility,
 // observed orders of the Runge-Kutta schemes, sampled fields, bad input.
-#include "pbls/error.h"
-#include "pbls/rng.h"
-#include "pbls/velocity_field.h"
+#include "pbls/base/error.h"
+#include "pbls/base/rng.h"
+#include "pbls/evolution/velocity_field.h"
 
 #include <doctest/doctest.h>
 

@@ -1,8 +1,8 @@
 // The volume (area) measure against exact volumes: the quadrature alone on
 // analytic shapes, and on sampled level sets.
-#include "pbls/error.h"
-#include "pbls/sampling.h"
-#include "pbls/volume.h"
+#include "pbls/base/error.h"
+#include "pbls/core/sampling.h"
+#include "pbls/evolution/volume.h"
 
 #include <doctest/doctest.h>
 

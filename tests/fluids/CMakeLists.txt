@@ -3,4 +3,4 @@ pbls_add_test_suite(test_fluids
   test_poisson.cpp
   test_projection.cpp
 )
-target_link_libraries(test_fluids PRIVATE pbls::core)
+target_link_libraries(test_fluids PRIVATE pbls::fluids pbls::evolution)

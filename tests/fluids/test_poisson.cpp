@@ -1,7 +1,7 @@
 // MLS Poisson solve (thesis sec. 7.7.2, 7.7.4) against manufactured
 // solutions on jittered lattices, and its input checks.
-#include "pbls/error.h"
-#include "pbls/poisson.h"
+#include "pbls/base/error.h"
+#include "pbls/fluids/poisson.h"
 
 #include <doctest/doctest.h>
 

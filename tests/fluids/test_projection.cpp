@@ -1,8 +1,8 @@
 // Approximate projection (thesis sec. 7.7.1, 7.7.5) on the periodic
 // Taylor-Green vortex with a gradient added: the projection should remove
 // the gradient and leave the divergence-free vortex.
-#include "pbls/error.h"
-#include "pbls/poisson.h"
+#include "pbls/base/error.h"
+#include "pbls/fluids/poisson.h"
 
 #include <doctest/doctest.h>
 
@@ -163,7 +163,7 @@ TEST_CASE("projection: viscous Taylor-Green on moving points decays at the analy
   // stagnation points) stretches the point spacing by exp(k t) along one
   // axis. At t = 0.2 (dt = 0.005, R = 2.5 h) a point was left with 9
   // neighbours (< 12) and the fit failed: longer runs need particle
-  // shifting or adaptive radii (DESIGN.md sec. 6). R = 3 h leaves margin.
+  // shifting or adaptive radii (docs/method.md sec. 5). R = 3 h leaves margin.
   // Measured at n = 32: energy decay rate 1.7236 (dt = 0.01), 1.6397
   // (0.005), 1.5928 (0.0025) against 4 nu k^2 = 1.5791: errors 9.1%, 3.8%,
   // 0.9%, shrinking 2.4x and 4.4x per halving (first order or better: the

@@ -1,11 +1,11 @@
 // Atomic writes (atomic_file.h): a failed or interrupted write never leaves
 // a partial file under the final name, nor a temporary behind.
-#include "pbls/atomic_file.h"
-#include "render/color.h"
-#include "render/image.h"
+#include "pbls/base/atomic_file.h"
+#include "render/imaging/color.h"
+#include "render/imaging/image.h"
 #include "test_util.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <doctest/doctest.h>
 

@@ -1,8 +1,8 @@
 // The noise-aware image comparison (image_diff.h).
-#include "render/image_diff.h"
+#include "render/imaging/image_diff.h"
 #include "test_util.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <doctest/doctest.h>
 

@@ -1,5 +1,5 @@
 // `pbls diff`: exit codes and verdict line of the built program.
-#include "render/image.h"
+#include "render/imaging/image.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

@@ -1,9 +1,9 @@
 // OpenColorIO display transforms and 8-bit PNG output (color.h, image.h).
-#include "render/color.h"
-#include "render/image.h"
+#include "render/imaging/color.h"
+#include "render/imaging/image.h"
 #include "test_util.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <OpenImageIO/imageio.h>
 #include <doctest/doctest.h>

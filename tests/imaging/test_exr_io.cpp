@@ -1,8 +1,8 @@
 // EXR and PNG reading and writing (image.h).
-#include "render/image.h"
+#include "render/imaging/image.h"
 #include "test_util.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <OpenImageIO/imageio.h>
 #include <doctest/doctest.h>

@@ -1,7 +1,7 @@
 // The distributions behind the Z-test (image_diff.h), against closed forms.
-#include "render/image_diff.h"
+#include "render/imaging/image_diff.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <doctest/doctest.h>
 

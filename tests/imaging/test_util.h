@@ -1,7 +1,7 @@
 // Helpers of the imaging tests: scratch directories and synthetic images.
 #pragma once
 
-#include "render/image.h"
+#include "render/imaging/image.h"
 
 #include <unistd.h>
 

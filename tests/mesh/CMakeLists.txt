@@ -20,6 +20,6 @@ pbls_add_test_suite(test_mesh
   test_convert.cpp
   test_accuracy.cpp
 )
-target_link_libraries(test_mesh PRIVATE pbls::mesh)
+target_link_libraries(test_mesh PRIVATE pbls::mesh pbls::testing)
 target_compile_definitions(test_mesh PRIVATE PBLS_CGAL_MESH_DIR="${PBLS_CGAL_MESH_DIR}")
 add_dependencies(test_mesh cgal_meshes)

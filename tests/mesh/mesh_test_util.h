@@ -1,7 +1,7 @@
 // Shared helpers of the mesh tests: scratch files, the fetched CGAL meshes.
 #pragma once
 
-#include "pbls/mesh.h"
+#include "pbls/mesh/mesh.h"
 
 #include <filesystem>
 #include <fstream>

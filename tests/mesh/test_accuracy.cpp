@@ -16,9 +16,9 @@
 // except near the rims' blending zone, where 0.4 H is allowed.
 #include "mesh_test_util.h"
 
-#include "pbls/mesh_accuracy.h"
-#include "pbls/mesh_convert.h"
-#include "pbls/mesh_generate.h"
+#include "pbls/mesh/accuracy.h"
+#include "pbls/mesh/convert.h"
+#include "pbls/mesh/generate.h"
 
 #include <doctest/doctest.h>
 

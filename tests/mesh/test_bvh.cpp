@@ -2,9 +2,9 @@
 // regions of the point-triangle test.
 #include "mesh_test_util.h"
 
-#include "pbls/mesh_bvh.h"
-#include "pbls/mesh_generate.h"
-#include "pbls/rng.h"
+#include "pbls/mesh/bvh.h"
+#include "pbls/mesh/generate.h"
+#include "pbls/base/rng.h"
 
 #include <doctest/doctest.h>
 

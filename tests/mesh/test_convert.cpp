@@ -2,11 +2,11 @@
 // sharp-edge problem of sec. 5.1), adaptivity, determinism, budgets, caching.
 #include "mesh_test_util.h"
 
-#include "pbls/error.h"
-#include "pbls/mesh_accuracy.h"
-#include "pbls/mesh_convert.h"
-#include "pbls/mesh_generate.h"
-#include "pbls/rng.h"
+#include "pbls/base/error.h"
+#include "pbls/mesh/accuracy.h"
+#include "pbls/mesh/convert.h"
+#include "pbls/mesh/generate.h"
+#include "pbls/base/rng.h"
 
 #include <doctest/doctest.h>
 #include <tbb/task_arena.h>

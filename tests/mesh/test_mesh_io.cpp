@@ -2,9 +2,9 @@
 // messages for files that cannot be used.
 #include "mesh_test_util.h"
 
-#include "pbls/error.h"
-#include "pbls/mesh_generate.h"
-#include "pbls/mesh_repair.h"
+#include "pbls/base/error.h"
+#include "pbls/mesh/generate.h"
+#include "pbls/mesh/repair.h"
 
 #include <doctest/doctest.h>
 

@@ -2,10 +2,10 @@
 // the stated count, and the inside test still holds afterwards.
 #include "mesh_test_util.h"
 
-#include "pbls/error.h"
-#include "pbls/mesh_generate.h"
-#include "pbls/mesh_repair.h"
-#include "pbls/winding.h"
+#include "pbls/base/error.h"
+#include "pbls/mesh/generate.h"
+#include "pbls/mesh/repair.h"
+#include "pbls/mesh/winding.h"
 
 #include <doctest/doctest.h>
 

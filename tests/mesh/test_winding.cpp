@@ -2,9 +2,9 @@
 // and the hierarchical evaluation against the brute-force sum.
 #include "mesh_test_util.h"
 
-#include "pbls/mesh_generate.h"
-#include "pbls/rng.h"
-#include "pbls/winding.h"
+#include "pbls/mesh/generate.h"
+#include "pbls/base/rng.h"
+#include "pbls/mesh/winding.h"
 
 #include <doctest/doctest.h>
 

@@ -8,6 +8,6 @@ pbls_add_test_suite(test_render
   test_scene_file.cpp
   test_sequence.cpp
 )
-target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core TBB::tbb)
+target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core pbls::evolution pbls::io TBB::tbb)
 # test_scene_file runs the program on the bad scenes.
 add_dependencies(test_render pbls)

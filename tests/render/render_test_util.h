@@ -3,8 +3,8 @@
 // test that complements the per-pixel comparison of the imaging library.
 #pragma once
 
-#include "render/image.h"
-#include "render/scene_file.h"
+#include "render/imaging/image.h"
+#include "render/tracing/scene_file.h"
 
 #include <doctest/doctest.h>
 #include <tbb/task_arena.h>

@@ -1,9 +1,9 @@
 // Reconstruction filters (their samples must have the filter's density)
 // and cameras (pinhole geometry, thin-lens focus).
-#include "render/camera.h"
-#include "render/film.h"
+#include "render/tracing/camera.h"
+#include "render/tracing/film.h"
 
-#include "pbls/error.h"
+#include "pbls/base/error.h"
 
 #include <doctest/doctest.h>
 

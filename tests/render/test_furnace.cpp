@@ -5,12 +5,12 @@
 // (a missing weight double counts, a wrong pdf biases); a dielectric sphere
 // checks that refraction, total internal reflection and the 1/eta^2
 // radiance scaling conserve energy along delta paths.
-#include "render/lights.h"
-#include "render/materials.h"
-#include "render/renderer.h"
+#include "render/shading/lights.h"
+#include "render/shading/materials.h"
+#include "render/tracing/renderer.h"
 
-#include "pbls/sampling.h"
-#include "pbls/shapes.h"
+#include "pbls/core/sampling.h"
+#include "pbls/core/shapes.h"
 
 #include <doctest/doctest.h>
 

@@ -6,12 +6,12 @@
 // and normals within 1 degree leave a margin of ten for the marcher while
 // any lost or misplaced crossing (a step over the surface, a missed seam, a
 // wrong inside test) is off by at least a minimum step (5e-3) and fails.
-#include "render/level_set_geometry.h"
-#include "render/scene.h"
+#include "render/tracing/level_set_geometry.h"
+#include "render/tracing/scene.h"
 
-#include "pbls/rng.h"
-#include "pbls/sampling.h"
-#include "pbls/shapes.h"
+#include "pbls/base/rng.h"
+#include "pbls/core/sampling.h"
+#include "pbls/core/shapes.h"
 
 #include <doctest/doctest.h>
 

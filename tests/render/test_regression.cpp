@@ -11,7 +11,7 @@
 //   PBLS_REGENERATE_REFERENCES=1 build/release/tests/render/test_render -tc='regression: *'
 #include "render_test_util.h"
 
-#include "render/image_diff.h"
+#include "render/imaging/image_diff.h"
 
 #include <doctest/doctest.h>
 

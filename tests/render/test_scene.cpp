@@ -1,10 +1,10 @@
 // Scene geometry other than level sets: assimp meshes in the formats users
 // bring (OBJ, PLY, OFF, STL), their errors, winding and transforms, the
 // analytic torus triangulation, analytic spheres and quads.
-#include "render/scene.h"
+#include "render/tracing/scene.h"
 
-#include "pbls/error.h"
-#include "pbls/shapes.h"
+#include "pbls/base/error.h"
+#include "pbls/core/shapes.h"
 
 #include <doctest/doctest.h>
 

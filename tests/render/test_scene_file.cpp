@@ -2,12 +2,12 @@
 // rejected with its message, located by file:line:col and JSON pointer,
 // and `pbls render` must exit 1 without writing anything), and the good
 // paths: relative files, PLY point caches, command-line overrides.
-#include "render/scene_file.h"
+#include "render/tracing/scene_file.h"
 
-#include "pbls/error.h"
-#include "pbls/ply.h"
-#include "pbls/sampling.h"
-#include "pbls/shapes.h"
+#include "pbls/base/error.h"
+#include "pbls/io/ply.h"
+#include "pbls/core/sampling.h"
+#include "pbls/core/shapes.h"
 
 #include "render_test_util.h"
 

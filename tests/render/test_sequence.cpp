@@ -2,14 +2,14 @@
 // caches, skipping finished frames, resuming from a cache, and refusing bad
 // input before any frame is written. Scenes are tiny (a few pixels, one
 // sample, a few thousand points) so that the whole file runs in seconds.
-#include "render/sequence.h"
+#include "render/tracing/sequence.h"
 
-#include "pbls/error.h"
-#include "pbls/ply.h"
-#include "pbls/sampling.h"
-#include "pbls/shapes.h"
+#include "pbls/base/error.h"
+#include "pbls/io/ply.h"
+#include "pbls/core/sampling.h"
+#include "pbls/core/shapes.h"
 
-#include "render/image.h"
+#include "render/imaging/image.h"
 #include "render_test_util.h"
 
 #include <doctest/doctest.h>

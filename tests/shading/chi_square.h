@@ -12,8 +12,8 @@
 // discrete outcomes.
 #pragma once
 
-#include "pbls/rng.h"
-#include "render/math.h"
+#include "pbls/base/rng.h"
+#include "render/shading/math.h"
 
 #include <cmath>
 #include <functional>

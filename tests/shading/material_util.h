@@ -2,7 +2,7 @@
 #pragma once
 
 #include "chi_square.h"
-#include "render/material.h"
+#include "render/shading/material.h"
 
 #include <cmath>
 

@@ -2,8 +2,8 @@
 // sampling against pdf(), rotation, loading through OpenImageIO and its
 // errors.
 #include "chi_square.h"
-#include "pbls/error.h"
-#include "render/lights.h"
+#include "pbls/base/error.h"
+#include "render/shading/lights.h"
 
 #include <OpenImageIO/imageio.h>
 #include <doctest/doctest.h>

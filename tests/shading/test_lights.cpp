@@ -7,8 +7,8 @@
 // value, plus 1e-5 relative for float rounding. 4 sigma fails by chance
 // once in 16000 runs of a test.
 #include "chi_square.h"
-#include "render/lights.h"
-#include "render/warp.h"
+#include "render/shading/lights.h"
+#include "render/shading/warp.h"
 
 #include <doctest/doctest.h>
 

@@ -2,9 +2,9 @@
 // (white-furnace integrals), Fresnel, robustness at grazing angles and
 // roughness 0.
 #include "material_util.h"
-#include "render/fresnel.h"
-#include "render/materials.h"
-#include "render/warp.h"
+#include "render/shading/fresnel.h"
+#include "render/shading/materials.h"
+#include "render/shading/warp.h"
 
 #include <doctest/doctest.h>
 

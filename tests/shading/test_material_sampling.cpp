@@ -1,8 +1,8 @@
 // Chi-square tests of every material's sample() against its pdf(), and of
 // the delta lobes' probabilities against the Fresnel reflectance.
 #include "material_util.h"
-#include "render/fresnel.h"
-#include "render/materials.h"
+#include "render/shading/fresnel.h"
+#include "render/shading/materials.h"
 
 #include <doctest/doctest.h>
 

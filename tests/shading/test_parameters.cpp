@@ -1,8 +1,8 @@
 // Out-of-range parameters throw pbls::Error saying what is wrong.
-#include "pbls/error.h"
-#include "render/lights.h"
-#include "render/materials.h"
-#include "render/sampler.h"
+#include "pbls/base/error.h"
+#include "render/shading/lights.h"
+#include "render/shading/materials.h"
+#include "render/shading/sampler.h"
 
 #include <doctest/doctest.h>
 

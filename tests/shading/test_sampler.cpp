@@ -1,7 +1,7 @@
 // The padded Owen-scrambled Sobol sampler: determinism, stratification,
 // decorrelation.
-#include "render/sampler.h"
-#include "render/sobol.h"
+#include "render/shading/sampler.h"
+#include "render/shading/sobol.h"
 
 #include <doctest/doctest.h>
 

@@ -1,8 +1,8 @@
 // Warps and piecewise-constant distributions against their densities.
 #include "chi_square.h"
-#include "pbls/error.h"
-#include "render/distribution.h"
-#include "render/warp.h"
+#include "pbls/base/error.h"
+#include "render/shading/distribution.h"
+#include "render/shading/warp.h"
 
 #include <doctest/doctest.h>
 

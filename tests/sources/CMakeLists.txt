@@ -10,7 +10,7 @@ pbls_add_test_suite(test_sources
   test_silhouette.cpp
   test_shipped.cpp
 )
-target_link_libraries(test_sources PRIVATE pbls::render pbls::mesh pbls::core OpenVDB::openvdb TBB::tbb
+target_link_libraries(test_sources PRIVATE pbls::render pbls::mesh pbls::io pbls::core OpenVDB::openvdb TBB::tbb
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(test_sources PRIVATE PBLS_CGAL_MESH_DIR="${PROJECT_BINARY_DIR}/test-data/cgal-meshes"
                                                 PBLS_VDB_TOOL="${PBLS_VDB_TOOL}")

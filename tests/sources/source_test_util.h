@@ -2,8 +2,8 @@
 // the fly, the fetched CGAL meshes, and primary-hit masks of a scene.
 #pragma once
 
-#include "render/camera.h"
-#include "render/scene.h"
+#include "render/tracing/camera.h"
+#include "render/tracing/scene.h"
 
 #include <tbb/parallel_for.h>
 

@@ -5,9 +5,9 @@
 // written.
 #include "source_test_util.h"
 
-#include "pbls/mesh.h"
-#include "pbls/mesh_generate.h"
-#include "render/scene_file.h"
+#include "pbls/mesh/mesh.h"
+#include "pbls/mesh/generate.h"
+#include "render/tracing/scene_file.h"
 
 #include <nlohmann/json.hpp>
 

@@ -4,7 +4,7 @@
 // Embree's triangles show, with the table written from its JSON.
 #include "source_test_util.h"
 
-#include "render/scene_file.h"
+#include "render/tracing/scene_file.h"
 
 #include <nlohmann/json.hpp>
 

@@ -13,9 +13,9 @@
 // (a tusk, the tail tip) or bulges by a tenth of h flips tens more.
 #include "source_test_util.h"
 
-#include "pbls/mesh.h"
-#include "pbls/mesh_generate.h"
-#include "render/scene_file.h"
+#include "pbls/mesh/mesh.h"
+#include "pbls/mesh/generate.h"
+#include "render/tracing/scene_file.h"
 
 #include <cmath>
 

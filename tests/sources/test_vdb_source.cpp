@@ -6,8 +6,8 @@
 // distances are checked against the exact sphere.
 #include "source_test_util.h"
 
-#include "pbls/error.h"
-#include "render/scene_file.h"
+#include "pbls/base/error.h"
+#include "render/tracing/scene_file.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>

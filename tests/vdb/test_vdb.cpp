@@ -1,9 +1,9 @@
 // Interchange with OpenVDB: import of grids made by OpenVDB, export read
 // back by OpenVDB and by a mesh library, and bad files.
-#include "pbls/accuracy.h"
-#include "pbls/error.h"
-#include "pbls/sampling.h"
-#include "pbls/vdb.h"
+#include "pbls/testing/accuracy.h"
+#include "pbls/base/error.h"
+#include "pbls/core/sampling.h"
+#include "pbls/io/vdb.h"
 
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>

@@ -1,0 +1,102 @@
+#include "pbls/base/atomic_file.h"
+
+#include "pbls/base/error.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <filesystem>
+#include <system_error>
+
+namespace pbls {
+
+namespace {
+
+std::function<void(const std::string&)>& hook() {
+  static std::function<void(const std::string&)> h;
+  return h;
+}
+
+std::string errno_message(int e) { return std::error_code(e, std::generic_category()).message(); }
+
+// Removes the temporary unless released; keeps every exit path (exceptions
+// from the writer included) from leaving it behind.
+class TempGuard {
+ public:
+  explicit TempGuard(std::string path) : path_(std::move(path)) {}
+  TempGuard(const TempGuard&) = delete;
+  TempGuard& operator=(const TempGuard&) = delete;
+  ~TempGuard() {
+    if (!path_.empty()) ::unlink(path_.c_str());
+  }
+  void release() { path_.clear(); }
+
+ private:
+  std::string path_;
+};
+
+}  // namespace
+
+void detail::set_atomic_write_hook(std::function<void(const std::string&)> h) { hook() = std::move(h); }
+
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  const std::string name = target.filename().string();
+  if (name.empty() || name == "." || name == "..") throw Error("cannot write '" + path + "': not a file name");
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+
+  // Reserve a name no other writer (thread or process) can share: pid plus a
+  // process-wide counter, created with O_EXCL; retry if a stale file of a
+  // crashed process with a recycled pid holds it.
+  static std::atomic<unsigned long> counter{0};
+  std::string tmp;
+  for (int attempt = 0;; ++attempt) {
+    tmp = (dir / ("." + name + ".pbls-tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++))).string();
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd >= 0) {
+      ::close(fd);
+      break;
+    }
+    const int e = errno;
+    if (e != EEXIST || attempt >= 100)
+      throw Error("cannot write '" + path + "': cannot create a temporary file in '" + dir.string() +
+                  "': " + errno_message(e));
+  }
+  TempGuard guard(tmp);
+
+  try {
+    write(tmp);
+    if (const auto& h = hook()) h(tmp);
+  } catch (const std::exception& e) {
+    throw Error("cannot write '" + path + "': " + e.what());
+  }
+
+  // fsync through a fresh descriptor: the writer (OpenImageIO) has closed its
+  // own, and fsync flushes the file's pages whichever descriptor asks.
+  const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error("cannot write '" + path + "': cannot reopen the temporary: " + errno_message(errno));
+  if (::fsync(fd) != 0) {
+    const int e = errno;
+    ::close(fd);
+    throw Error("cannot write '" + path + "': fsync failed: " + errno_message(e));
+  }
+  ::close(fd);
+
+  if (::rename(tmp.c_str(), path.c_str()) != 0)
+    throw Error("cannot write '" + path + "': cannot rename the temporary over it: " + errno_message(errno));
+  guard.release();
+
+  // Make the rename itself durable. Some file systems refuse fsync on a
+  // directory (EINVAL); the complete file is already in place, so that is
+  // not an error.
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+}  // namespace pbls

@@ -1,0 +1,161 @@
+/// @file level_set.h
+/// @brief A point-based level set: points in cell order, their grid, their
+/// MLS fits, and Dolbow interpolation anywhere (thesis sec. 2.2).
+///
+/// Dolbow interpolation (eq. 2.9) blends the stored local quadratics:
+///   phi(x) = sum_j S_j(x - x_j) w_j(x) / sum_j w_j(x),  w_j(x) = w(|x - x_j|; r_j),
+/// over the points j whose support contains x. The gradient we return is the
+/// thesis' eq. 2.11, the same weighted average of grad S_j(x - x_j): it
+/// ignores the derivative of the weights, which is cheap and smooth enough
+/// for shading and surface flows and converges at the same order (tests).
+/// The Hessian is the weighted average of the constant Hessians of the S_j,
+/// and mean curvature is evaluated from the averaged gradient and Hessian.
+///
+/// Each point's Dolbow weight uses its own kernel radius r_j (the cloud's
+/// per-point radius, else the level set's default radius); the grid's cell
+/// size is the largest r_j, so a query always reads the 3^D cells around x.
+/// A fit may have used a wider radius (adaptivity); that widens what the fit
+/// saw, not the reach of the point's weight.
+#pragma once
+
+#include "pbls/core/kernel.h"
+#include "pbls/core/mls.h"
+
+#include <array>
+#include <limits>
+#include <vector>
+
+namespace pbls {
+
+struct LevelSetParams {
+  float radius = 0.0f;  ///< default kernel radius R (> 0)
+  FitParams fit;
+};
+
+/// What a Dolbow evaluation computes (a bit set).
+enum DolbowNeed : unsigned { kValue = 1u, kGradient = 2u, kHessian = 4u };
+
+template <int D>
+struct DolbowSample {
+  /// phi(x); +infinity where no point's support reaches x (see valid()).
+  float value = std::numeric_limits<float>::infinity();
+  Vec<D> gradient = Vec<D>::Zero();
+  Mat<D> hessian = Mat<D>::Zero();
+  float weight = 0.0f;  ///< sum of the kernel weights
+  int count = 0;        ///< points with non-zero weight
+  bool valid() const { return weight > 0.0f; }
+  float curvature() const { return mean_curvature<D>(gradient, hessian); }
+};
+
+struct FitReport {
+  size_t points = 0;
+  size_t by_kind[4] = {0, 0, 0, 0};  ///< indexed by FitKind
+  float max_radius = 0.0f;           ///< largest radius a fit used
+  int min_neighbors = 0;             ///< fewest points any fit saw
+  size_t count(FitKind k) const { return by_kind[size_t(k)]; }
+};
+
+/// Weighted sums behind one Dolbow evaluation (before the division by W).
+template <int D>
+struct DolbowSums {
+  float W = 0.0f, P = 0.0f;
+  Vec<D> G = Vec<D>::Zero();
+  Mat<D> H = Mat<D>::Zero();
+  int count = 0;
+};
+
+template <int D>
+class LevelSet {
+ public:
+  static constexpr int NC = Quadratic<D>::N;
+
+  LevelSet() = default;
+
+  /// Validates the cloud (pbls::Error naming the first bad point), sorts it
+  /// into cell order and fits every point, in parallel.
+  LevelSet(PointCloud<D> cloud, const LevelSetParams& params);
+
+  /// Replaces the values (indexed like points(), i.e. in cell order) and
+  /// refits. Positions are unchanged, so the grid is kept.
+  void set_values(const std::vector<float>& values);
+  /// Refits every point after values changed through mutable_values().
+  void refit();
+  std::vector<float>& mutable_values() { return cloud_.value; }
+
+  size_t size() const { return cloud_.size(); }
+  bool empty() const { return cloud_.empty(); }
+  float radius() const { return params_.radius; }
+  const LevelSetParams& params() const { return params_; }
+  const PointCloud<D>& points() const { return cloud_; }
+  const NeighborGrid<D>& grid() const { return grid_; }
+  /// The fit of point i. Coefficients are stored one array per coefficient
+  /// (coefficients(k)[i]) so that Dolbow sums read them with vector loads.
+  Quadratic<D> fit(size_t i) const {
+    Quadratic<D> q;
+    for (int k = 0; k < NC; ++k) q.c[k] = coef_[size_t(k)][i];
+    return q;
+  }
+  const std::vector<float>& coefficients(int k) const { return coef_[size_t(k)]; }
+  const std::vector<FitKind>& fit_kinds() const { return kinds_; }
+  const FitReport& report() const { return report_; }
+  /// input_index()[i]: index in the cloud given to the constructor of point i.
+  const std::vector<uint32_t>& input_index() const { return perm_; }
+  Box<D> bounds() const { return bounds_; }
+
+  /// Kernel radius of point i.
+  float point_radius(size_t i) const { return cloud_.has_radius() ? cloud_.radius[i] : params_.radius; }
+
+  /// Dolbow interpolation at x of what `Need` asks for (eq. 2.9, 2.11).
+  template <unsigned Need>
+  DolbowSample<D> dolbow(const Vec<D>& x) const;
+
+  float value(const Vec<D>& x) const { return dolbow<kValue>(x).value; }
+
+  /// The raw weighted sums; the 3D versions are vectorised (AVX2) in
+  /// level_set.cpp, the others are the plain loop below.
+  void sums_value(const Vec<D>& x, DolbowSums<D>& s) const;
+  void sums_gradient(const Vec<D>& x, DolbowSums<D>& s) const;
+  void sums_all(const Vec<D>& x, DolbowSums<D>& s) const;
+
+  /// Approximate bytes held (points, grid, fits).
+  size_t memory_bytes() const;
+
+ private:
+  void fit_all();
+  template <unsigned Need>
+  void sums_scalar(const Vec<D>& x, DolbowSums<D>& s) const;
+
+  LevelSetParams params_;
+  PointCloud<D> cloud_;
+  NeighborGrid<D> grid_;
+  std::vector<uint32_t> perm_;
+  std::array<std::vector<float>, size_t(NC)> coef_;
+  std::vector<FitKind> kinds_;
+  FitReport report_;
+  Box<D> bounds_;
+};
+
+template <int D>
+template <unsigned Need>
+DolbowSample<D> LevelSet<D>::dolbow(const Vec<D>& x) const {
+  DolbowSums<D> s;
+  if constexpr ((Need & kHessian) != 0) sums_all(x, s);
+  else if constexpr ((Need & kGradient) != 0) sums_gradient(x, s);
+  else sums_value(x, s);
+  DolbowSample<D> out;
+  out.weight = s.W;
+  out.count = s.count;
+  if (s.W > 0.0f) {
+    const float iw = 1.0f / s.W;
+    out.value = s.P * iw;
+    if constexpr ((Need & (kGradient | kHessian)) != 0) out.gradient = s.G * iw;
+    if constexpr ((Need & kHessian) != 0) out.hessian = s.H * iw;
+  }
+  return out;
+}
+
+extern template class LevelSet<1>;
+extern template class LevelSet<2>;
+extern template class LevelSet<3>;
+
+}  // namespace pbls

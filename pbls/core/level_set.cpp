@@ -1,0 +1,291 @@
+#include "pbls/core/level_set.h"
+
+#include "pbls/base/error.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <sstream>
+
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define PBLS_DOLBOW_AVX2 1
+#endif
+
+namespace pbls {
+
+template <int D>
+LevelSet<D>::LevelSet(PointCloud<D> cloud, const LevelSetParams& params) : params_(params) {
+  if (!(params.radius > 0.0f) || !std::isfinite(params.radius)) {
+    std::ostringstream os;
+    os << "level set: kernel radius must be positive and finite, got " << params.radius;
+    throw Error(os.str());
+  }
+  cloud.validate();
+  cloud_ = std::move(cloud);
+  float cell = params.radius;
+  if (cloud_.has_radius())
+    for (float r : cloud_.radius) cell = std::max(cell, r);
+  perm_ = grid_.sort(cloud_, cell);
+  bounds_ = cloud_.bounds();
+  fit_all();
+}
+
+template <int D>
+void LevelSet<D>::set_values(const std::vector<float>& values) {
+  if (values.size() != cloud_.size()) throw Error("level set: set_values got the wrong number of values");
+  for (size_t i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i]))
+      throw Error("level set: point " + std::to_string(i) + ": non-finite value");
+  cloud_.value = values;
+  fit_all();
+}
+
+template <int D>
+void LevelSet<D>::refit() {
+  for (size_t i = 0; i < cloud_.size(); ++i)
+    if (!std::isfinite(cloud_.value[i]))
+      throw Error("level set: point " + std::to_string(i) + ": non-finite value");
+  fit_all();
+}
+
+template <int D>
+void LevelSet<D>::fit_all() {
+  const size_t n = cloud_.size();
+  for (auto& c : coef_) c.resize(n);
+  kinds_.resize(n);
+  std::vector<float> used_radius(n);
+  std::vector<int> neighbors(n);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 512), [&](const tbb::blocked_range<size_t>& range) {
+    Fitter<D> fitter(cloud_, grid_, params_.fit);
+    for (size_t i = range.begin(); i != range.end(); ++i) {
+      const FitResult<D> r = fitter.fit_point(uint32_t(i), point_radius(i));
+      for (int k = 0; k < NC; ++k) coef_[size_t(k)][i] = r.q.c[k];
+      kinds_[i] = r.kind;
+      used_radius[i] = r.radius;
+      neighbors[i] = r.neighbors;
+    }
+  });
+  report_ = FitReport{};
+  report_.points = n;
+  report_.min_neighbors = n ? std::numeric_limits<int>::max() : 0;
+  for (size_t i = 0; i < n; ++i) {
+    ++report_.by_kind[size_t(kinds_[i])];
+    report_.max_radius = std::max(report_.max_radius, used_radius[i]);
+    report_.min_neighbors = std::min(report_.min_neighbors, neighbors[i]);
+  }
+}
+
+template <int D>
+size_t LevelSet<D>::memory_bytes() const {
+  size_t b = 0;
+  for (int k = 0; k < D; ++k)
+    b += cloud_.pos[k].capacity() * sizeof(float) + cloud_.velocity[k].capacity() * sizeof(float);
+  b += cloud_.value.capacity() * sizeof(float) + cloud_.radius.capacity() * sizeof(float);
+  for (const auto& c : coef_) b += c.capacity() * sizeof(float);
+  b += kinds_.capacity() + perm_.capacity() * sizeof(uint32_t);
+  b += (grid_.num_cells() + 1) * sizeof(uint32_t);
+  return b;
+}
+
+// ------------------------------------------------------ Dolbow sums ----
+
+// The plain loop: every dimension, any build flags.
+template <int D>
+template <unsigned Need>
+void LevelSet<D>::sums_scalar(const Vec<D>& x, DolbowSums<D>& s) const {
+  const bool per_point = cloud_.has_radius();
+  const float R = params_.radius;
+  const float R2 = R * R, invR = 1.0f / R;
+  grid_.for_each_range(x, grid_.cell_size(), [&](uint32_t b, uint32_t e) {
+    for (uint32_t i = b; i < e; ++i) {
+      Vec<D> d;
+      float r2 = 0.0f;
+      for (int k = 0; k < D; ++k) {
+        d[k] = x[k] - cloud_.pos[k][i];
+        r2 += d[k] * d[k];
+      }
+      float w;
+      if (per_point) {
+        const float ri = cloud_.radius[i];
+        if (r2 >= ri * ri) continue;
+        w = wendland_q(std::sqrt(r2) / ri);
+      } else {
+        if (r2 >= R2) continue;
+        w = wendland_q(std::sqrt(r2) * invR);
+      }
+      const Quadratic<D> f = fit(i);
+      s.P += w * f.value(d);
+      if constexpr ((Need & (kGradient | kHessian)) != 0) s.G += w * f.gradient(d);
+      if constexpr ((Need & kHessian) != 0) s.H += w * f.hessian();
+      s.W += w;
+      ++s.count;
+    }
+  });
+}
+
+#ifdef PBLS_DOLBOW_AVX2
+namespace {
+
+inline float hsum(__m256 v) {
+  const __m128 lo = _mm256_castps256_ps128(v), hi = _mm256_extractf128_ps(v, 1);
+  __m128 s = _mm_add_ps(lo, hi);
+  s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+  s = _mm_add_ss(s, _mm_shuffle_ps(s, s, 1));
+  return _mm_cvtss_f32(s);
+}
+
+// Lane masks for a block of n < 8 remaining points.
+alignas(32) const int32_t kTail[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
+inline __m256i tail_mask(uint32_t n) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTail + 8 - n));
+}
+
+// Dolbow sums in 2D and 3D, eight candidate points per step. Every
+// candidate of a row range is evaluated; lanes outside the kernel support
+// get weight 0. This branch-free form beats filtering first because the
+// candidates of a row are contiguous and the fits are stored one array per
+// coefficient. Quadratic layout (quadratic.h): a, g_k, H_kk, then the
+// off-diagonal H_ab in the order off_a/off_b give.
+template <int D, bool kGrad, bool kHess>
+void sums_avx2(const PointCloud<D>& cloud, const NeighborGrid<D>& grid,
+               const std::array<std::vector<float>, size_t(quadratic_size(D))>& coef, float R, const Vec<D>& x,
+               DolbowSums<D>& s) {
+  constexpr int NC = quadratic_size(D);
+  constexpr int NOFF = sym_size(D) - D;
+  using Q = Quadratic<D>;
+  const bool per_point = cloud.has_radius();
+  __m256 X[D];
+  for (int k = 0; k < D; ++k) X[k] = _mm256_set1_ps(x[k]);
+  const __m256 R2 = _mm256_set1_ps(R * R), invR = _mm256_set1_ps(1.0f / R);
+  const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f), half = _mm256_set1_ps(0.5f);
+  const __m256 zero = _mm256_setzero_ps();
+  __m256 W = zero, P = zero, G[D], H[NC];
+  for (auto& g : G) g = zero;
+  for (auto& h : H) h = zero;
+  int count = 0;
+  const float* px[D];
+  for (int k = 0; k < D; ++k) px[k] = cloud.pos[size_t(k)].data();
+  const float* rad = cloud.radius.data();
+  const float* c[NC];
+  for (int k = 0; k < NC; ++k) c[k] = coef[size_t(k)].data();
+
+  uint32_t rg[NeighborGrid<D>::kMaxRanges][2];
+  const int nr = grid.ranges(x, grid.cell_size(), rg);
+  for (int r = 0; r < nr; ++r) {
+    const uint32_t e = rg[r][1];
+    for (uint32_t i = rg[r][0]; i < e; i += 8) {
+      const uint32_t n = e - i;
+      const bool full = n >= 8;
+      const __m256i lanes = full ? _mm256_set1_epi32(-1) : tail_mask(n);
+      auto load = [&](const float* a) { return full ? _mm256_loadu_ps(a + i) : _mm256_maskload_ps(a + i, lanes); };
+      __m256 d[D];
+      __m256 r2 = zero;
+#pragma GCC unroll 3
+      for (int k = 0; k < D; ++k) {
+        d[k] = _mm256_sub_ps(X[k], load(px[k]));
+        r2 = _mm256_fmadd_ps(d[k], d[k], r2);
+      }
+      __m256 in, q;
+      if (per_point) {
+        // Masked-out lanes load radius 0 and fail r2 < 0.
+        const __m256 ri = load(rad);
+        in = _mm256_and_ps(_mm256_cmp_ps(r2, _mm256_mul_ps(ri, ri), _CMP_LT_OQ), _mm256_castsi256_ps(lanes));
+        const int m = _mm256_movemask_ps(in);
+        if (m == 0) continue;
+        count += __builtin_popcount(unsigned(m));
+        q = _mm256_div_ps(_mm256_sqrt_ps(r2), _mm256_blendv_ps(one, ri, in));
+      } else {
+        in = _mm256_and_ps(_mm256_cmp_ps(r2, R2, _CMP_LT_OQ), _mm256_castsi256_ps(lanes));
+        const int m = _mm256_movemask_ps(in);
+        if (m == 0) continue;
+        count += __builtin_popcount(unsigned(m));
+        q = _mm256_mul_ps(_mm256_sqrt_ps(r2), invR);
+      }
+      // Wendland C2, eq. 2.2: (1 - q)^4 (4 q + 1), zero outside the support.
+      const __m256 a = _mm256_sub_ps(one, q);
+      const __m256 a2 = _mm256_mul_ps(a, a);
+      const __m256 w = _mm256_and_ps(in, _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one)));
+
+      __m256 cf[NC];
+#pragma GCC unroll 10
+      for (int k = 0; k < NC; ++k) cf[k] = load(c[k]);
+      // S(d) = a + sum_k d_k (g_k + H_kk d_k / 2) + sum_{a<b} H_ab d_a d_b.
+      __m256 S = cf[0];
+#pragma GCC unroll 3
+      for (int k = 0; k < D; ++k)
+        S = _mm256_fmadd_ps(d[k], _mm256_fmadd_ps(cf[1 + D + k], _mm256_mul_ps(half, d[k]), cf[1 + k]), S);
+#pragma GCC unroll 3
+      for (int m = 0; m < NOFF; ++m)
+        S = _mm256_fmadd_ps(cf[1 + 2 * D + m], _mm256_mul_ps(d[Q::off_a(m)], d[Q::off_b(m)]), S);
+      // Masked-out lanes may hold garbage S (from far points): the weight is
+      // an exact 0 there, but select rather than trust 0 * S.
+      P = _mm256_add_ps(P, _mm256_and_ps(in, _mm256_mul_ps(w, S)));
+      W = _mm256_add_ps(W, w);
+      if constexpr (kGrad || kHess) {
+        // grad S(d) = g + H d.
+        __m256 gs[D];
+#pragma GCC unroll 3
+        for (int k = 0; k < D; ++k) gs[k] = _mm256_fmadd_ps(cf[1 + D + k], d[k], cf[1 + k]);
+#pragma GCC unroll 3
+        for (int m = 0; m < NOFF; ++m) {
+          const __m256 h = cf[1 + 2 * D + m];
+          gs[Q::off_a(m)] = _mm256_fmadd_ps(h, d[Q::off_b(m)], gs[Q::off_a(m)]);
+          gs[Q::off_b(m)] = _mm256_fmadd_ps(h, d[Q::off_a(m)], gs[Q::off_b(m)]);
+        }
+#pragma GCC unroll 3
+        for (int k = 0; k < D; ++k) G[k] = _mm256_add_ps(G[k], _mm256_and_ps(in, _mm256_mul_ps(w, gs[k])));
+      }
+      if constexpr (kHess) {
+#pragma GCC unroll 6
+        for (int k = 1 + D; k < NC; ++k) H[k] = _mm256_fmadd_ps(w, cf[k], H[k]);
+      }
+    }
+  }
+  s.W = hsum(W);
+  s.P = hsum(P);
+  s.count = count;
+  if constexpr (kGrad || kHess)
+    for (int k = 0; k < D; ++k) s.G[k] = hsum(G[k]);
+  if constexpr (kHess) {
+    for (int k = 0; k < D; ++k) s.H(k, k) = hsum(H[1 + D + k]);
+    for (int m = 0; m < NOFF; ++m) {
+      const float h = hsum(H[1 + 2 * D + m]);
+      s.H(Q::off_a(m), Q::off_b(m)) = h;
+      s.H(Q::off_b(m), Q::off_a(m)) = h;
+    }
+  }
+}
+
+}  // namespace
+#endif
+
+template <int D>
+void LevelSet<D>::sums_value(const Vec<D>& x, DolbowSums<D>& s) const {
+#ifdef PBLS_DOLBOW_AVX2
+  if constexpr (D >= 2) return sums_avx2<D, false, false>(cloud_, grid_, coef_, params_.radius, x, s);
+#endif
+  sums_scalar<kValue>(x, s);
+}
+
+template <int D>
+void LevelSet<D>::sums_gradient(const Vec<D>& x, DolbowSums<D>& s) const {
+#ifdef PBLS_DOLBOW_AVX2
+  if constexpr (D >= 2) return sums_avx2<D, true, false>(cloud_, grid_, coef_, params_.radius, x, s);
+#endif
+  sums_scalar<kValue | kGradient>(x, s);
+}
+
+template <int D>
+void LevelSet<D>::sums_all(const Vec<D>& x, DolbowSums<D>& s) const {
+#ifdef PBLS_DOLBOW_AVX2
+  if constexpr (D >= 2) return sums_avx2<D, true, true>(cloud_, grid_, coef_, params_.radius, x, s);
+#endif
+  sums_scalar<kValue | kGradient | kHessian>(x, s);
+}
+
+template class LevelSet<1>;
+template class LevelSet<2>;
+template class LevelSet<3>;
+
+}  // namespace pbls

@@ -1,0 +1,6 @@
+# pbls::fluids: the particle-fluid chapter (thesis ch. 7): the MLS Poisson
+# solve with Dirichlet and periodic boundaries and the approximate projection.
+add_library(pbls_fluids STATIC poisson.cpp)
+add_library(pbls::fluids ALIAS pbls_fluids)
+target_include_directories(pbls_fluids PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pbls_fluids PUBLIC pbls::core PRIVATE pbls_options)

@@ -1,0 +1,42 @@
+/// @file ply.h
+/// @brief Point clouds as PLY files: the level-set point cache format.
+///
+/// Written as binary little-endian PLY with one `vertex` element holding
+/// float x, y, z, the signed distance as float `value`, and when present
+/// float `radius` and float vx, vy, vz. Any point-cloud tool that reads PLY
+/// (CloudCompare, MeshLab, Houdini, Blender importers) shows the points with
+/// `value` as a scalar field. 2D clouds are written with z = 0.
+///
+/// Reading accepts ascii and both binary byte orders, every PLY scalar type,
+/// extra properties and elements (skipped), and the value under the names
+/// value, phi, sdf, distance or scalar_value. Errors name the file and the
+/// header line or the vertex index.
+#pragma once
+
+#include "pbls/core/point_cloud.h"
+
+#include <map>
+#include <string>
+
+namespace pbls {
+
+struct PlyInfo {
+  /// Header comments of the form `comment key value`, e.g. kernel_radius.
+  std::map<std::string, std::string> comments;
+};
+
+/// Writes atomically (a temporary file in the same directory, then rename).
+template <int D>
+void write_ply(const std::string& path, const PointCloud<D>& cloud, const PlyInfo& info = {});
+
+/// Reads a cloud; validates it (non-finite input names the vertex index).
+/// For D = 2 the z coordinate is ignored.
+template <int D>
+PointCloud<D> read_ply(const std::string& path, PlyInfo* info = nullptr);
+
+extern template void write_ply(const std::string&, const PointCloud<2>&, const PlyInfo&);
+extern template void write_ply(const std::string&, const PointCloud<3>&, const PlyInfo&);
+extern template PointCloud<2> read_ply(const std::string&, PlyInfo*);
+extern template PointCloud<3> read_ply(const std::string&, PlyInfo*);
+
+}  // namespace pbls

@@ -1,0 +1,174 @@
+#include "pbls/mesh/mesh.h"
+
+#include "pbls/base/atomic_file.h"
+#include "pbls/base/error.h"
+#include "pbls/mesh/repair.h"
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <unordered_map>
+
+namespace pbls {
+
+double TriangleMesh::total_area() const {
+  double a = 0.0;
+  for (size_t f = 0; f < faces.size(); ++f) a += area(f);
+  return a;
+}
+
+BoxD TriangleMesh::bounds() const {
+  BoxD b;
+  for (const Face& f : faces)
+    for (uint32_t v : f) b.extend(vertices[v]);
+  return b;
+}
+
+std::vector<std::string> MeshReport::notes() const {
+  std::vector<std::string> n;
+  auto add = [&](size_t count, const std::string& text) {
+    if (count) n.push_back(std::to_string(count) + " " + text);
+  };
+  add(polygons_split, "polygons split into triangles");
+  add(non_triangles_dropped, "point or line primitives ignored");
+  add(vertices_merged, "duplicate vertices merged");
+  add(unreferenced_vertices, "unreferenced vertices removed");
+  add(degenerate_faces, "degenerate (zero-area) faces dropped");
+  add(duplicate_faces, "duplicate faces dropped");
+  add(faces_reoriented, "faces re-oriented to agree with their neighbours");
+  add(patches_inverted, "inside-out patches flipped to face outward");
+  add(cavities, "patches inside another oriented inward as cavities");
+  add(non_orientable_patches, "non-orientable patches (left as they are)");
+  add(boundary_edges, "boundary edges: the mesh is open; inside is decided by winding numbers");
+  add(non_manifold_edges, "non-manifold edges (three or more faces)");
+  return n;
+}
+
+namespace {
+
+std::string coordinate_text(const aiVector3D& v) {
+  std::ostringstream os;
+  os << "(" << v.x << ", " << v.y << ", " << v.z << ")";
+  return os.str();
+}
+
+// Exact position equality: the weld joins only what assimp's readers split
+// (one mesh per OBJ group or material), never vertices that merely lie close.
+struct PositionHash {
+  size_t operator()(const Vec3d& p) const {
+    uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (int k = 0; k < 3; ++k) {
+      const double c = p[k] == 0.0 ? 0.0 : p[k];  // +0 and -0 are one position
+      uint64_t bits;
+      std::memcpy(&bits, &c, sizeof bits);
+      h ^= bits + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    }
+    return size_t(h);
+  }
+};
+struct PositionEqual {
+  bool operator()(const Vec3d& a, const Vec3d& b) const { return a == b; }
+};
+
+}  // namespace
+
+TriangleMesh read_mesh(const std::string& path, MeshReport* report_out) {
+  MeshReport report;
+  report.source = path;
+  Assimp::Importer importer;
+  // First read without post-processing: the OFF and PLY readers then keep the
+  // file's vertex list, so a bad coordinate can be named by its index before
+  // triangulation and joining reorder everything (and before the join, which
+  // compares positions, is fed a NaN).
+  const aiScene* scene = importer.ReadFile(path, 0);
+  if (!scene) throw Error(path + ": cannot read mesh: " + importer.GetErrorString());
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[m];
+    std::vector<char> used(mesh->mNumVertices, 0);
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      ++report.input_faces;
+      if (face.mNumIndices > 3) ++report.polygons_split;
+      if (face.mNumIndices < 3) ++report.non_triangles_dropped;
+      for (unsigned k = 0; k < face.mNumIndices; ++k)
+        if (face.mIndices[k] < mesh->mNumVertices) used[face.mIndices[k]] = 1;
+    }
+    for (unsigned i = 0; i < mesh->mNumVertices; ++i) {
+      const aiVector3D& v = mesh->mVertices[i];
+      if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) {
+        std::ostringstream os;
+        os << path << ": ";
+        if (scene->mNumMeshes > 1) os << "mesh " << m << ", ";
+        os << "vertex " << i << " has a non-finite coordinate " << coordinate_text(v);
+        throw Error(os.str());
+      }
+      ++report.input_vertices;
+      if (!used[i]) ++report.unreferenced_vertices;
+    }
+  }
+
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+                                                          aiComponent_COLORS | aiComponent_TEXCOORDS |
+                                                          aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS);
+  scene = importer.ApplyPostProcessing(aiProcess_RemoveComponent | aiProcess_Triangulate |
+                                       aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+                                       aiProcess_ValidateDataStructure);
+  if (!scene) throw Error(path + ": cannot read mesh: " + importer.GetErrorString());
+
+  TriangleMesh out;
+  std::unordered_map<Vec3d, uint32_t, PositionHash, PositionEqual> index_of;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[m];
+    std::vector<uint32_t> remap(mesh->mNumVertices);
+    for (unsigned i = 0; i < mesh->mNumVertices; ++i) {
+      const aiVector3D& v = mesh->mVertices[i];
+      const Vec3d p(double(v.x), double(v.y), double(v.z));
+      if (!p.allFinite()) {  // a node transform overflowed
+        std::ostringstream os;
+        os << path << ": vertex " << i << " of mesh " << m << " is non-finite after applying the node transforms";
+        throw Error(os.str());
+      }
+      auto [it, inserted] = index_of.try_emplace(p, uint32_t(out.vertices.size()));
+      if (inserted) out.vertices.push_back(p);
+      remap[i] = it->second;
+    }
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      const aiFace& face = mesh->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      out.faces.push_back({remap[face.mIndices[0]], remap[face.mIndices[1]], remap[face.mIndices[2]]});
+    }
+  }
+  const size_t referenced = report.input_vertices - report.unreferenced_vertices;
+  report.vertices_merged = referenced > out.vertices.size() ? referenced - out.vertices.size() : 0;
+  if (out.faces.empty()) throw Error(path + ": the file holds no triangles");
+  report.triangles = out.faces.size();
+  if (report_out) *report_out = report;
+  return out;
+}
+
+TriangleMesh load_mesh(const std::string& path, MeshReport* report_out) {
+  MeshReport report;
+  TriangleMesh mesh = read_mesh(path, &report);
+  repair_mesh(mesh, report);
+  if (report_out) *report_out = report;
+  return mesh;
+}
+
+void write_off(const std::string& path, const TriangleMesh& mesh) {
+  write_atomically(path, [&](const std::string& tmp) {
+    std::ofstream f(tmp);
+    if (!f) throw Error(path + ": cannot open for writing");
+    f.precision(17);
+    f << "OFF\n" << mesh.vertices.size() << " " << mesh.faces.size() << " 0\n";
+    for (const Vec3d& v : mesh.vertices) f << v.x() << " " << v.y() << " " << v.z() << "\n";
+    for (const Face& t : mesh.faces) f << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+    if (!f.flush()) throw Error(path + ": write failed");
+  });
+}
+
+}  // namespace pbls

@@ -1,0 +1,21 @@
+# pbls::bench: the benchmarks behind `pbls bench NAME --json`, each printing
+# one JSON object, and the in-run OpenVDB reference they compare against
+# (openvdb_reference.cpp is the only file here that includes OpenVDB).
+add_library(pbls_bench STATIC
+  benchmarks.cpp
+  bench_convert.cpp
+  bench_core.cpp
+  bench_evolution.cpp
+  bench_poisson.cpp
+  bench_render.cpp
+  bench_vs_openvdb.cpp
+  openvdb_reference.cpp
+)
+add_library(pbls::bench ALIAS pbls_bench)
+target_include_directories(pbls_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pbls_bench
+  PUBLIC pbls::cli
+  PRIVATE pbls::core pbls::evolution pbls::mesh pbls::io pbls::fluids pbls::testing
+          pbls::render pbls::imaging nlohmann_json::nlohmann_json TBB::tbb OpenVDB::openvdb pbls_options)
+# Where `pbls bench convert` and `vs-openvdb` look for CGAL's armadillo.
+target_compile_definitions(pbls_bench PRIVATE PBLS_MESH_DATA_DIR="${PROJECT_BINARY_DIR}/test-data/cgal-meshes")

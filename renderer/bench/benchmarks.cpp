@@ -1,0 +1,35 @@
+#include "render/bench/benchmarks.h"
+
+namespace pbls::app {
+
+int bench_core(int argc, char** argv);
+int bench_convert(int argc, char** argv);
+int bench_render(int argc, char** argv);
+int bench_enright(int argc, char** argv);
+int bench_zalesak(int argc, char** argv);
+int bench_vortex(int argc, char** argv);
+int bench_march(int argc, char** argv);
+int bench_poisson(int argc, char** argv);
+int bench_vs_openvdb(int argc, char** argv);
+
+namespace {
+
+const Benchmark kBenchmarks[] = {
+    {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", bench_core},
+    {"convert", "mesh conversion throughput and stage shares, 1 and all threads", bench_convert},
+    {"render", "primary rays: level set against Embree triangles on a torus", bench_render},
+    {"enright", "Enright's 3D deformation test: volume loss at t = 1.5 and 3, shape error", bench_enright},
+    {"zalesak", "3D Zalesak sphere, one revolution: volume loss, shape error", bench_zalesak},
+    {"vortex", "2D single vortex, T = 8: area loss, shape error", bench_vortex},
+    {"march", "signed distance marching time over three sizes growing by 10x", bench_march},
+    {"poisson", "2D MLS Poisson solve: orders (Dirichlet, periodic), timings, projection divergence cut",
+     bench_poisson},
+    {"vs-openvdb", "against OpenVDB at matched resolution: rays, silhouettes, Enright, bytes (--markdown FILE)",
+     bench_vs_openvdb},
+};
+
+}  // namespace
+
+std::span<const Benchmark> benchmarks() { return kBenchmarks; }
+
+}  // namespace pbls::app

@@ -1,0 +1,172 @@
+/// @file level_set_geometry.h
+/// @brief Ray intersection of a point-based level set (thesis ch. 6): bricks
+/// of the acceleration grid that the zero set can reach, and sphere tracing
+/// of the Dolbow interpolant inside one brick.
+///
+/// The geometry is a set of bricks, cubes of `brick_cells`^3 cells of the
+/// level set's grid. A ray is marched only inside the bricks it crosses
+/// (Embree's BVH over the bricks skips the empty space in between), in steps
+/// of step_fraction * |phi| + min_step (thesis ch. 6: 75% of the interpolated
+/// distance plus a minimum step). A sign change between consecutive samples
+/// brackets the surface; regula falsi with the Illinois modification (a
+/// secant iteration that keeps the bracket) refines it until the bracket is
+/// shorter than `tolerance` or |phi| < tolerance / 8. The normal is the
+/// normalised Dolbow gradient (thesis eq. 2.11) there.
+///
+/// Which bricks exist (the occupancy criterion). phi(x) is a weighted mean of
+/// the quadratics S_j(x - x_j) of the points whose support reaches x, so it
+/// lies between their smallest and largest value there. For each point j
+/// that can reach a region we enclose S_j over the part of the region inside
+/// j's support: interval arithmetic over the region for the linear term
+/// (over whole bricks, for the quadratic term too), intersected with |g| rho
+/// and |H|_F rho^2 / 2 (rho the largest offset from x_j that the region and
+/// the support allow), plus a rounding margin. If every enclosure is positive, phi > 0 wherever it is
+/// defined in the region; if every one is negative, phi < 0; either way the
+/// zero set cannot enter it. A brick is kept when its enclosures admit a
+/// zero. The criterion is conservative (it never drops a brick holding a
+/// zero of the interpolant as evaluated) and tight: it keeps the bricks
+/// within about |H| r^2 / 2 of the surface, one layer of bricks around it.
+/// Bricks span the grid dilated by one cell, because a point's support
+/// reaches up to one cell beyond the cell holding it.
+///
+/// Inside a brick the same test is made for each of kSubcellsPerCell^3
+/// sub-cells per grid cell (a bit mask per brick); the marcher walks the
+/// sub-cells the ray crosses and samples phi only in runs of sub-cells
+/// that admit a zero, evaluating at each run's end. Most of a brick is
+/// crossed without a single evaluation.
+///
+/// Evaluation is value only while marching and refining; the gradient once,
+/// at the hit. Before a run is marched, the points whose support reaches it
+/// are gathered (a few dozen, where the grid query around a sample reads
+/// about 200), and the samples inside the run sum over those; samples on a
+/// brick's faces, which the neighbouring brick sees too, use the core's
+/// LevelSet::dolbow so that both sides get the same bits.
+#pragma once
+
+#include "pbls/core/level_set.h"
+#include "render/shading/math.h"
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace pbls::render {
+
+struct LevelSetGeometryParams {
+  int brick_cells = 1;         ///< brick edge, in cells of the level set's grid, 1 to 4
+  float min_step = 0.0f;       ///< world units; 0 means 0.05 times the kernel radius
+  float tolerance = 0.0f;      ///< world units; 0 means 1e-4 times the kernel radius
+  float step_fraction = 0.75f; ///< of |phi| per step, in (0, 1]
+  int max_steps = 4096;        ///< per brick, a guard against pathological fields
+};
+
+/// Work done by intersection queries; accumulate per thread and sum.
+struct MarchCounters {
+  uint64_t bricks = 0;       ///< brick callbacks that marched (ray met the brick before tfar)
+  uint64_t evaluations = 0;  ///< value evaluations (marching and refinement)
+  uint64_t refinements = 0;  ///< of those, evaluations by the secant refinement
+  uint64_t gathers = 0;      ///< runs of sub-cells whose points were gathered
+  uint64_t gathered = 0;     ///< points gathered, summed over the runs
+  uint64_t hits = 0;
+  MarchCounters& operator+=(const MarchCounters& o) {
+    bricks += o.bricks;
+    evaluations += o.evaluations;
+    refinements += o.refinements;
+    gathers += o.gathers;
+    gathered += o.gathered;
+    hits += o.hits;
+    return *this;
+  }
+};
+
+/// The last sample of a ray's march, which the next brick along the ray
+/// can start from: a run that ends on a brick face is evaluated exactly
+/// there, and the neighbour's run starts at that same point (brick faces
+/// are shared bit for bit). Keep one per ray query.
+struct MarchCache {
+  const void* owner = nullptr;  ///< the geometry that wrote it
+  Vec3f o = Vec3f::Zero(), d = Vec3f::Zero();
+  float t = 0.0f, value = 0.0f;
+};
+
+class LevelSetGeometry {
+ public:
+  /// Sub-cells per grid-cell edge used to skip sign-definite space inside a
+  /// brick (see the file comment).
+  static constexpr int kSubcellsPerCell = 4;
+
+  /// Builds the bricks (in parallel). Throws pbls::Error for an empty level
+  /// set or parameters out of range.
+  LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set, const LevelSetGeometryParams& params = {});
+
+  const LevelSet<3>& level_set() const { return *ls_; }
+  const std::shared_ptr<const LevelSet<3>>& level_set_ptr() const { return ls_; }
+  const LevelSetGeometryParams& params() const { return params_; }
+  float min_step() const { return min_step_; }
+  float tolerance() const { return tolerance_; }
+  size_t num_bricks() const { return bricks_.size(); }
+  /// Fraction of the bricks' sub-cells that may hold a zero (and are marched).
+  double marched_fraction() const;
+  double build_seconds() const { return build_seconds_; }
+  size_t memory_bytes() const;
+
+  /// The brick as the intersection callbacks clip to it. Neighbouring bricks
+  /// share faces bit for bit.
+  Box<3> brick_box(uint32_t brick) const;
+  /// The box Embree's BVH gets: brick_box padded by a small relative margin
+  /// so that rays touching a face still reach the callback.
+  Box<3> brick_bounds(uint32_t brick) const;
+  /// Union of all brick boxes.
+  Box<3> bounds() const { return bounds_; }
+  /// True when x lies in a brick and in a sub-cell that the marcher samples
+  /// (one that may hold a zero). For tests of the occupancy criterion.
+  bool marched_at(const Vec3f& x) const;
+
+  /// phi(x), the Dolbow value (+infinity where no support reaches x).
+  float value(const Vec3f& x) const;
+  /// Unit outward normal: the normalised Dolbow gradient at x; if it
+  /// vanishes, `fallback`.
+  Vec3f normal(const Vec3f& x, const Vec3f& fallback) const;
+
+  /// First zero crossing of phi along o + t d with tnear < t < tfar inside
+  /// the brick. d need not be unit length (instances scale it); t is in its
+  /// units. Rays starting inside (phi < 0 at their start) find the way out:
+  /// any sign change between valid samples counts. Samples where phi is
+  /// undefined never bracket a crossing.
+  bool intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit,
+                       MarchCounters* counters = nullptr, MarchCache* cache = nullptr) const;
+
+  /// First crossing over all bricks without Embree, visiting each brick the
+  /// ray's slab test accepts. For tests; O(number of bricks).
+  bool intersect_brute_force(const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit) const;
+
+ private:
+  struct Brick {
+    int32_t c[3];  // grid cell of the brick's lowest corner; may be -1
+  };
+  void build_bricks();
+  struct Scratch;
+  struct PointBounds;
+  bool classify_brick(const int32_t c[3], const PointBounds* bounds, uint64_t* mask, Scratch& scratch) const;
+  /// Regula falsi on phi(t) over [ta, tb] (phi: t -> value), see the .cpp.
+  template <class Phi>
+  float refine(Phi&& phi, float dn, float ta, float fa, float tb, float fb, MarchCounters& counters) const;
+
+  std::shared_ptr<const LevelSet<3>> ls_;
+  LevelSetGeometryParams params_;
+  float min_step_ = 0.0f, tolerance_ = 0.0f;
+  float cell_ = 0.0f;
+  Vec3f origin_ = Vec3f::Zero();
+  std::vector<Brick> bricks_;
+  // Per brick, one bit per sub-cell (x fastest): set where the enclosure of
+  // phi over the sub-cell admits a zero. words_ 64-bit words per brick.
+  std::vector<uint64_t> masks_;
+  int sub_per_edge_ = 0, words_ = 0;
+  float sub_ = 0.0f;  // sub-cell edge
+  bool per_point_radius_ = false;
+  Box<3> bounds_;
+  double build_seconds_ = 0.0;
+
+};
+
+}  // namespace pbls::render

@@ -1,0 +1,155 @@
+/// @file sequence.h
+/// @brief Rendering a scene's "sequence" (scenes/README.md): frame ranges,
+/// the simulation of one level set, a point cache per frame, skipping
+/// finished frames and resuming an interrupted run from its caches.
+///
+/// Frame k (0-based) is at time t_k = start + k / fps. Frame 0 shows the
+/// simulated level set as the scene builds it; between frames k - 1 and k
+/// the simulation takes steps_per_frame equal steps of
+/// (t_k - t_{k-1}) / steps_per_frame (pbls::Simulation, whose operations
+/// sub-step further as their own stability bounds require). A CSG event at
+/// time `at` is applied at the first step boundary t >= at (frame 0 if
+/// at <= start); the continuous operations then restart from its result.
+///
+/// Outputs of frame k: <out>/<name>.<kkkk>.exr and .png, and for a
+/// simulated sequence <out>/<name>.<kkkk>.ply, the frame's level set as a
+/// binary PLY point cache (pbls/ply.h: x y z value, radius when the points
+/// have their own; comments kernel_radius, pbls_frame, pbls_time and
+/// pbls_sequence, a fingerprint of everything that decides the simulated
+/// level sets). Every file is written atomically. A scene's `points` key
+/// reads a cache as any other point file.
+///
+/// Skipping and resuming (unless `force`): a frame whose EXR and PNG both
+/// exist is not rendered again. The simulation starts from the cache of the
+/// latest frame c <= A (A the first frame to render) whose pbls_sequence
+/// matches the scene, instead of from frame 0. What is restored is the level
+/// set (points, values, per-point radii, default kernel radius) and the
+/// time t_c. What is not: an advection's own state (its surface samples P
+/// and volume points), which pbls::Simulation restarts from the level set
+/// (P re-projected), as it does when one operation hands over to another.
+/// Hence a resumed run is bit-identical to an uninterrupted one when no
+/// advection is active across t_c (value flows and CSG carry no state
+/// beyond the level set), and differs by the reconstruction error of one
+/// re-projection otherwise (tests/render/test_sequence.cpp measures it).
+#pragma once
+
+#include "render/tracing/scene_file.h"
+
+#include "pbls/core/level_set.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace pbls {
+template <int D>
+class Simulation;
+}
+
+namespace pbls::render {
+
+/// Frames first..last, inclusive.
+struct FrameRange {
+  int first = 0, last = 0;
+  int count() const { return last - first + 1; }
+};
+
+/// "A-B" or "N" for a sequence of `frames` frames; pbls::Error unless
+/// 0 <= A <= B < frames.
+FrameRange parse_frame_range(const std::string& text, int frames);
+
+/// <dir>/<name>.<frame, 4 digits or more>.<ext>
+std::filesystem::path frame_file(const std::filesystem::path& dir, const std::string& name, int frame,
+                                 const std::string& ext);
+
+struct PointCache {
+  LevelSet<3> level_set;
+  int frame = -1;      ///< -1 when the file does not say
+  double time = 0.0;
+  std::string key;     ///< the pbls_sequence fingerprint; empty when absent
+};
+
+/// Writes the level set's points (atomically) with the comments above.
+/// Times are written with 17 significant digits, the radius with 9: both
+/// read back exactly.
+void write_point_cache(const std::string& path, const LevelSet<3>& ls, int frame, double time,
+                       const std::string& key);
+/// pbls::Error naming the file when it cannot be read or lacks a
+/// kernel_radius comment.
+PointCache read_point_cache(const std::string& path);
+
+/// A sequence's simulation, one frame at a time.
+class SequenceSimulation {
+ public:
+  /// At frame 0, from the simulated shape's own source (the level-set fit
+  /// runs here), with the CSG events at or before the start applied.
+  explicit SequenceSimulation(std::shared_ptr<const Sequence> sequence);
+  /// At cache.frame, from the cache (events up to its time count as done).
+  SequenceSimulation(std::shared_ptr<const Sequence> sequence, PointCache cache);
+  ~SequenceSimulation();
+  SequenceSimulation(const SequenceSimulation&) = delete;
+  SequenceSimulation& operator=(const SequenceSimulation&) = delete;
+
+  int frame() const { return frame_; }
+  /// Steps to the next frame.
+  void advance();
+  /// The level set at the current frame.
+  std::shared_ptr<const LevelSet<3>> level_set();
+
+ private:
+  void restart(LevelSet<3> ls, double t);
+  /// Applies the pending events with at <= t (+ a rounding allowance).
+  void apply_events(double t);
+
+  std::shared_ptr<const Sequence> seq_;
+  std::unique_ptr<Simulation<3>> sim_;
+  std::shared_ptr<const LevelSet<3>> current_;  ///< cached level_set() of this frame
+  int frame_ = 0;
+  size_t next_event_ = 0;
+};
+
+struct SequenceOptions {
+  std::filesystem::path out = "out";
+  std::optional<std::string> frames;  ///< "A-B" or "N"; unset: every frame
+  bool force = false;                 ///< render every frame; ignore caches (simulate from frame 0)
+  SceneOverrides overrides;
+  /// Per-frame render progress: (frame, fraction of its tiles). Thread-safe.
+  std::function<void(int, double)> progress;
+  /// One line per event worth telling (resume, skips); null: silent.
+  std::function<void(const std::string&)> log;
+};
+
+struct FrameOutcome {
+  int frame = 0;
+  double time = 0.0;
+  bool rendered = false;  ///< false: skipped, its images existed
+  std::string exr, png, ply;
+  double build_seconds = 0.0, render_seconds = 0.0;
+  uint64_t rays = 0, nan_samples = 0;
+};
+
+struct SequenceReport {
+  FrameRange range;
+  /// Frame whose point cache the simulation restarted from; -1: none (it
+  /// ran from frame 0, or there is no simulation, or nothing to render).
+  int resumed_from = -1;
+  int simulated_steps = 0;  ///< frames the simulation advanced
+  /// Building the starting level set, stepping and fitting (not the cache
+  /// reads or writes, nor rendering).
+  double simulation_seconds = 0.0;
+  /// Builds of level sets that are not simulated which later frames of a
+  /// simulated sequence took from the first one (LevelSetReuse).
+  size_t level_sets_reused = 0;
+  std::vector<FrameOutcome> frames;
+};
+
+/// Renders a sequence scene's frames (see the file comment). The scene and
+/// the frame range are validated first: on an error nothing is written.
+/// pbls::Error for a scene without a "sequence".
+SequenceReport render_sequence(const std::string& scene_path, const SequenceOptions& options);
+
+}  // namespace pbls::render
