@@ -9,3 +9,6 @@ add_executable(pbls
 )
 target_link_libraries(pbls PRIVATE pbls::cli pbls::bench pbls::core pbls::mesh pbls::io pbls::render
                       pbls::imaging nlohmann_json::nlohmann_json TBB::tbb pbls_options)
+# The program sits at <build>/renderer/pbls, where the README and the tests
+# that run it expect it.
+set_target_properties(pbls PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/renderer)

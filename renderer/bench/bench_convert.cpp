@@ -27,8 +27,6 @@ namespace pbls::app {
 
 namespace {
 
-double seconds_since(Clock::time_point t0) { return seconds_since(t0); }
-
 struct Run {
   MeshConversion conv;
   double level_set = 0.0;
