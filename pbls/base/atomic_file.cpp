@@ -3,8 +3,10 @@
 #include "pbls/base/error.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <filesystem>
@@ -37,16 +39,39 @@ class TempGuard {
   std::string path_;
 };
 
+// The directory a temporary for `path` goes in (beside it); pbls::Error when
+// `path` names no file.
+std::filesystem::path directory_of(const std::string& path) {
+  const std::filesystem::path target(path);
+  const std::string name = target.filename().string();
+  if (name.empty() || name == "." || name == "..") throw Error("cannot write '" + path + "': not a file name");
+  return target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+}
+
+// Makes the renames in `dir` durable. Some file systems refuse fsync on a
+// directory (EINVAL); the complete files are already in place, so that is
+// not an error.
+void sync_directory(const std::filesystem::path& dir) {
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+void rename_over(const std::string& tmp, const std::string& path) {
+  if (::rename(tmp.c_str(), path.c_str()) != 0)
+    throw Error("cannot write '" + path + "': cannot rename the temporary over it: " + errno_message(errno));
+}
+
 }  // namespace
 
 void detail::set_atomic_write_hook(std::function<void(const std::string&)> h) { hook() = std::move(h); }
 
-void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const std::string name = target.filename().string();
-  if (name.empty() || name == "." || name == "..") throw Error("cannot write '" + path + "': not a file name");
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write,
+                      AtomicBatch* batch) {
+  const std::filesystem::path dir = directory_of(path);
+  const std::string name = std::filesystem::path(path).filename().string();
 
   // Reserve a name no other writer (thread or process) can share: pid plus a
   // process-wide counter, created with O_EXCL; retry if a stale file of a
@@ -85,18 +110,48 @@ void write_atomically(const std::string& path, const std::function<void(const st
   }
   ::close(fd);
 
-  if (::rename(tmp.c_str(), path.c_str()) != 0)
-    throw Error("cannot write '" + path + "': cannot rename the temporary over it: " + errno_message(errno));
-  guard.release();
-
-  // Make the rename itself durable. Some file systems refuse fsync on a
-  // directory (EINVAL); the complete file is already in place, so that is
-  // not an error.
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
+  if (batch) {
+    // Staged before the guard lets go: if the push throws, the guard still
+    // removes the temporary.
+    batch->staged_.push_back({tmp, path});
+    guard.release();
+    return;
   }
+  rename_over(tmp, path);
+  guard.release();
+  sync_directory(dir);
+}
+
+AtomicBatch::~AtomicBatch() {
+  for (const Staged& s : staged_) ::unlink(s.tmp.c_str());
+}
+
+void AtomicBatch::commit() {
+  for (const Staged& s : staged_) {
+    struct stat st {};
+    if (::lstat(s.path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+      throw Error("cannot write '" + s.path + "': cannot rename the temporary over it: " + errno_message(EISDIR));
+  }
+  // Renamed files leave the batch one by one, so that a failed rename
+  // leaves the destructor only the temporaries still to be removed; the
+  // directories of those already renamed are synced either way.
+  std::vector<std::filesystem::path> dirs;
+  auto sync_all = [&] {
+    for (const auto& d : dirs) sync_directory(d);
+  };
+  try {
+    while (!staged_.empty()) {
+      const Staged& s = staged_.front();
+      rename_over(s.tmp, s.path);
+      const std::filesystem::path dir = directory_of(s.path);
+      if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
+      staged_.erase(staged_.begin());
+    }
+  } catch (...) {
+    sync_all();
+    throw;
+  }
+  sync_all();
 }
 
 }  // namespace pbls

@@ -64,7 +64,8 @@ float srgb_to_linear(float v) { return v <= 0.04045f ? v / 12.92f : std::pow((v 
 }  // namespace
 
 void detail::write_exr_channels(const std::string& path, int width, int height, const std::vector<std::string>& names,
-                                const std::vector<float>& data, const std::map<std::string, std::string>& metadata) {
+                                const std::vector<float>& data, const std::map<std::string, std::string>& metadata,
+                                AtomicBatch* batch) {
   if (data.size() != size_t(width) * size_t(height) * names.size())
     throw Error("cannot write '" + path + "': pixel buffer size does not match " + std::to_string(width) + "x" +
                 std::to_string(height) + "x" + std::to_string(names.size()));
@@ -89,10 +90,10 @@ void detail::write_exr_channels(const std::string& path, int width, int height, 
       throw Error(e);
     }
     if (!out->close()) throw Error(out->geterror());
-  });
+  }, batch);
 }
 
-void write_exr(const std::string& path, const RenderLayers& layers) {
+void write_exr(const std::string& path, const RenderLayers& layers, AtomicBatch* batch) {
   check_layers(path, layers);
   const int w = layers.color.width(), h = layers.color.height();
   std::vector<std::string> names;
@@ -112,7 +113,7 @@ void write_exr(const std::string& path, const RenderLayers& layers) {
         data[p * n + offset + size_t(c)] = im.data()[p * size_t(l->channels) + size_t(c)];
     offset += size_t(l->channels);
   }
-  detail::write_exr_channels(path, w, h, names, data, layers.metadata);
+  detail::write_exr_channels(path, w, h, names, data, layers.metadata, batch);
 }
 
 RenderLayers read_layers(const std::string& path) {
@@ -195,7 +196,7 @@ RenderLayers read_layers(const std::string& path) {
 }
 
 void write_png_8bit(const std::string& path, int width, int height, int channels,
-                    const std::vector<std::uint8_t>& pixels) {
+                    const std::vector<std::uint8_t>& pixels, AtomicBatch* batch) {
   if (width <= 0 || height <= 0 || !(channels == 1 || channels == 3 || channels == 4))
     throw Error("cannot write '" + path + "': bad PNG shape " + std::to_string(width) + "x" + std::to_string(height) +
                 "x" + std::to_string(channels));
@@ -215,7 +216,7 @@ void write_png_8bit(const std::string& path, int width, int height, int channels
       throw Error(e);
     }
     if (!out->close()) throw Error(out->geterror());
-  });
+  }, batch);
 }
 
 }  // namespace pbls::render

@@ -128,3 +128,60 @@ TEST_CASE("atomic write: real failures (missing directory, target is a directory
   }
   CHECK(dir.entries() == std::vector<std::string>{"taken"});
 }
+
+TEST_CASE("atomic batch: files appear together at commit, and a failure before it changes nothing") {
+  SUBCASE("staged files wait for the commit") {
+    test::TempDir dir("batch-ok");
+    const std::string exr = dir.file("frame.exr"), png = dir.file("frame.png");
+    std::ofstream(exr) << "old exr";
+    AtomicBatch batch;
+    write_exr(exr, small_layers(), &batch);
+    write_png_8bit(png, 4, 4, 3, std::vector<std::uint8_t>(4 * 4 * 3, 128), &batch);
+    // Both complete temporaries are beside their targets; the old EXR is
+    // still there and the PNG does not exist yet.
+    CHECK(slurp(exr) == "old exr");
+    CHECK_FALSE(std::filesystem::exists(png));
+    CHECK(dir.entries().size() == 3);
+    batch.commit();
+    CHECK(dir.entries() == std::vector<std::string>{"frame.exr", "frame.png"});
+    CHECK(read_layers(exr).color.data() == small_layers().color.data());
+    CHECK(read_layers(png).color.width() == 4);
+    batch.commit();  // nothing left to commit
+    CHECK(dir.entries() == std::vector<std::string>{"frame.exr", "frame.png"});
+  }
+  SUBCASE("a later file fails: the earlier one is not committed") {
+    test::TempDir dir("batch-fail");
+    const std::string exr = dir.file("frame.exr"), png = dir.file("frame.png");
+    std::ofstream(exr) << "old exr";
+    std::ofstream(png) << "old png";
+    {
+      AtomicBatch batch;
+      write_exr(exr, small_layers(), &batch);
+      CHECK_THROWS_AS(pbls::write_atomically(
+                          png, [](const std::string&) { throw std::runtime_error("disk full"); }, &batch),
+                      Error);
+    }  // destroyed uncommitted, as when the error propagates
+    CHECK(slurp(exr) == "old exr");
+    CHECK(slurp(png) == "old png");
+    CHECK(dir.entries() == std::vector<std::string>{"frame.exr", "frame.png"});
+  }
+  SUBCASE("a target that is a directory fails the commit before any rename") {
+    test::TempDir dir("batch-dir");
+    const std::string exr = dir.file("frame.exr"), png = dir.file("frame.png");
+    std::filesystem::create_directory(png);
+    {
+      AtomicBatch batch;
+      write_exr(exr, small_layers(), &batch);
+      write_png_8bit(png, 4, 4, 3, std::vector<std::uint8_t>(4 * 4 * 3, 128), &batch);
+      try {
+        batch.commit();
+        FAIL("no error");
+      } catch (const Error& e) {
+        CHECK(std::string(e.what()).find(png) != std::string::npos);
+        CHECK(std::string(e.what()).find("rename") != std::string::npos);
+      }
+      CHECK_FALSE(std::filesystem::exists(exr));
+    }
+    CHECK(dir.entries() == std::vector<std::string>{"frame.png"});  // the temporaries went with the batch
+  }
+}

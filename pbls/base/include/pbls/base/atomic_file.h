@@ -11,8 +11,11 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace pbls {
+
+class AtomicBatch;
 
 /// Calls `write(tmp_path)`, which must write the whole file at `tmp_path`,
 /// then commits it under `path`. The temporary is named
@@ -22,7 +25,47 @@ namespace pbls {
 /// pbls::Error naming `path` is thrown; an existing file at `path` is then
 /// left as it was. A symbolic link at `path` is replaced, not written
 /// through.
-void write_atomically(const std::string& path, const std::function<void(const std::string& tmp_path)>& write);
+///
+/// With a `batch`, the complete and fsynced temporary is staged in it
+/// instead of renamed: the file appears at batch->commit(), together with
+/// the batch's other files.
+void write_atomically(const std::string& path, const std::function<void(const std::string& tmp_path)>& write,
+                      AtomicBatch* batch = nullptr);
+
+/// Files that appear together or not at all: a render's EXR and PNG. Each
+/// write_atomically(..., &batch) leaves its temporary staged; commit()
+/// renames them over their targets in the order they were written, so a
+/// reader that waits for the last one (a sequence waits for a frame's PNG)
+/// finds the others complete. Until commit() every target holds its old
+/// content, and a batch destroyed uncommitted (an error in a later write)
+/// removes its temporaries: a failure anywhere before the commit changes
+/// nothing.
+///
+/// commit() first checks that no target is a directory, the one way a
+/// rename of a file over a name in the temporary's own directory fails in
+/// practice (the temporary could be created there, so the directory is
+/// writable); on that error nothing has been renamed. A rename that fails
+/// anyway (a directory made at a target between the check and the rename)
+/// throws pbls::Error naming its target after the earlier ones have been
+/// committed. Not thread-safe: one batch is filled from one thread.
+class AtomicBatch {
+ public:
+  AtomicBatch() = default;
+  ~AtomicBatch();
+  AtomicBatch(const AtomicBatch&) = delete;
+  AtomicBatch& operator=(const AtomicBatch&) = delete;
+
+  /// Renames every staged temporary over its target, in order, then
+  /// fsyncs their directories. Committing an empty batch does nothing.
+  void commit();
+
+ private:
+  friend void write_atomically(const std::string&, const std::function<void(const std::string&)>&, AtomicBatch*);
+  struct Staged {
+    std::string tmp, path;
+  };
+  std::vector<Staged> staged_;
+};
 
 namespace detail {
 /// Test seam: when set, called with the temporary's path after `write`

@@ -76,8 +76,9 @@ std::vector<std::uint8_t> encode_8bit(const Image& display);
 /// Writes 8-bit code values (channels 1, 3 or 4, interleaved, row 0 at the
 /// top) as a PNG tagged sRGB, atomically (see atomic_file.h). read_layers
 /// (image.h) decodes such a file back with the sRGB EOTF: display-linear
-/// light, which equals the scene values only for the Standard view.
+/// light, which equals the scene values only for the Standard view. With a
+/// `batch` the file appears at batch->commit().
 void write_png_8bit(const std::string& path, int width, int height, int channels,
-                    const std::vector<std::uint8_t>& pixels);
+                    const std::vector<std::uint8_t>& pixels, AtomicBatch* batch = nullptr);
 
 }  // namespace pbls::render

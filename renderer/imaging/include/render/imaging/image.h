@@ -14,6 +14,10 @@
 #include <string>
 #include <vector>
 
+namespace pbls {
+class AtomicBatch;
+}
+
 namespace pbls::render {
 
 class Image {
@@ -47,8 +51,9 @@ struct RenderLayers {
 
 /// Multi-layer linear EXR (half for colour-like layers is not used: all
 /// float). Layer names: R,G,B; variance.R/G/B; albedo.R/G/B; normal.X/Y/Z;
-/// depth.Z. Throws pbls::Error naming the path on failure.
-void write_exr(const std::string& path, const RenderLayers& layers);
+/// depth.Z. Throws pbls::Error naming the path on failure. With a `batch`
+/// the file appears at batch->commit() (pbls/base/atomic_file.h).
+void write_exr(const std::string& path, const RenderLayers& layers, AtomicBatch* batch = nullptr);
 
 /// Reads what write_exr wrote (and any RGB(A) EXR, HDR or PNG: missing
 /// layers stay empty). Throws pbls::Error naming the path on failure.
