@@ -1,6 +1,8 @@
 // pbls render SCENE.json: builds the scene, renders it and writes
 // <out>/<scene name>.exr (linear, with the layers the film asks for) and
-// <out>/<scene name>.png (the display view). A scene with a "sequence" key
+// <out>/<scene name>.png (the display view) through render_job
+// (render/tracing/pipeline.h); this file adds the options, the progress bar,
+// the --stats file and the messages. A scene with a "sequence" key
 // renders its frames instead (render/sequence.h): <out>/<name>.<frame>.exr,
 // .png and, when simulated, .ply, for every frame or those --frames names.
 // Command-line options override the scene file. Nothing is written when the
@@ -10,7 +12,7 @@
 #include "commands.h"
 
 #include "pbls/base/atomic_file.h"
-#include "render/tracing/renderer.h"
+#include "render/tracing/pipeline.h"
 #include "render/tracing/scene_file.h"
 #include "render/tracing/sequence.h"
 
@@ -193,34 +195,25 @@ int render_scene(int argc, char** argv) {
   if (args.get("frames"))
     throw Error("pbls render: --frames is for scenes with a 'sequence' key; " + scene_path + " is a still");
 
-  render::RenderJob job = render::load_scene(scene_path, over);
-  const render::Camera camera(job.camera, job.settings.width, job.settings.height);
-  const render::Filter filter(job.filter);
-  const auto integrator = render::make_integrator(job.integrator, *job.scene);
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec) throw Error("pbls render: cannot create the output directory " + out_dir.string() + ": " + ec.message());
-
+  const render::RenderJob job = render::load_scene(scene_path, over);
   ProgressBar bar(!quiet && isatty(fileno(stderr)));
-  render::RenderStats stats;
-  render::RenderLayers layers = render::render(*job.scene, camera, filter, *integrator, job.settings, &stats,
-                                               [&](double f) { bar.update(f); });
-  layers.metadata["pbls:scene"] = job.path;
-  layers.metadata["pbls:resolution"] =
-      std::to_string(job.settings.width) + "x" + std::to_string(job.settings.height);
-  const std::string exr = (out_dir / (job.name + ".exr")).string();
-  const std::string png = (out_dir / (job.name + ".png")).string();
-  render::write_exr(exr, layers);
-  render::write_display_png(png, layers.color, job.display);
+  render::RenderOptions ro;
+  ro.exr = (out_dir / (job.name + ".exr")).string();
+  ro.png = (out_dir / (job.name + ".png")).string();
+  ro.progress = [&](double f) { bar.update(f); };
+  const render::RenderOutputs outputs = render::render_job(job, ro);
+  const render::RenderStats& stats = outputs.stats;
+  const std::string& exr = outputs.exr;
+  const std::string& png = outputs.png;
 
   const render::SceneStats& ss = job.scene->stats();
-  const double rays_per_second = stats.seconds > 0.0 ? double(stats.trace.rays) / stats.seconds : 0.0;
+  const double rays_per_second = outputs.rays_per_second();
   if (auto stats_path = args.get("stats")) {
     const nlohmann::json j = {
         {"scene", job.path},
         {"resolution", {job.settings.width, job.settings.height}},
         {"spp", job.settings.spp},
-        {"integrator", integrator->name()},
+        {"integrator", outputs.integrator},
         {"threads", threads},
         {"seconds", stats.seconds},
         {"build_seconds", job.build.seconds},
@@ -252,7 +245,7 @@ int render_scene(int argc, char** argv) {
   if (!quiet) {
     std::fprintf(stderr, "pbls render: wrote %s and %s (%dx%d, %d spp, %s; build %.2f s, render %.2f s, %.3g rays/s)\n",
                  exr.c_str(), png.c_str(), job.settings.width, job.settings.height, job.settings.spp,
-                 integrator->name().c_str(), job.build.seconds, stats.seconds, rays_per_second);
+                 outputs.integrator.c_str(), job.build.seconds, stats.seconds, rays_per_second);
   }
   if (stats.nan_samples > 0)
     std::fprintf(stderr, "pbls render: warning: %llu samples had non-finite radiance and were counted as black\n",

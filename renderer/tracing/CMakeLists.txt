@@ -1,6 +1,7 @@
 # pbls::render — Embree scene, level-set user geometry, cameras, film,
 # integrators, scene files (which convert meshes through pbls::mesh and
-# import OpenVDB grids through pbls::vdb), sequences. Embree's headers are
+# import OpenVDB grids through pbls::vdb), the render pipeline of one job
+# (pipeline.h), sequences. Embree's headers are
 # included by scene.cpp only and nlohmann-json's by the scene-file reader
 # (json_document.h), to keep compile times down.
 find_package(assimp REQUIRED)
@@ -12,6 +13,7 @@ add_library(pbls_render STATIC
   level_set_geometry.cpp
   mesh.cpp
   path_tracer.cpp
+  pipeline.cpp
   renderer.cpp
   scene.cpp
   scene_file.cpp

@@ -1,8 +1,10 @@
 // Sequences: the frame loop of render/sequence.h. The scene file is read
 // once to validate it (nothing built), then built per frame: once for a
 // sequence in which only the camera moves, at every frame's time with the
-// frame's simulated level set otherwise.
+// frame's simulated level set otherwise. Each frame renders and writes
+// through render_job (render/tracing/pipeline.h).
 #include "render/tracing/sequence.h"
+#include "render/tracing/pipeline.h"
 #include "pbls/base/timing.h"
 
 #include "scene_file_detail.h"
@@ -159,29 +161,19 @@ std::shared_ptr<const LevelSet<3>> SequenceSimulation::level_set() {
 
 namespace {
 
-void render_frame(const RenderJob& job, const CameraParams& params, int frame, double time,
+void render_frame(const RenderJob& job, const std::optional<CameraParams>& camera, int frame, double time,
                   const SequenceOptions& options, FrameOutcome& out) {
-  const Camera camera(params, job.settings.width, job.settings.height);
-  const Filter filter(job.filter);
-  const auto integrator = make_integrator(job.integrator, *job.scene);
-  RenderStats stats;
-  RenderLayers layers = render(*job.scene, camera, filter, *integrator, job.settings, &stats, [&](double f) {
-    if (options.progress) options.progress(frame, f);
-  });
-  layers.metadata["pbls:scene"] = job.path;
-  layers.metadata["pbls:resolution"] = std::to_string(job.settings.width) + "x" + std::to_string(job.settings.height);
-  layers.metadata["pbls:frame"] = std::to_string(frame);
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", time);
-  layers.metadata["pbls:time"] = b;
-  // EXR first: a frame counts as done only when both exist, and the PNG is
-  // written last.
-  write_exr(out.exr, layers);
-  write_display_png(out.png, layers.color, job.display);
+  RenderOptions ro;
+  ro.exr = out.exr;
+  ro.png = out.png;
+  ro.camera = camera;
+  ro.frame = FrameStamp{frame, time};
+  if (options.progress) ro.progress = [&](double f) { options.progress(frame, f); };
+  const RenderOutputs r = render_job(job, ro);
   out.rendered = true;
-  out.render_seconds = stats.seconds;
-  out.rays = stats.trace.rays;
-  out.nan_samples = stats.nan_samples;
+  out.render_seconds = r.stats.seconds;
+  out.rays = r.stats.trace.rays;
+  out.nan_samples = r.stats.nan_samples;
 }
 
 }  // namespace
@@ -193,6 +185,8 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
     RenderJob probe = load_scene(scene_path, options.overrides, lo);
     if (!probe.sequence)
       throw Error(scene_path + ": the scene has no 'sequence' key: it is a still, rendered without --frames");
+    // Before the first point cache is written, not at the first frame's render.
+    check_outputs(probe);
     return probe.sequence;
   }();
   const std::string name = fs::path(scene_path).stem().string();
@@ -302,7 +296,7 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
       const auto t0 = Clock::now();
       const RenderJob job = load_scene(scene_path, options.overrides, lo);
       o.build_seconds = seconds_since(t0);
-      render_frame(job, job.camera, k, t, options, o);
+      render_frame(job, std::nullopt, k, t, options, o);
       log_frame(o);
     }
     if (k >= last) break;

@@ -4,10 +4,10 @@
 #pragma once
 
 #include "render/imaging/image.h"
+#include "render/tracing/pipeline.h"
 #include "render/tracing/scene_file.h"
 
 #include <doctest/doctest.h>
-#include <tbb/task_arena.h>
 
 #include <cmath>
 #include <filesystem>
@@ -30,17 +30,12 @@ inline void write_text(const std::filesystem::path& p, const std::string& text) 
   REQUIRE(out.good());
 }
 
-/// Loads and renders a scene file in a task arena of `threads` threads.
-inline RenderLayers render_file(const std::string& path, const SceneOverrides& over = {}, int threads = 0,
-                                RenderStats* stats = nullptr) {
-  RenderJob job = load_scene(path, over);
-  const Camera camera(job.camera, job.settings.width, job.settings.height);
-  const Filter filter(job.filter);
-  const auto integrator = make_integrator(job.integrator, *job.scene);
-  RenderLayers out;
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  arena.execute([&] { out = render(*job.scene, camera, filter, *integrator, job.settings, stats); });
-  return out;
+/// Loads a scene file and renders it through the pipeline (pipeline.h), in a
+/// task arena of `threads` threads (0: the caller's), writing no file.
+inline RenderLayers render_file(const std::string& path, const SceneOverrides& over = {}, int threads = 0) {
+  RenderOptions options;
+  options.threads = threads;
+  return render_job(load_scene(path, over), options).layers;
 }
 
 /// Mean over all pixels and channels of the colour layer.

@@ -76,7 +76,10 @@ void regression_case(const std::string& name) {
     over.spp = job.settings.spp * kReferenceSppFactor;
     over.seed = kReferenceSeed;
     fs::create_directories(kReferences);
-    write_exr(ref_path, test::render_file(scene, over));
+    RenderLayers reference = test::render_file(scene, over);
+    // The scene's path on this machine stays out of the repository.
+    reference.metadata.erase("pbls:scene");
+    write_exr(ref_path, reference);
     MESSAGE("regenerated " << ref_path);
     return;
   }
