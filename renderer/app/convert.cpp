@@ -17,23 +17,6 @@ namespace pbls::app {
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: pbls convert MESH -o OUT.ply [--spacing H | --points N] [--band W | --volume]\n"
-    "                    [--radius-factor F] [--levels L] [--sharp-angle DEG] [--sign winding|pseudonormal]\n"
-    "                    [--seed S] [--check] [--json]\n"
-    "  MESH               any format assimp reads (OBJ, PLY, OFF, STL, ...)\n"
-    "  --spacing H        coarse sample spacing (world units)\n"
-    "  --points N         choose the spacing for about N points instead (default: box diagonal / 100)\n"
-    "  --band W           band half-width in spacings (default 4)\n"
-    "  --volume           fill the whole box instead of a band\n"
-    "  --radius-factor F  kernel radius / local spacing (default 2)\n"
-    "  --levels L         adaptive refinement levels: finest spacing H / 2^L (default 1; 0: uniform)\n"
-    "  --sharp-angle DEG  dihedral angle of a feature edge (default 30)\n"
-    "  --sign METHOD      winding (default; any mesh) or pseudonormal (closed meshes only)\n"
-    "  --check            build the level set and measure its zero set against the mesh\n"
-    "  --json             print the summary as JSON\n";
-
-
 nlohmann::json report_json(const MeshReport& r) {
   return {{"source", r.source},
           {"input_vertices", r.input_vertices},
@@ -59,39 +42,55 @@ nlohmann::json report_json(const MeshReport& r) {
 }  // namespace
 
 int convert(int argc, char** argv) {
-  // "-o" is the one short option; the parser knows long ones only.
-  std::vector<std::string> words(argv, argv + argc);
-  for (auto& w : words)
-    if (w == "-o") w = "--output";
-  std::vector<char*> ptrs;
-  for (auto& w : words) ptrs.push_back(w.data());
-  Args args("pbls convert", int(ptrs.size()), ptrs.data(),
-            {"output", "spacing", "points", "band", "radius-factor", "levels", "sharp-angle", "sign", "seed"},
-            {"volume", "check", "json", "help"});
-  if (args.flag("help")) {
-    std::fputs(kUsage, stdout);
-    return 0;
-  }
-  if (args.positional().size() != 1) throw Error(std::string("pbls convert: expected one mesh file\n") + kUsage);
+  Args args("pbls convert",
+            "Converts a triangle mesh to a point-based level set (thesis ch. 5): samples on the surface and in a "
+            "band about it, each with its signed distance to the mesh, written as a PLY point cache that scene "
+            "files and pbls export read. Open and non-manifold meshes are repaired as far as they can be; the "
+            "summary says what was done.");
+  args.add_positional("MESH", "the triangle mesh, in any format assimp reads: OBJ, PLY, OFF, STL, ...");
+  args.add_option("-o,--output", "OUT.ply", "the point cache to write").required();
+  args.add_option("--spacing", "H", "coarse sample spacing, in the mesh's units")
+      .number(1e-9, 1e9)
+      .default_text("the bounding box's diagonal / 100")
+      .excludes("points");
+  args.add_option("--points", "N", "choose the spacing for about N points instead")
+      .integer(1000, 2000000000)
+      .default_text("none");
+  args.add_option("--band", "W", "half-width of the band, in spacings H")
+      .number(0.5, 1e4)
+      .default_value(4)
+      .excludes("volume");
+  args.add_flag("--volume", "fill the whole bounding box (grown by the band) instead of a band");
+  args.add_option("--radius-factor", "F", "kernel radius / local spacing").number(1.0, 8.0).default_value(2);
+  args.add_option("--levels", "L", "adaptive refinement levels: the finest spacing is H / 2^L, near sharp edges "
+                  "and strong curvature (0: uniform)")
+      .integer(0, 6)
+      .default_value(1);
+  args.add_option("--sharp-angle", "DEG",
+                  "an edge is a feature where its faces' normals differ by more than DEG degrees")
+      .number(1.0, 179.0)
+      .default_value(30);
+  args.add_option("--sign", "METHOD", "inside or outside by the generalised winding number (any mesh) or by "
+                  "angle-weighted pseudo-normals (closed manifold meshes only)")
+      .choices({"winding", "pseudonormal"})
+      .default_value("winding");
+  args.add_option("--seed", "S", "seed of the band samples' jitter").integer(0, 1ll << 62).default_value(1);
+  args.add_flag("--check", "build the level set and measure its zero set against the mesh (in spacings H)");
+  args.add_flag("--json", "print the summary as JSON");
+  args.parse(argc, argv);
   const std::string input = args.positional()[0];
   const auto output = args.get("output");
-  if (!output) throw Error(std::string("pbls convert: missing -o OUT.ply\n") + kUsage);
-  if (args.get("spacing") && args.get("points")) throw Error("pbls convert: give --spacing or --points, not both");
-  if (args.get("band") && args.flag("volume")) throw Error("pbls convert: give --band or --volume, not both");
 
   MeshConvertParams params;
-  params.spacing = args.get_double("spacing", 1e-9, 1e9).value_or(0.0);
-  params.points = size_t(args.get_int("points", 1000, 2000000000).value_or(0));
-  params.sampling.band = args.get_double("band", 0.5, 1e4).value_or(4.0);
+  params.spacing = args.get_double("spacing").value_or(0.0);
+  params.points = size_t(args.get_int("points").value_or(0));
+  params.sampling.band = args.number("band");
   params.sampling.volume = args.flag("volume");
-  params.radius_factor = args.get_double("radius-factor", 1.0, 8.0).value_or(2.0);
-  params.sizing.levels = int(args.get_int("levels", 0, 6).value_or(1));
-  params.sizing.sharp_angle_deg = args.get_double("sharp-angle", 1.0, 179.0).value_or(30.0);
-  params.sampling.seed = uint64_t(args.get_int("seed", 0, (1ll << 62)).value_or(1));
-  const std::string sign = args.get_or("sign", "winding");
-  if (sign == "winding") params.sign = SignMethod::Winding;
-  else if (sign == "pseudonormal") params.sign = SignMethod::PseudoNormal;
-  else throw Error("pbls convert: --sign must be winding or pseudonormal, got '" + sign + "'");
+  params.radius_factor = args.number("radius-factor");
+  params.sizing.levels = int(args.integer("levels"));
+  params.sizing.sharp_angle_deg = args.number("sharp-angle");
+  params.sampling.seed = uint64_t(args.integer("seed"));
+  params.sign = args.value("sign") == "pseudonormal" ? SignMethod::PseudoNormal : SignMethod::Winding;
 
   TriangleMesh mesh;
   MeshConversion conv = convert_mesh_file(input, params, &mesh);

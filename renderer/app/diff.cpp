@@ -13,34 +13,51 @@ namespace pbls::app {
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: pbls diff RENDER REFERENCE [--alpha A] [--out DIFF.png|DIFF.exr] [--quiet]\n"
-    "       [--method auto|ztest|tolerance] [--render-spp N] [--reference-spp N]\n"
-    "       [--abs-tol T] [--rel-tol T] [--max-fail-fraction F]";
-
 int run_diff(int argc, char** argv) {
-  Args args("pbls diff", argc, argv,
-            {"alpha", "out", "method", "render-spp", "reference-spp", "abs-tol", "rel-tol", "max-fail-fraction"},
-            {"quiet"});
-  if (args.positional().size() != 2)
-    throw Error("pbls diff: expected 2 images, got " + std::to_string(args.positional().size()) + "\n" + kUsage);
+  const render::DiffParams d;
+  Args args("pbls diff",
+            "Compares a render with a reference, allowing for Monte Carlo noise (render/imaging/image_diff.h), "
+            "and prints one verdict line. Exit code 0: the same, 1: different, 2: trouble (bad options, "
+            "unreadable images, different sizes).");
+  args.add_positional("RENDER", "the image under test (EXR, with a variance layer for the Z-test; or HDR, PNG)");
+  args.add_positional("REFERENCE", "the image it should match");
+  args.add_option("--method", "NAME", "auto: ztest when either image has a variance layer, else tolerance; "
+                  "ztest: per-channel Z-test of each pixel; tolerance: per-channel thresholds")
+      .choices({"auto", "ztest", "tolerance"})
+      .default_value("auto");
+  args.add_option("--alpha", "A", "Z-test: chance of a false failure over the whole image (Sidak-corrected)")
+      .number(1e-12, 0.5)
+      .default_value(d.alpha);
+  args.add_option("--render-spp", "N", "Z-test: samples per pixel of RENDER, for Student's t")
+      .integer(2, 1LL << 40)
+      .default_text("the image's spp metadata, else unknown (normal distribution)");
+  args.add_option("--reference-spp", "N", "Z-test: samples per pixel of REFERENCE, for Student's t")
+      .integer(2, 1LL << 40)
+      .default_text("the image's spp metadata, else unknown (normal distribution)");
+  args.add_option("--abs-tol", "T", "tolerance: a channel fails when |render - reference| > T + rel-tol |reference|")
+      .number(0.0, 1e30)
+      .default_value(d.abs_tolerance);
+  args.add_option("--rel-tol", "T", "tolerance: the relative part of the threshold")
+      .number(0.0, 1e30)
+      .default_value(d.rel_tolerance);
+  args.add_option("--max-fail-fraction", "F", "tolerance: fraction of the pixels that may fail")
+      .number(0.0, 1.0)
+      .default_value(d.max_failing_fraction);
+  args.add_option("--out", "FILE", "write the difference: FILE.png a heat map; FILE.exr render - reference as "
+                  "R, G, B, with z.R, z.G, z.B (Z-test) and score.Y")
+      .default_text("none");
+  args.add_flag("--quiet", "print nothing; the exit code is the verdict");
+  args.parse(argc, argv);
   render::DiffParams p;
-  p.alpha = args.get_double("alpha", 1e-12, 0.5).value_or(p.alpha);
-  if (const auto m = args.get("method")) {
-    if (*m == "auto")
-      p.method = render::DiffMethod::Auto;
-    else if (*m == "ztest")
-      p.method = render::DiffMethod::ZTest;
-    else if (*m == "tolerance")
-      p.method = render::DiffMethod::Tolerance;
-    else
-      throw Error("pbls diff: --method must be auto, ztest or tolerance, got '" + *m + "'");
-  }
-  p.render_spp = args.get_int("render-spp", 2, 1LL << 40).value_or(0);
-  p.reference_spp = args.get_int("reference-spp", 2, 1LL << 40).value_or(0);
-  p.abs_tolerance = args.get_double("abs-tol", 0.0, 1e30).value_or(p.abs_tolerance);
-  p.rel_tolerance = args.get_double("rel-tol", 0.0, 1e30).value_or(p.rel_tolerance);
-  p.max_failing_fraction = args.get_double("max-fail-fraction", 0.0, 1.0).value_or(p.max_failing_fraction);
+  const std::string m = args.value("method");
+  p.method = m == "ztest" ? render::DiffMethod::ZTest : m == "tolerance" ? render::DiffMethod::Tolerance
+                                                                          : render::DiffMethod::Auto;
+  p.alpha = args.number("alpha");
+  p.render_spp = args.get_int("render-spp").value_or(0);
+  p.reference_spp = args.get_int("reference-spp").value_or(0);
+  p.abs_tolerance = args.number("abs-tol");
+  p.rel_tolerance = args.number("rel-tol");
+  p.max_failing_fraction = args.number("max-fail-fraction");
 
   const render::RenderLayers a = render::read_layers(args.positional()[0]);
   const render::RenderLayers b = render::read_layers(args.positional()[1]);
@@ -55,6 +72,8 @@ int run_diff(int argc, char** argv) {
 int diff(int argc, char** argv) {
   try {
     return run_diff(argc, argv);
+  } catch (const HelpRequested&) {
+    throw;
   } catch (const Error& e) {
     throw CommandError(e.what(), 2);
   }

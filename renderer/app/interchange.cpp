@@ -28,9 +28,18 @@ struct LoadedCloud {
   double spacing = 0.0;  // lattice spacing when known (a .vdb's voxel size)
 };
 
+// The options load_cloud reads, shared by import and export.
+void add_input_options(Args& args) {
+  args.add_option("--grid", "NAME", "the grid to read from a .vdb input")
+      .default_text("the first float level-set grid");
+  args.add_option("--radius", "R", "MLS kernel radius of the input's points, in its units")
+      .number(1e-9, 1e9)
+      .default_text("a .vdb: 2 voxel sizes; a .ply: the kernel_radius comment of its header");
+}
+
 LoadedCloud load_cloud(const std::string& in, const Args& args) {
   LoadedCloud out;
-  const auto r = args.get_double("radius", 1e-9, 1e9);
+  const auto r = args.get_double("radius");
   const std::string ext = lower_ext(in);
   if (ext == ".vdb") {
     VdbGridInfo info;
@@ -58,11 +67,16 @@ LoadedCloud load_cloud(const std::string& in, const Args& args) {
 }  // namespace
 
 int import_command(int argc, char** argv) {
-  Args args("pbls import", argc, argv, {"o", "out", "grid", "radius"}, {"quiet"});
-  if (args.positional().size() != 1) throw Error("usage: pbls import IN.vdb -o OUT.ply [--grid NAME] [--radius R]");
+  Args args("pbls import",
+            "Reads a level-set grid of an OpenVDB file into a point cache: one point per active voxel, at its "
+            "centre, with the stored distance, and the kernel radius in the PLY header.");
+  args.add_positional("IN.vdb", "the OpenVDB file; a .ply point cache is read too");
+  args.add_option("-o,--out", "OUT.ply", "the point cache to write").required();
+  add_input_options(args);
+  args.add_flag("--quiet", "no summary line");
+  args.parse(argc, argv);
   const std::string in = args.positional()[0];
-  const auto out = args.get("o") ? args.get("o") : args.get("out");
-  if (!out) throw Error("pbls import: give the output point cache with -o OUT.ply");
+  const auto out = args.get("out");
   if (lower_ext(*out) != ".ply") throw Error("pbls import: the output must be a .ply point cache, got " + *out);
   const auto t0 = Clock::now();
   const LoadedCloud c = load_cloud(in, args);
@@ -77,14 +91,25 @@ int import_command(int argc, char** argv) {
 }
 
 int export_command(int argc, char** argv) {
-  Args args("pbls export", argc, argv, {"o", "out", "voxel", "half-width", "adaptivity", "grid", "radius", "name"},
-            {"quiet"});
-  if (args.positional().size() != 1)
-    throw Error("usage: pbls export IN.ply|IN.vdb -o OUT.vdb|OUT.obj|OUT.ply|OUT.stl [--voxel H] [--half-width N] "
-                "[--adaptivity A]");
+  Args args("pbls export",
+            "Writes the level set of a point cache or .vdb file as an OpenVDB level-set grid (a narrow band of "
+            "signed distances) or as a polygon mesh of its zero set (OpenVDB's volumeToMesh).");
+  args.add_positional("IN", "a point cache (.ply) or OpenVDB level set (.vdb)");
+  args.add_option("-o,--out", "OUT", "the file to write: .vdb a level-set grid; .obj, .ply or .stl a mesh").required();
+  args.add_option("--voxel", "H", "voxel size of the grid written or meshed, in the input's units")
+      .number(1e-9, 1e9)
+      .default_text("a .vdb input's voxel size, else half the kernel radius");
+  args.add_option("--half-width", "N", "narrow-band half-width of the grid, in voxels").integer(1, 64).default_value(3);
+  args.add_option("--adaptivity", "A", "meshes: 0 gives quads of voxel size; up to 1, fewer and larger polygons "
+                  "where the surface is flat")
+      .number(0.0, 1.0)
+      .default_value(0);
+  args.add_option("--name", "NAME", "name of the grid written to a .vdb").default_value("level_set");
+  add_input_options(args);
+  args.add_flag("--quiet", "no summary line");
+  args.parse(argc, argv);
   const std::string in = args.positional()[0];
-  const auto out = args.get("o") ? args.get("o") : args.get("out");
-  if (!out) throw Error("pbls export: give the output with -o OUT.vdb|OUT.obj|OUT.ply|OUT.stl");
+  const auto out = args.get("out");
   const std::string oext = lower_ext(*out);
   if (oext != ".vdb" && oext != ".obj" && oext != ".ply" && oext != ".stl")
     throw Error("pbls export: unknown output type '" + oext + "'; use .vdb (level-set grid) or .obj, .ply, .stl (mesh)");
@@ -98,16 +123,16 @@ int export_command(int argc, char** argv) {
   VdbExportParams vp;
   // Default voxel: half the kernel radius, the spacing our samplers use
   // for R = 2h, so the grid has about one voxel per point.
-  vp.voxel_size = args.get_double("voxel", 1e-9, 1e9).value_or(c.spacing > 0 ? c.spacing : 0.5 * c.radius);
-  vp.half_width = int(args.get_int("half-width", 1, 64).value_or(3));
-  vp.grid_name = args.get_or("name", "level_set");
+  vp.voxel_size = args.get_double("voxel").value_or(c.spacing > 0 ? c.spacing : 0.5 * c.radius);
+  vp.half_width = int(args.integer("half-width"));
+  vp.grid_name = args.value("name");
   if (oext == ".vdb") {
     const size_t n = write_vdb_level_set(*out, ls, vp);
     if (!args.flag("quiet"))
       std::printf("pbls export: %zu points -> %zu active voxels (voxel %g, half-width %d) -> %s in %.2f s\n", ls.size(),
                   n, vp.voxel_size, vp.half_width, out->c_str(), seconds_since(t0));
   } else {
-    const double adaptivity = args.get_double("adaptivity", 0.0, 1.0).value_or(0.0);
+    const double adaptivity = args.number("adaptivity");
     const PolygonMesh m = zero_set_mesh(ls, vp, adaptivity);
     write_mesh(*out, m);
     if (!args.flag("quiet"))

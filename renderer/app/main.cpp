@@ -28,9 +28,9 @@ const Entry kCommands[] = {
 };
 
 void usage(FILE* f) {
-  std::fprintf(f, "usage: pbls COMMAND [ARGS]\n\ncommands:\n");
+  std::fprintf(f, "usage: pbls COMMAND [ARGS]   (pbls COMMAND --help describes its arguments)\n\ncommands:\n");
   for (const auto& c : kCommands) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
-  std::fprintf(f, "\nbenchmarks (pbls bench NAME):\n");
+  std::fprintf(f, "\nbenchmarks (pbls bench NAME [--json]; pbls bench NAME --help describes its options):\n");
   for (const auto& b : pbls::app::benchmarks()) std::fprintf(f, "  %-10s %s\n", b.name, b.summary);
 }
 
@@ -55,8 +55,13 @@ int main(int argc, char** argv) {
   }
   try {
     const std::string cmd = argv[1];
-    if (cmd == "bench")
+    if (cmd == "bench") {
+      if (argc == 3 && (std::strcmp(argv[2], "--help") == 0 || std::strcmp(argv[2], "-h") == 0)) {
+        usage(stdout);
+        return 0;
+      }
       return dispatch(pbls::app::benchmarks(), "benchmark", argc - 2, argv + 2);
+    }
     return dispatch(kCommands, "command", argc - 1, argv + 1);
   } catch (const pbls::app::HelpRequested& e) {
     std::printf("%s\n", e.what());

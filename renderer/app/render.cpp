@@ -143,46 +143,70 @@ int render_frames(const Args& args, const std::string& scene_path, const render:
 }  // namespace
 
 int render_scene(int argc, char** argv) {
-  Args args("pbls render", argc, argv,
-            {"out", "spp", "resolution", "threads", "integrator", "seed", "stats", "frames", "cache-dir"},
-            {"quiet", "force", "no-cache"});
-  if (args.positional().size() != 1)
-    throw Error("usage: pbls render SCENE.json [--out DIR] [--spp N] [--resolution WxH] [--threads N] "
-                "[--integrator NAME] [--seed N] [--stats FILE.json] [--frames N | A-B] [--force] "
-                "[--cache-dir DIR | --no-cache] [--quiet]");
+  Args args("pbls render",
+            "Renders a JSON scene (scenes/README.md) to <out>/<name>.exr (linear, with the layers the film asks "
+            "for) and <out>/<name>.png (the display view), <name> being the file's stem. A scene with a "
+            "\"sequence\" key renders its frames instead: <out>/<name>.<frame>.exr and .png, and .ply for a "
+            "simulated level set. Nothing is written when the scene has an error.");
+  args.add_positional("SCENE.json", "the scene file");
+  args.add_option("--out", "DIR", "folder for the images (and a sequence's point caches), created if missing")
+      .default_value("out");
+  args.add_option("--stats", "FILE.json", "write timings and sizes (rays, points, bricks, mesh conversions, "
+                  "per frame for a sequence) as JSON")
+      .default_text("none");
+  args.add_flag("--quiet", "no progress bar and no summary on stderr (warnings still print)");
+  args.group("scene overrides (each replaces the scene file's value)");
+  args.add_option("--spp", "N", "samples per pixel (integrator \"spp\")")
+      .integer(1, 1 << 24)
+      .default_text("the scene's, 16 if it gives none");
+  args.add_option("--resolution", "WxH", "image size in pixels (film \"resolution\")")
+      .resolution(65536)
+      .default_text("the scene's, 640x480 if it gives none");
+  // Checked before the (possibly long) scene build.
+  std::vector<std::string> integrators;
+  {
+    std::stringstream names(render::integrator_names());
+    for (std::string n; std::getline(names, n, ',');) integrators.push_back(n.substr(n.find_first_not_of(' ')));
+  }
+  args.add_option("--integrator", "NAME", "integrator type (integrator \"type\"; its other keys still apply)")
+      .choices(integrators)
+      .default_text("the scene's");
+  args.add_option("--seed", "N", "sampler seed (integrator \"seed\"): the image is a function of scene, seed and spp")
+      .integer(0, LLONG_MAX)
+      .default_text("the scene's, 0 if it gives none");
+  args.add_option("--threads", "N", "threads for all the work, level-set builds included")
+      .integer(1, 4096)
+      .default_text("all cores");
+  args.group("sequences (scenes with a \"sequence\" key)");
+  args.add_option("--frames", "N|A-B", "render frame N only, or frames A to B inclusive (frames count from 0)")
+      .default_text("every frame");
+  args.add_flag("--force", "render frames whose EXR and PNG exist too, and ignore point caches (the simulation "
+                "reruns from frame 0)");
+  args.group("meshes (level sets converted from mesh files are cached)");
+  args.add_option("--cache-dir", "DIR", "the cache folder")
+      .default_text("$PBLS_CACHE_DIR (set but empty: no cache), else $XDG_CACHE_HOME/pbls, else ~/.cache/pbls")
+      .excludes("no-cache");
+  args.add_flag("--no-cache", "convert meshes without reading or writing the cache");
+  args.parse(argc, argv);
   const std::string scene_path = args.positional()[0];
   render::SceneOverrides over;
-  if (auto v = args.get_int("spp", 1, 1 << 24)) over.spp = int(*v);
-  if (auto v = args.get_int("seed", 0, LLONG_MAX)) over.seed = uint64_t(*v);
-  if (auto r = args.get("resolution")) {
-    int w = 0, h = 0;
-    char tail = 0;
-    if (std::sscanf(r->c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 65536 || h > 65536)
-      throw Error("pbls render: --resolution must be WxH with both in [1, 65536], e.g. 640x480; got '" + *r + "'");
-    over.width = w;
-    over.height = h;
+  if (auto v = args.get_int("spp")) over.spp = int(*v);
+  if (auto v = args.get_int("seed")) over.seed = uint64_t(*v);
+  if (auto r = args.get_resolution("resolution")) {
+    over.width = r->width;
+    over.height = r->height;
   }
-  if (auto v = args.get("integrator")) {
-    // Checked before the (possibly long) scene build.
-    const std::string valid = render::integrator_names();
-    std::stringstream names(valid);
-    bool ok = false;
-    for (std::string n; std::getline(names, n, ',');)
-      ok = ok || n.substr(n.find_first_not_of(' ')) == *v;
-    if (!ok) throw Error("pbls render: unknown integrator '" + *v + "'; valid: " + valid);
-    over.integrator = *v;
-  }
+  if (auto v = args.get("integrator")) over.integrator = *v;
   std::unique_ptr<tbb::global_control> limit;
   int threads = tbb::this_task_arena::max_concurrency();
-  if (auto v = args.get_int("threads", 1, 4096)) {
+  if (auto v = args.get_int("threads")) {
     threads = int(*v);
     over.threads = threads;
     limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
   }
-  if (args.get("cache-dir") && args.flag("no-cache")) throw Error("pbls render: give --cache-dir or --no-cache, not both");
   if (auto d = args.get("cache-dir")) over.cache_dir = *d;
   if (args.flag("no-cache")) over.cache_dir = "";
-  const std::filesystem::path out_dir = args.get_or("out", "out");
+  const std::filesystem::path out_dir = args.value("out");
   const bool quiet = args.flag("quiet");
 
   // Validated (not built) first: a sequence takes the other path.

@@ -78,16 +78,28 @@ bool same_cloud(const PointCloud<3>& a, const PointCloud<3>& b) {
 }  // namespace
 
 int bench_convert(int argc, char** argv) {
-  Args args("pbls bench convert", argc, argv, {"mesh", "points", "threads", "reps"}, {"json"});
+  Args args("pbls bench convert",
+            "Mesh conversion throughput (points per second) and the share of each stage, on one thread and on "
+            "all, and the cost of signing by pseudo-normals instead of winding numbers. The spacing is chosen, "
+            "untimed, for at least --points points.");
+  args.add_option("--mesh", "FILE", "the mesh to convert")
+      .default_text("CGAL's armadillo when the test data has been fetched, else a generated torus of 51,200 "
+                    "triangles");
+  args.add_option("--points", "N", "points to aim for").integer(1000, 1000000000).default_value(1000000);
+  args.add_option("--threads", "N", "threads of the all-threads run").integer(1, 1024).default_text("all cores");
+  args.add_option("--reps", "N", "conversions per thread count; the median is reported")
+      .integer(1, 20)
+      .default_value(1);
+  args.add_flag("--json", "print the whole result as JSON (else a two-line summary)");
+  args.parse(argc, argv);
   std::string path = args.get_or("mesh", "");
   if (path.empty()) {
     const std::filesystem::path cgal = std::filesystem::path(PBLS_MESH_DATA_DIR) / "armadillo.off";
     if (std::string(PBLS_MESH_DATA_DIR).size() && std::filesystem::exists(cgal)) path = cgal.string();
   }
-  const size_t target = size_t(args.get_int("points", 1000, 1000000000).value_or(1000000));
-  const int max_threads =
-      int(args.get_int("threads", 1, 1024).value_or(tbb::this_task_arena::max_concurrency()));
-  const int reps = int(args.get_int("reps", 1, 20).value_or(1));
+  const size_t target = size_t(args.integer("points"));
+  const int max_threads = int(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency()));
+  const int reps = int(args.integer("reps"));
 
   // Spacing for the budget, chosen once and not timed: the stages below are
   // those of a conversion at a known spacing.

@@ -41,11 +41,24 @@ nlohmann::json study_json(const ConvergenceStudy& st) {
 }  // namespace
 
 int bench_core(int argc, char** argv) {
-  Args args("pbls bench core", argc, argv, {"spacing", "queries", "threads"}, {"json"});
-  const double h = args.get_double("spacing", 1e-4, 1.0).value_or(0.012);
-  const long long nq = args.get_int("queries", 1000, 100000000).value_or(1000000);
-  const int max_threads =
-      int(args.get_int("threads", 1, 1024).value_or(tbb::this_task_arena::max_concurrency()));
+  Args args("pbls bench core",
+            "Throughput of MLS fits, Dolbow evaluations (value, value and gradient; queries in cell order and "
+            "shuffled) and neighbour queries on one thread and on all, on a band of points about the unit "
+            "sphere; and the convergence orders of value, gradient and curvature on a sphere and a torus.");
+  args.add_option("--spacing", "H", "point spacing of the throughput cloud (kernel radius R = 2H, band +-3R)")
+      .number(1e-4, 1.0)
+      .default_value(0.012);
+  args.add_option("--queries", "N", "query points, uniform in the band |sdf| < R")
+      .integer(1000, 100000000)
+      .default_value(1000000);
+  args.add_option("--threads", "N", "threads of the all-threads measurement")
+      .integer(1, 1024)
+      .default_text("all cores");
+  args.add_flag("--json", "print the whole result as JSON (else a summary)");
+  args.parse(argc, argv);
+  const double h = args.number("spacing");
+  const long long nq = args.integer("queries");
+  const int max_threads = int(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency()));
 
   // Convergence: unit sphere and a torus at h = 0.1, 0.05, 0.025, R = 2h.
   ConvergenceParams cp;

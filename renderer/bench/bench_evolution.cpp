@@ -42,19 +42,38 @@ struct RunOptions {
   int threads = 0;
 };
 
-RunOptions read_run_options(const Args& args, float default_spacing, double default_dt) {
-  RunOptions o;
-  o.spacing = float(args.get_double("spacing", 1e-4, 100.0).value_or(default_spacing));
-  o.dt = args.get_double("dt", 1e-6, 1000.0).value_or(default_dt);
-  o.advection.spacing = o.spacing;
-  o.advection.integrator = parse_integrator(args.get_or("integrator", "rk4"));
-  o.advection.surface = parse_surface_mode(args.get_or("surface", "carry"));
-  o.advection.surface_interval = int(args.get_int("surface-interval", 1, 1000).value_or(1));
-  o.threads = int(args.get_int("threads", 1, 1024).value_or(tbb::this_task_arena::max_concurrency()));
-  return o;
+// The defaults of spacing and dt are each benchmark's own.
+void add_run_options(Args& args, double spacing, double dt) {
+  args.add_option("--spacing", "H", "point spacing h near the interface; the points fill a band of half-width 3R "
+                  "about it, R = 2h")
+      .number(1e-4, 100.0)
+      .default_value(spacing);
+  args.add_option("--dt", "T", "largest time step").number(1e-6, 1000.0).default_value(dt);
+  args.add_option("--integrator", "NAME", "time integrator of the trajectories (rk3 is ssp_rk3)")
+      .choices({"euler", "ssp_rk3", "rk3", "rk4"})
+      .default_value("rk4");
+  args.add_option("--surface", "MODE", "carry: the surface samples move with the flow and are resampled; "
+                  "regenerate: they are projected again from the rebuilt field at every rebuild")
+      .choices({"carry", "regenerate"})
+      .default_value("carry");
+  args.add_option("--surface-interval", "N", "steps between resamplings of the surface samples (carry)")
+      .integer(1, 1000)
+      .default_value(1);
+  args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
+  args.add_flag("--json", "indent the JSON by two spaces (else by one)");
 }
 
-const std::vector<std::string> kRunOptions{"spacing", "dt", "integrator", "surface", "surface-interval", "threads"};
+RunOptions read_run_options(const Args& args) {
+  RunOptions o;
+  o.spacing = float(args.number("spacing"));
+  o.dt = args.number("dt");
+  o.advection.spacing = o.spacing;
+  o.advection.integrator = parse_integrator(args.value("integrator"));
+  o.advection.surface = parse_surface_mode(args.value("surface"));
+  o.advection.surface_interval = int(args.integer("surface-interval"));
+  o.threads = int(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency()));
+  return o;
+}
 
 Json method_json(const Advector<3>& a, const RunOptions& o) {
   const AdvectionParams& p = a.params();
@@ -214,9 +233,13 @@ Json run_enright(const EnrightOptions& eo) {
 }
 
 int bench_enright(int argc, char** argv) {
-  std::vector<std::string> opts = kRunOptions;
-  Args args("pbls bench enright", argc, argv, opts, {"json"});
-  const RunOptions o = read_run_options(args, 0.01f, 0.01);
+  Args args("pbls bench enright",
+            "Enright's 3D deformation test: a sphere of radius 0.15 at (0.35, 0.35, 0.35) through Enright's "
+            "field (T = 3); volume loss at t = 1.5 and 3, shape error at t = 3, beside OpenVDB's figures at "
+            "100^3 (WENO5, TVD-RK3).");
+  add_run_options(args, 0.01, 0.01);
+  args.parse(argc, argv);
+  const RunOptions o = read_run_options(args);
   EnrightOptions eo;
   eo.spacing = o.spacing;
   eo.dt = o.dt;
@@ -234,8 +257,12 @@ int bench_enright(int argc, char** argv) {
 // 72.5) through its whole extent in z, rotated about the axis x = y = 50 (z
 // direction) with period 628.
 int bench_zalesak(int argc, char** argv) {
-  Args args("pbls bench zalesak", argc, argv, kRunOptions, {"json"});
-  const RunOptions o = read_run_options(args, 1.0f, 628.0 / 400.0);
+  Args args("pbls bench zalesak",
+            "The 3D Zalesak sphere (radius 15, slot 5 wide) rotated once about x = y = 50 (period 628): volume "
+            "loss and shape error after one revolution.");
+  add_run_options(args, 1.0, 628.0 / 400.0);
+  args.parse(argc, argv);
+  const RunOptions o = read_run_options(args);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
   const auto t_start = Clock::now();
   auto ball = std::make_shared<Sphere<3>>(Vec3d(50, 75, 50), 15.0);
@@ -312,8 +339,12 @@ int bench_zalesak(int argc, char** argv) {
 }
 
 int bench_vortex(int argc, char** argv) {
-  Args args("pbls bench vortex", argc, argv, kRunOptions, {"json"});
-  const RunOptions o = read_run_options(args, 0.005f, 0.01);
+  Args args("pbls bench vortex",
+            "The 2D single vortex: a circle of radius 0.15 at (0.5, 0.75) stretched until t = 4 and back (T = "
+            "8); area loss at t = 4 and 8, shape error at t = 8.");
+  add_run_options(args, 0.005, 0.01);
+  args.parse(argc, argv);
+  const RunOptions o = read_run_options(args);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(o.threads));
   const auto t_start = Clock::now();
   const Sphere<2> disk(VecD<2>(0.5, 0.75), 0.15);
@@ -375,9 +406,15 @@ int bench_vortex(int argc, char** argv) {
 // Marching time on filled clouds (every point of a box, a sphere inside)
 // growing by 10x, so that most points are reached through the heap.
 int bench_march(int argc, char** argv) {
-  Args args("pbls bench march", argc, argv, {"points", "threads"}, {"json"});
-  const long long n0 = args.get_int("points", 1000, 10000000).value_or(20000);
-  const int threads = int(args.get_int("threads", 1, 1024).value_or(tbb::this_task_arena::max_concurrency()));
+  Args args("pbls bench march",
+            "Signed-distance marching time on filled clouds (every point of the unit cube, a sphere of radius "
+            "0.3 inside) of N, 10N and 100N points, and the exponent of the time against the size.");
+  args.add_option("--points", "N", "points of the smallest cloud").integer(1000, 10000000).default_value(20000);
+  args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
+  args.add_flag("--json", "indent the JSON by two spaces (else by one)");
+  args.parse(argc, argv);
+  const long long n0 = args.integer("points");
+  const int threads = int(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency()));
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
   const Sphere<3> sphere(Vec3d(0.5, 0.5, 0.5), 0.3);
   Json sizes = Json::array();

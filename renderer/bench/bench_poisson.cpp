@@ -157,17 +157,31 @@ Json study(const Options& o, F&& run) {
 }  // namespace
 
 int bench_poisson(int argc, char** argv) {
-  Args args("pbls bench poisson", argc, argv, {"coarse", "jitter", "radius", "solver", "threads"}, {"json"});
   Options o;
-  o.coarse = int(args.get_int("coarse", 4, 256).value_or(16));
-  o.jitter = args.get_double("jitter", 0.0, 0.49).value_or(0.3);
-  o.radius = args.get_double("radius", 1.5, 6.0).value_or(2.5);
-  const std::string solver = args.get_or("solver", "sparselu");
-  if (solver == "bicgstab")
-    o.solver.method = SolverParams::Method::BiCGSTAB;
-  else if (solver != "sparselu")
-    throw Error("pbls bench poisson: --solver must be sparselu or bicgstab, got '" + solver + "'");
-  const int threads = int(args.get_int("threads", 1, 1024).value_or(tbb::this_task_arena::max_concurrency()));
+  Args args("pbls bench poisson",
+            "The 2D MLS Poisson solve (thesis sec. 7.7.2, 7.7.4) on manufactured solutions, Dirichlet and "
+            "periodic, at lattice spacings h = 1/n, 1/2n and 1/4n: errors, orders and timings; and the "
+            "approximate projection of a perturbed periodic Taylor-Green vortex.");
+  args.add_option("--coarse", "N", "points per unit length of the coarsest lattice, n")
+      .integer(4, 256)
+      .default_value(o.coarse);
+  args.add_option("--jitter", "J", "interior points are moved by up to +-J h per axis")
+      .number(0.0, 0.49)
+      .default_value(o.jitter);
+  args.add_option("--radius", "F", "kernel radius, in spacings h").number(1.5, 6.0).default_value(o.radius);
+  args.add_option("--solver", "NAME", "sparselu (sparse LU factorisation) or bicgstab (iterative, relative "
+                  "residual 1e-10)")
+      .choices({"sparselu", "bicgstab"})
+      .default_value("sparselu");
+  args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
+  args.add_flag("--json", "print the whole result as JSON (else the orders and the projection's divergence cut)");
+  args.parse(argc, argv);
+  o.coarse = int(args.integer("coarse"));
+  o.jitter = args.number("jitter");
+  o.radius = args.number("radius");
+  const std::string solver = args.value("solver");
+  if (solver == "bicgstab") o.solver.method = SolverParams::Method::BiCGSTAB;
+  const int threads = int(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency()));
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
   const Json d = study(o, dirichlet), p = study(o, periodic);

@@ -153,24 +153,39 @@ std::pair<double, double> surface_error(const Shape<3>& shape, const Frame& f) {
 }  // namespace
 
 int bench_render(int argc, char** argv) {
-  Args args("pbls bench render", argc, argv,
-            {"spacing", "threads", "resolution", "reps", "brick-cells", "min-step", "segments", "vdb-voxel"}, {"json"});
+  Args args("pbls bench render",
+            "Primary rays (one per pixel, closest hit with the normal) on a torus (R = 1, r = 0.4): the level-set "
+            "user geometry against Embree's triangles of the same surface and OpenVDB's level-set ray "
+            "intersector, on one thread and on all; rays per second, silhouettes, depth and surface errors "
+            "against the exact torus.");
+  args.add_option("--spacing", "H", "point spacing of the level set (kernel radius R = 2H, band +-3R)")
+      .number(1e-3, 0.2)
+      .default_value(0.04);
+  args.add_option("--vdb-voxel", "H", "voxel size of OpenVDB's grid").number(1e-4, 1.0).default_text("the spacing H");
+  args.add_option("--resolution", "WxH", "image size, one ray per pixel").resolution(16384).default_value("640x480");
+  args.add_option("--threads", "N", "threads of the all-threads runs").integer(1, 1024).default_text("all cores");
+  args.add_option("--reps", "N", "interleaved repetitions; medians are reported").integer(1, 100).default_value(5);
+  args.add_option("--brick-cells", "N", "brick edge, in cells of the level set's grid").integer(1, 16).default_value(1);
+  args.add_option("--min-step", "F", "smallest sphere-tracing step, in kernel radii")
+      .number(1e-4, 1.0)
+      .default_value(0.05);
+  args.add_option("--segments", "N", "triangulation: segments around the torus's axis (half as many around its tube)")
+      .integer(16, 1 << 14)
+      .default_value(2048);
+  args.add_flag("--json", "print the whole result as JSON (else a summary)");
+  args.parse(argc, argv);
   // h = 0.04 (R = 0.08, 118k points) puts the level set's surface error at
   // about 4e-5 and the 2048 x 1024 triangulation's chordal error at 3.5e-6,
   // ten times below it (finer level sets need tens of millions of triangles).
-  const double h = args.get_double("spacing", 1e-3, 0.2).value_or(0.04);
-  const double vdb_voxel = args.get_double("vdb-voxel", 1e-4, 1.0).value_or(h);
-  const int max_threads = int(args.get_int("threads", 1, 1024).value_or(tbb::this_task_arena::max_concurrency()));
-  const int reps = int(args.get_int("reps", 1, 100).value_or(5));
-  const int brick_cells = int(args.get_int("brick-cells", 1, 16).value_or(1));
-  const double min_step_factor = args.get_double("min-step", 1e-4, 1.0).value_or(0.05);
-  const int segments = int(args.get_int("segments", 16, 1 << 14).value_or(2048));
-  int width = 640, height = 480;
-  if (auto r = args.get("resolution")) {
-    if (std::sscanf(r->c_str(), "%dx%d", &width, &height) != 2 || width <= 0 || height <= 0 || width > 16384 ||
-        height > 16384)
-      throw Error("pbls bench render: --resolution must be WxH, e.g. 640x480, got '" + *r + "'");
-  }
+  const double h = args.number("spacing");
+  const double vdb_voxel = args.get_double("vdb-voxel").value_or(h);
+  const int max_threads = int(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency()));
+  const int reps = int(args.integer("reps"));
+  const int brick_cells = int(args.integer("brick-cells"));
+  const double min_step_factor = args.number("min-step");
+  const int segments = int(args.integer("segments"));
+  const Resolution res = args.resolution("resolution");
+  const int width = res.width, height = res.height;
 
   // The surface: the torus of the core benchmark, in the xy plane.
   const double major = 1.0, minor = 0.4;

@@ -290,13 +290,41 @@ void write_markdown(const std::string& path, const Json& j) {
 }  // namespace
 
 int bench_vs_openvdb(int argc, char** argv) {
-  Args args("pbls bench vs-openvdb", argc, argv,
-            {"threads", "reps", "resolution", "spacing", "half-width", "mesh", "enright-spacing", "markdown",
-             "from-json", "note"},
-            {"json", "quick", "no-enright"});
+  Args args("pbls bench vs-openvdb",
+            "Point-based level sets against OpenVDB's grid level sets at matched resolution (our spacing h is its "
+            "voxel size), side by side in one run: primary rays through both on the same rays for a torus and a "
+            "real mesh, with each silhouette against Embree's triangles; Enright's test with both advections; "
+            "bytes per sample and times. Prints the Markdown table (docs/vs-openvdb.md) unless --json.");
+  args.add_option("--spacing", "H", "point spacing and voxel size for the torus (the mesh's is 1/100 of its "
+                  "bounding box's diagonal)")
+      .number(1e-3, 0.2)
+      .default_text("0.02, or 0.04 with --quick");
+  args.add_option("--half-width", "N", "both sides keep samples within N spacings of the surface")
+      .integer(2, 16)
+      .default_value(3);
+  args.add_option("--mesh", "FILE", "the real mesh")
+      .default_text("CGAL's armadillo when the test data has been fetched, else a generated box");
+  args.add_option("--resolution", "WxH", "image size, one ray per pixel")
+      .resolution(16384)
+      .default_text("640x480, or 320x240 with --quick");
+  args.add_option("--reps", "N", "interleaved repetitions; medians are reported")
+      .integer(1, 100)
+      .default_text("5, or 3 with --quick");
+  args.add_option("--enright-spacing", "H", "h of the Enright comparison (1/h voxels across the unit cube)")
+      .number(0.004, 0.05)
+      .default_text("0.01, or 0.02 with --quick");
+  args.add_option("--threads", "N", "threads, the same for both sides").integer(1, 1024).default_text("all cores");
+  args.add_flag("--quick", "the smaller defaults above, for a quick check");
+  args.add_flag("--no-enright", "leave out the Enright comparison");
+  args.add_option("--markdown", "FILE", "also write the table to FILE").default_text("none");
+  args.add_option("--from-json", "FILE", "write the table from the JSON of an earlier run instead of running")
+      .default_text("none")
+      .needs("markdown");
+  args.add_option("--note", "TEXT", "a line about the machine, kept in the JSON and the table").default_text("none");
+  args.add_flag("--json", "print the result as JSON instead of the table");
+  args.parse(argc, argv);
   if (auto from = args.get("from-json")) {
     const auto md = args.get("markdown");
-    if (!md) throw Error("pbls bench vs-openvdb: --from-json needs --markdown FILE");
     std::ifstream in(*from);
     if (!in) throw Error("pbls bench vs-openvdb: cannot read " + *from);
     Json j;
@@ -310,18 +338,13 @@ int bench_vs_openvdb(int argc, char** argv) {
     return 0;
   }
   const bool quick = args.flag("quick");
-  const int threads = int(args.get_int("threads", 1, 1024).value_or(tbb::this_task_arena::max_concurrency()));
-  const int reps = int(args.get_int("reps", 1, 100).value_or(quick ? 3 : 5));
-  const double h = args.get_double("spacing", 1e-3, 0.2).value_or(quick ? 0.04 : 0.02);
-  const int half_width = int(args.get_int("half-width", 2, 16).value_or(3));
-  const double enright_h = args.get_double("enright-spacing", 0.004, 0.05).value_or(quick ? 0.02 : 0.01);
-  int width = quick ? 320 : 640, height = quick ? 240 : 480;
-  if (auto r = args.get("resolution")) {
-    char tail = 0;
-    if (std::sscanf(r->c_str(), "%dx%d%c", &width, &height, &tail) != 2 || width < 1 || height < 1 ||
-        width > 16384 || height > 16384)
-      throw Error("pbls bench vs-openvdb: --resolution must be WxH, e.g. 640x480, got '" + *r + "'");
-  }
+  const int threads = int(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency()));
+  const int reps = int(args.get_int("reps").value_or(quick ? 3 : 5));
+  const double h = args.get_double("spacing").value_or(quick ? 0.04 : 0.02);
+  const int half_width = int(args.integer("half-width"));
+  const double enright_h = args.get_double("enright-spacing").value_or(quick ? 0.02 : 0.01);
+  const Resolution r = args.get_resolution("resolution").value_or(quick ? Resolution{320, 240} : Resolution{640, 480});
+  const int width = r.width, height = r.height;
   std::string mesh_path = args.get_or("mesh", "");
   if (!args.get("mesh")) {
     const std::filesystem::path p = std::filesystem::path(PBLS_MESH_DATA_DIR) / "armadillo.off";
