@@ -1,0 +1,10 @@
+# Test suite of renderer/cli (pbls_add_test_suite, see tests/CMakeLists.txt):
+# the option parser in-process, and the help of every command and benchmark
+# of the built program.
+pbls_add_test_suite(test_cli
+  test_args.cpp
+  test_help.cpp
+)
+target_link_libraries(test_cli PRIVATE pbls::cli)
+target_compile_definitions(test_cli PRIVATE PBLS_EXE="$<TARGET_FILE:pbls>")
+add_dependencies(test_cli pbls)
