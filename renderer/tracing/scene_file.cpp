@@ -10,6 +10,7 @@
 #include "render/shading/lights.h"
 #include "render/shading/materials.h"
 
+#include "pbls/base/data_path.h"
 #include "pbls/base/error.h"
 
 #include <chrono>
@@ -19,11 +20,12 @@
 namespace pbls::render::detail {
 
 std::string SceneBuilder::resolve_file(const JsonValue& v) const {
-  const std::filesystem::path p(v.string());
-  const std::filesystem::path full = p.is_absolute() ? p : dir / p;
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(full, ec)) v.fail("no such file: " + full.string());
-  return full.string();
+  // The scene file's folder first, then the data search path (data_path.h).
+  std::vector<DataFolder> folders = data_search_path();
+  folders.insert(folders.begin(), {dir, "the scene file's folder"});
+  const std::string name = v.string();
+  if (const auto found = find_data_file(name, folders)) return found->string();
+  v.fail(data_file_not_found(name, folders));
 }
 
 int SceneBuilder::material(const JsonValue& shape) const {

@@ -19,7 +19,7 @@ namespace pbls::render::detail {
 
 struct SceneBuilder {
   const JsonDocument& doc;
-  std::filesystem::path dir;  ///< relative paths resolve against it
+  std::filesystem::path dir;  ///< the scene file's folder: relative paths are looked up there first
   double time;                ///< the instant being built (sequences)
   std::string cache_dir;      ///< for level sets converted from meshes; "" for none
   RenderJob& job;
@@ -41,7 +41,9 @@ struct SceneBuilder {
   size_t simulated_shape = size_t(-1);
   std::shared_ptr<LevelSetReuse> reuse;  ///< LoadOptions::reuse
 
-  /// The file named by v (a string), resolved; an error at v if missing.
+  /// The file named by v (a string), found in `dir` or on the data search
+  /// path (pbls/base/data_path.h); an error at v listing every place
+  /// looked in if missing.
   std::string resolve_file(const JsonValue& v) const;
   /// The index of the material the shape's "material" key names.
   int material(const JsonValue& shape) const;

@@ -7,7 +7,8 @@ pbls_add_test_suite(test_render
   test_regression.cpp
   test_scene_file.cpp
   test_sequence.cpp
+  test_data_path.cpp
 )
 target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core pbls::evolution pbls::io TBB::tbb)
-# test_scene_file runs the program on the bad scenes.
+# test_scene_file and test_data_path run the program on bad scenes.
 add_dependencies(test_render pbls)
