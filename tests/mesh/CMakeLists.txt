@@ -1,16 +1,17 @@
 # Test suite of this module (pbls_add_test_suite, see tests/CMakeLists.txt).
-# Real meshes come from Debian's libcgal-demo package, fetched once into the
-# build tree (fetch_cgal_meshes.cmake); without them the tests that need them
-# fall back to generated meshes.
-set(PBLS_CGAL_MESH_DIR "${PROJECT_BINARY_DIR}/test-data/cgal-meshes")
+# Real meshes come from Debian's libcgal-demo package. Every build checks
+# that they are in <default data folder>/cgal, where the data search path
+# finds them (pbls/base/data_path.h), and fetches them there when they are
+# not (fetch_cgal_meshes.cmake: quick and quiet when they are there). The
+# stamp records the last outcome; after a failed fetch (offline) the tests
+# that need a mesh fall back to generated ones, test_shipped is skipped, and
+# the next build tries again.
 set(cgal_stamp "${PROJECT_BINARY_DIR}/test-data/cgal-meshes.stamp")
-add_custom_command(
-  OUTPUT "${cgal_stamp}"
-  COMMAND "${CMAKE_COMMAND}" -DOUT_DIR=${PBLS_CGAL_MESH_DIR} -DSTAMP=${cgal_stamp}
-          -P "${CMAKE_CURRENT_SOURCE_DIR}/fetch_cgal_meshes.cmake"
-  COMMENT "Fetching CGAL test meshes (apt-get download libcgal-demo)"
+add_custom_target(cgal_meshes
+  COMMAND "${CMAKE_COMMAND}" -DSTAMP=${cgal_stamp} -P "${CMAKE_CURRENT_SOURCE_DIR}/fetch_cgal_meshes.cmake"
+  BYPRODUCTS "${cgal_stamp}"
+  COMMENT "CGAL meshes: checking the default data folder (apt-get download libcgal-demo if absent)"
   VERBATIM)
-add_custom_target(cgal_meshes DEPENDS "${cgal_stamp}")
 
 pbls_add_test_suite(test_mesh
   test_mesh_io.cpp
@@ -21,5 +22,4 @@ pbls_add_test_suite(test_mesh
   test_accuracy.cpp
 )
 target_link_libraries(test_mesh PRIVATE pbls::mesh pbls::testing)
-target_compile_definitions(test_mesh PRIVATE PBLS_CGAL_MESH_DIR="${PBLS_CGAL_MESH_DIR}")
 add_dependencies(test_mesh cgal_meshes)

@@ -1,6 +1,7 @@
 // Shared helpers of the mesh tests: scratch files, the fetched CGAL meshes.
 #pragma once
 
+#include "pbls/base/data_path.h"
 #include "pbls/mesh/mesh.h"
 
 #include <filesystem>
@@ -23,12 +24,11 @@ inline std::string write_text(const std::string& name, const std::string& text) 
   return path;
 }
 
-/// A CGAL demo mesh fetched into the build tree (tests/mesh/CMakeLists.txt),
-/// or nothing when the fetch was not possible; callers then fall back to a
-/// generated mesh and say so.
+/// A CGAL demo mesh, "cgal/<name>" on the data search path, where the build
+/// fetches them (tests/mesh/CMakeLists.txt), or nothing when the fetch was
+/// not possible; callers then fall back to a generated mesh and say so.
 inline std::optional<std::string> cgal_mesh(const std::string& name) {
-  const std::filesystem::path p = std::filesystem::path(PBLS_CGAL_MESH_DIR) / name;
-  if (std::filesystem::exists(p)) return p.string();
+  if (const auto p = pbls::find_data_file("cgal/" + name, pbls::data_search_path())) return p->string();
   return std::nullopt;
 }
 

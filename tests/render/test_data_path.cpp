@@ -1,5 +1,6 @@
 // The data search path (pbls/base/data_path.h): the order of the places a
-// relative name is looked up in, and what a scene file naming a missing
+// relative name is looked up in, the default data folder and its agreement
+// with the build's fetch script, and what a scene file naming a missing
 // file reports, in the library and from the program.
 #include "render_test_util.h"
 
@@ -93,6 +94,48 @@ TEST_CASE("data path: a relative name is found beside the scene, then in each PB
   // An absolute name is itself or nothing, wherever copies lie.
   CHECK(find_data_file((p2 / name).string(), folders) == p2 / name);
   CHECK(!find_data_file((root / "nowhere.off").string(), folders));
+}
+
+TEST_CASE("data path: the default data folder follows XDG_DATA_HOME when absolute, then HOME, as the fetch script does") {
+  const fs::path out = scratch_dir("data_path_default") / "dir.txt";
+  // The folder tests/mesh/fetch_cgal_meshes.cmake fills, under the same
+  // environment: it must be <default data folder>/cgal, where the scenes
+  // and benchmarks look for "cgal/...".
+  auto fetch_script_dir = [&] {
+    const std::string cmd = std::string("'") + PBLS_CMAKE_COMMAND + "' -DPRINT_DIR=ON -P '" + PBLS_SOURCE_DIR +
+                            "/tests/mesh/fetch_cgal_meshes.cmake' > '" + out.string() + "'";
+    const int status = std::system(cmd.c_str());
+    REQUIRE(WIFEXITED(status));
+    REQUIRE(WEXITSTATUS(status) == 0);
+    std::string s = read_text(out);
+    while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
+    return s;
+  };
+  struct Case {
+    std::optional<std::string> xdg, home;
+    std::string expected;
+  };
+  const Case cases[] = {
+      {"/var/data/someone", "/home/someone", "/var/data/someone/pbls"},
+      // The XDG Base Directory Specification: a relative value is ignored.
+      {"relative/data", "/home/someone", "/home/someone/.local/share/pbls"},
+      {"", "/home/someone", "/home/someone/.local/share/pbls"},
+      {std::nullopt, "/home/someone", "/home/someone/.local/share/pbls"},
+      {std::nullopt, std::nullopt, ""},
+  };
+  for (const Case& c : cases) {
+    INFO("XDG_DATA_HOME=", c.xdg.value_or("(unset)"), " HOME=", c.home.value_or("(unset)"));
+    EnvGuard env;
+    env.set("XDG_DATA_HOME", c.xdg);
+    env.set("HOME", c.home);
+    env.set("PBLS_DATA_PATH", std::nullopt);
+    CHECK(default_data_dir() == fs::path(c.expected));
+    CHECK(fetch_script_dir() == (c.expected.empty() ? "" : c.expected + "/cgal"));
+    const auto folders = data_search_path();
+    CHECK(folders.size() == (c.expected.empty() ? 0u : 1u));
+    if (c.expected.empty())
+      CHECK(data_file_not_found("x.off", folders).find("no default data folder") != std::string::npos);
+  }
 }
 
 TEST_CASE("data path: a scene finds a file on PBLS_DATA_PATH, and a missing one is an error at its key listing every place looked in") {

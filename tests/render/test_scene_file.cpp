@@ -222,11 +222,11 @@ TEST_CASE("scene files: the shipped scenes load with every key known") {
     try {
       sequences += bool(load_scene(e.path().string(), {}, validate_only).sequence);
     } catch (const Error& err) {
-      // The mesh scenes read CGAL's meshes from the release build's test
-      // data (scenes/README.md); without them (offline, another preset)
-      // that one missing file is the only acceptable error.
+      // The mesh scenes name CGAL's meshes on the data search path, where
+      // the build fetches them (scenes/README.md); when the fetch failed
+      // (offline) that one missing file is the only acceptable error.
       const std::string m = err.what();
-      if (m.find("/mesh: no such file") != std::string::npos && m.find("test-data/cgal-meshes") != std::string::npos) {
+      if (m.find("/mesh: no such file: 'cgal/") != std::string::npos) {
         MESSAGE("skipped (CGAL mesh absent): " << m);
         ++skipped;
       } else {

@@ -12,6 +12,5 @@ pbls_add_test_suite(test_sources
 )
 target_link_libraries(test_sources PRIVATE pbls::render pbls::mesh pbls::io pbls::core OpenVDB::openvdb TBB::tbb
                       nlohmann_json::nlohmann_json)
-target_compile_definitions(test_sources PRIVATE PBLS_CGAL_MESH_DIR="${PROJECT_BINARY_DIR}/test-data/cgal-meshes"
-                                                PBLS_VDB_TOOL="${PBLS_VDB_TOOL}")
+target_compile_definitions(test_sources PRIVATE PBLS_VDB_TOOL="${PBLS_VDB_TOOL}")
 add_dependencies(test_sources cgal_meshes pbls)

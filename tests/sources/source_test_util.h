@@ -2,6 +2,7 @@
 // the fly, the fetched CGAL meshes, and primary-hit masks of a scene.
 #pragma once
 
+#include "pbls/base/data_path.h"
 #include "render/tracing/camera.h"
 #include "render/tracing/scene.h"
 
@@ -32,11 +33,11 @@ inline void write_text(const fs::path& p, const std::string& text) {
   REQUIRE(out.good());
 }
 
-/// A CGAL demo mesh fetched into the build tree (tests/mesh/CMakeLists.txt),
-/// or nothing when the fetch was not possible.
+/// A CGAL demo mesh, "cgal/<name>" on the data search path, where the build
+/// fetches them (tests/mesh/CMakeLists.txt), or nothing when the fetch was
+/// not possible.
 inline std::optional<std::string> cgal_mesh(const std::string& name) {
-  const fs::path p = fs::path(PBLS_CGAL_MESH_DIR) / name;
-  if (fs::exists(p)) return p.string();
+  if (const auto p = pbls::find_data_file("cgal/" + name, pbls::data_search_path())) return p->string();
   return std::nullopt;
 }
 

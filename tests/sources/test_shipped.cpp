@@ -1,16 +1,20 @@
 // The shipped mesh scene and `pbls bench vs-openvdb`, run small: the
-// armadillo scene loads with every key known (when the CGAL mesh was
-// fetched), and the benchmark's two sides both find the surfaces that
-// Embree's triangles show, with the table written from its JSON.
+// armadillo scene loads with every key known (skipped when the CGAL mesh
+// could not be fetched), and the benchmark's two sides both find the
+// surfaces that Embree's triangles show, with the table written from its
+// JSON.
 #include "source_test_util.h"
 
+#include "pbls/base/data_path.h"
 #include "render/tracing/scene_file.h"
+#include "test_skip.h"
 
 #include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
 
 #include <cstdlib>
+#include <fstream>
 #include <sstream>
 
 using namespace pbls;
@@ -19,10 +23,23 @@ using namespace sources_test;
 
 TEST_CASE("shipped scenes: armadillo.json loads with every key known when the mesh is there") {
   const fs::path scene = fs::path(PBLS_SOURCE_DIR) / "scenes" / "armadillo.json";
-  const fs::path mesh = fs::path(PBLS_SOURCE_DIR) / "build" / "release" / "test-data" / "cgal-meshes" / "armadillo.off";
-  if (!fs::exists(mesh)) {
-    MESSAGE("skipped: ", mesh.string(), " is absent (the scene refers to the release build's fetched meshes)");
-    return;
+  // The mesh the scene names, looked up as the scene reader does: beside
+  // the scene, then on the data search path, where the build fetches it.
+  std::string name;
+  {
+    std::ifstream in(scene);
+    const nlohmann::json doc = nlohmann::json::parse(in);
+    for (const auto& shape : doc.at("shapes"))
+      if (shape.contains("mesh")) name = shape["mesh"].get<std::string>();
+  }
+  REQUIRE(name == "cgal/armadillo.off");
+  std::vector<DataFolder> folders = data_search_path();
+  folders.insert(folders.begin(), {scene.parent_path(), "the scene file's folder"});
+  if (!find_data_file(name, folders)) {
+    std::ifstream stamp(fs::path(PBLS_BINARY_DIR) / "test-data" / "cgal-meshes.stamp");
+    std::string fetch;
+    std::getline(stamp, fetch);
+    PBLS_SKIP_TEST(data_file_not_found(name, folders) << "; the build's fetch: " << (fetch.empty() ? "not run" : fetch));
   }
   SceneOverrides over;
   over.width = 8;
