@@ -17,5 +17,3 @@ target_link_libraries(pbls_bench
   PUBLIC pbls::cli
   PRIVATE pbls::core pbls::evolution pbls::mesh pbls::io pbls::fluids pbls::testing
           pbls::render pbls::imaging nlohmann_json::nlohmann_json TBB::tbb OpenVDB::openvdb pbls_options)
-# Where `pbls bench convert` and `vs-openvdb` look for CGAL's armadillo.
-target_compile_definitions(pbls_bench PRIVATE PBLS_MESH_DATA_DIR="${PROJECT_BINARY_DIR}/test-data/cgal-meshes")

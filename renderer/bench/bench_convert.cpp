@@ -1,11 +1,12 @@
 // pbls bench convert: mesh conversion throughput (points per second) and the
 // share of each stage, on one thread and on all, as one JSON object. The mesh
-// is the CGAL armadillo (52,000 triangles) when the test data has been
-// fetched, else a generated torus of 51,200 triangles; the spacing is chosen
+// is the CGAL armadillo (52,000 triangles) when it is on the data search
+// path, else a generated torus of 51,200 triangles; the spacing is chosen
 // (untimed) for at least a million points.
 #include "render/cli/args.h"
 #include "pbls/base/timing.h"
 #include "render/bench/benchmarks.h"
+#include "bench_mesh.h"
 
 #include "pbls/mesh/convert.h"
 #include "pbls/mesh/generate.h"
@@ -18,10 +19,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-
-#ifndef PBLS_MESH_DATA_DIR
-#define PBLS_MESH_DATA_DIR ""
-#endif
 
 namespace pbls::app {
 
@@ -80,10 +77,7 @@ bool same_cloud(const PointCloud<3>& a, const PointCloud<3>& b) {
 int bench_convert(int argc, char** argv) {
   Args args("pbls bench convert", argc, argv, {"mesh", "points", "threads", "reps"}, {"json"});
   std::string path = args.get_or("mesh", "");
-  if (path.empty()) {
-    const std::filesystem::path cgal = std::filesystem::path(PBLS_MESH_DATA_DIR) / "armadillo.off";
-    if (std::string(PBLS_MESH_DATA_DIR).size() && std::filesystem::exists(cgal)) path = cgal.string();
-  }
+  if (path.empty()) path = bench_armadillo("pbls bench convert", "a generated torus of 51,200 triangles");
   const size_t target = size_t(args.get_int("points", 1000, 1000000000).value_or(1000000));
   const int max_threads =
       int(args.get_int("threads", 1, 1024).value_or(tbb::this_task_arena::max_concurrency()));

@@ -22,6 +22,7 @@
 // --note TEXT is a line about the machine, kept in the JSON and the table.
 #include "bench_evolution.h"
 #include "pbls/base/timing.h"
+#include "bench_mesh.h"
 #include "bench_rays.h"
 #include "render/cli/args.h"
 #include "render/bench/benchmarks.h"
@@ -230,7 +231,7 @@ std::string markdown(const Json& j) {
   md << "# Point-based level sets against OpenVDB\n\n"
      << "Measured by `" << j["command"].get<std::string>() << "` on " << j["threads"].get<int>()
      << " threads; regenerate this file with\n\n"
-     << "```sh\n./build/release/renderer/pbls bench vs-openvdb --json --markdown docs/vs-openvdb.md > docs/vs-openvdb.json\n"
+     << "```sh\npbls bench vs-openvdb --json --markdown docs/vs-openvdb.md > docs/vs-openvdb.json\n"
      << "```\n\n(`--from-json docs/vs-openvdb.json --markdown docs/vs-openvdb.md` rewrites it from the saved "
      << "results; `--quick` runs smaller, `--no-enright` skips the advection).\n\n"
      << "Matching: " << j["matching"].get<std::string>() << "\n\n";
@@ -323,10 +324,7 @@ int bench_vs_openvdb(int argc, char** argv) {
       throw Error("pbls bench vs-openvdb: --resolution must be WxH, e.g. 640x480, got '" + *r + "'");
   }
   std::string mesh_path = args.get_or("mesh", "");
-  if (!args.get("mesh")) {
-    const std::filesystem::path p = std::filesystem::path(PBLS_MESH_DATA_DIR) / "armadillo.off";
-    if (std::filesystem::exists(p)) mesh_path = p.string();
-  }
+  if (!args.get("mesh")) mesh_path = bench_armadillo("pbls bench vs-openvdb", "a generated box with sharp edges");
   std::string command = "pbls bench vs-openvdb";
   for (int i = 0; i < argc; ++i) {
     const std::string a = argv[i];
