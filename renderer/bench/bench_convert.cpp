@@ -1,11 +1,12 @@
 // pbls bench convert: mesh conversion throughput (points per second) and the
 // share of each stage, on one thread and on all, as one JSON object. The mesh
-// is the CGAL armadillo (52,000 triangles) when the test data has been
-// fetched, else a generated torus of 51,200 triangles; the spacing is chosen
+// is the CGAL armadillo (52,000 triangles) when it is on the data search
+// path, else a generated torus of 51,200 triangles; the spacing is chosen
 // (untimed) for at least a million points.
 #include "render/cli/args.h"
 #include "pbls/base/timing.h"
 #include "render/bench/benchmarks.h"
+#include "bench_mesh.h"
 
 #include "pbls/mesh/convert.h"
 #include "pbls/mesh/generate.h"
@@ -18,10 +19,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-
-#ifndef PBLS_MESH_DATA_DIR
-#define PBLS_MESH_DATA_DIR ""
-#endif
 
 namespace pbls::app {
 
@@ -83,8 +80,8 @@ int bench_convert(int argc, char** argv) {
             "all, and the cost of signing by pseudo-normals instead of winding numbers. The spacing is chosen, "
             "untimed, for at least --points points.");
   args.add_option("--mesh", "FILE", "the mesh to convert")
-      .default_text("CGAL's armadillo when the test data has been fetched, else a generated torus of 51,200 "
-                    "triangles");
+      .default_text("cgal/armadillo.off from the data search path when fetched, else a generated torus of "
+                    "51,200 triangles");
   args.add_option("--points", "N", "points to aim for").integer(1000, 1000000000).default_value(1000000);
   args.add_option("--threads", "N", "threads of the all-threads run").integer(1, 1024).default_text("all cores");
   args.add_option("--reps", "N", "conversions per thread count; the median is reported")
@@ -93,10 +90,7 @@ int bench_convert(int argc, char** argv) {
   args.add_flag("--json", "print the whole result as JSON (else a two-line summary)");
   args.parse(argc, argv);
   std::string path = args.get_or("mesh", "");
-  if (path.empty()) {
-    const std::filesystem::path cgal = std::filesystem::path(PBLS_MESH_DATA_DIR) / "armadillo.off";
-    if (std::string(PBLS_MESH_DATA_DIR).size() && std::filesystem::exists(cgal)) path = cgal.string();
-  }
+  if (path.empty()) path = bench_armadillo("pbls bench convert", "a generated torus of 51,200 triangles");
   const size_t target = size_t(args.integer("points"));
   const int max_threads = int(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency()));
   const int reps = int(args.integer("reps"));
