@@ -5,7 +5,7 @@
 #   shading/  pbls::shading  samplers, warps, materials (BSDFs), lights      -> pbls::base
 #   imaging/  pbls::imaging  images, OpenColorIO display, EXR/PNG, image diff -> pbls::base
 #   tracing/  pbls::render   Embree scene, level-set user geometry, cameras,
-#                            film, integrators, scene files, sequences       -> the above, pbls::core, ::evolution
+#                            film, integrators, scene files, sequences       -> the above, pbls::core, ::evolution, ::mesh
 #   cli/      pbls::cli      command-line options shared by commands and benchmarks
 #   bench/    pbls::bench    `pbls bench NAME`: benchmarks and the in-run OpenVDB reference
 #   app/      pbls           the program: one file per subcommand

@@ -46,15 +46,20 @@ TriangleMesh make_box_mesh(const Vec3d& lo, const Vec3d& hi, int n) {
   return m;
 }
 
-TriangleMesh make_torus_mesh(const Vec3d& center, double major, double minor, int nu, int nv) {
+TriangleMesh make_torus_mesh(const Vec3d& center, double major, double minor, int nu, int nv,
+                             MeshShading* normals) {
   if (nu < 3 || nv < 3) throw Error("torus mesh: need at least 3 segments each way");
   TriangleMesh m;
+  std::vector<Vec3f> vertex_normals;
   for (int i = 0; i < nu; ++i) {
     const double t = 2.0 * std::numbers::pi * i / nu;
     for (int j = 0; j < nv; ++j) {
       const double s = 2.0 * std::numbers::pi * j / nv;
       const double q = major + minor * std::cos(s);
       m.vertices.push_back(center + Vec3d(q * std::cos(t), q * std::sin(t), minor * std::sin(s)));
+      if (normals)
+        vertex_normals.emplace_back(float(std::cos(t) * std::cos(s)), float(std::sin(t) * std::cos(s)),
+                                    float(std::sin(s)));
     }
   }
   auto id = [&](int i, int j) { return uint32_t(((i + nu) % nu) * nv + (j + nv) % nv); };
@@ -63,6 +68,11 @@ TriangleMesh make_torus_mesh(const Vec3d& center, double major, double minor, in
       m.faces.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
       m.faces.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
     }
+  if (normals) {
+    *normals = MeshShading{};
+    for (const Face& f : m.faces)
+      for (uint32_t v : f) normals->normals.push_back(vertex_normals[v]);
+  }
   return m;
 }
 

@@ -77,7 +77,7 @@ struct PositionEqual {
 
 }  // namespace
 
-TriangleMesh read_mesh(const std::string& path, MeshReport* report_out) {
+TriangleMesh read_mesh(const std::string& path, MeshReport* report_out, MeshShading* shading) {
   MeshReport report;
   report.source = path;
   Assimp::Importer importer;
@@ -112,15 +112,26 @@ TriangleMesh read_mesh(const std::string& path, MeshReport* report_out) {
     }
   }
 
-  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
-                                                          aiComponent_COLORS | aiComponent_TEXCOORDS |
-                                                          aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS);
-  scene = importer.ApplyPostProcessing(aiProcess_RemoveComponent | aiProcess_Triangulate |
-                                       aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-                                       aiProcess_ValidateDataStructure);
+  unsigned steps = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+                   aiProcess_ValidateDataStructure;
+  if (shading) {
+    // assimp runs its steps in a fixed order, whatever the order of the
+    // flags: normals are generated (only for meshes without) before the
+    // join, which then keeps corners apart that differ in normal or uv.
+    importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_LINE | aiPrimitiveType_POINT);
+    steps |= aiProcess_SortByPType | aiProcess_GenSmoothNormals;
+  } else {
+    importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+                                                            aiComponent_COLORS | aiComponent_TEXCOORDS |
+                                                            aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS);
+    steps |= aiProcess_RemoveComponent;
+  }
+  scene = importer.ApplyPostProcessing(steps);
   if (!scene) throw Error(path + ": cannot read mesh: " + importer.GetErrorString());
 
   TriangleMesh out;
+  MeshShading attributes;
+  bool all_normals = true, all_uvs = true;
   std::unordered_map<Vec3d, uint32_t, PositionHash, PositionEqual> index_of;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* mesh = scene->mMeshes[m];
@@ -137,16 +148,35 @@ TriangleMesh read_mesh(const std::string& path, MeshReport* report_out) {
       if (inserted) out.vertices.push_back(p);
       remap[i] = it->second;
     }
+    const bool has_normals = mesh->HasNormals(), has_uvs = mesh->HasTextureCoords(0);
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
       if (face.mNumIndices != 3) continue;
       out.faces.push_back({remap[face.mIndices[0]], remap[face.mIndices[1]], remap[face.mIndices[2]]});
+      if (!shading) continue;
+      all_normals = all_normals && has_normals;
+      all_uvs = all_uvs && has_uvs;
+      for (unsigned k = 0; k < 3; ++k) {
+        const unsigned i = face.mIndices[k];
+        if (all_normals) {
+          // A zero or broken normal (a degenerate face's) still shades.
+          const Vec3f n(mesh->mNormals[i].x, mesh->mNormals[i].y, mesh->mNormals[i].z);
+          const float len = n.norm();
+          attributes.normals.push_back(len > 0.0f && std::isfinite(len) ? Vec3f(n / len) : Vec3f(0, 0, 1));
+        }
+        if (all_uvs) attributes.uvs.emplace_back(mesh->mTextureCoords[0][i].x, mesh->mTextureCoords[0][i].y);
+      }
     }
   }
   const size_t referenced = report.input_vertices - report.unreferenced_vertices;
   report.vertices_merged = referenced > out.vertices.size() ? referenced - out.vertices.size() : 0;
   if (out.faces.empty()) throw Error(path + ": the file holds no triangles");
   report.triangles = out.faces.size();
+  if (shading) {
+    if (!all_normals) attributes.normals.clear();
+    if (!all_uvs) attributes.uvs.clear();
+    *shading = std::move(attributes);
+  }
   if (report_out) *report_out = report;
   return out;
 }

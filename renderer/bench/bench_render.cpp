@@ -13,6 +13,7 @@
 #include "bench_rays.h"
 
 #include "pbls/core/sampling.h"
+#include "pbls/mesh/generate.h"
 #include "pbls/core/shapes.h"
 #include "render/tracing/camera.h"
 #include "render/tracing/scene.h"
@@ -192,14 +193,14 @@ int bench_render(int argc, char** argv) {
   // Chordal error of the triangulation: (R + r)(1 - cos(pi/n)) around the
   // axis, r (1 - cos(pi/m)) around the tube; n = 2m keeps them comparable.
   const int n_major = segments, n_minor = segments / 2;
-  const render::TriangleMesh mesh =
-      render::make_torus_mesh(Vec3f::Zero(), float(major), float(minor), n_major, n_minor);
+  MeshShading normals;
+  const TriangleMesh mesh = make_torus_mesh(Vec3d::Zero(), major, minor, n_major, n_minor, &normals);
   const double chordal = (major + minor) * (1.0 - std::cos(M_PI / n_major)) + minor * (1.0 - std::cos(M_PI / n_minor));
 
   render::Scene ls_scene(max_threads), tri_scene(max_threads);
   ls_scene.add_level_set(geom, render::Transform{}, 0);
   ls_scene.commit();
-  tri_scene.add_mesh(mesh, 0);
+  tri_scene.add_mesh(mesh, render::Transform{}, 0, -1, false, &normals);
   tri_scene.commit();
 
   render::CameraParams cp;
@@ -293,7 +294,7 @@ int bench_render(int argc, char** argv) {
       {"marched_subcell_fraction", geom->marched_fraction()},
       {"min_step", geom->min_step()},
       {"tolerance", geom->tolerance()},
-      {"triangles", mesh.num_triangles()},
+      {"triangles", mesh.num_faces()},
       {"chordal_error", chordal},
       {"pixels_hit", hits},
       {"evaluations_per_ray", double(m.evaluations) / rays},
@@ -312,7 +313,7 @@ int bench_render(int argc, char** argv) {
     std::printf("level set: %.3g rays/s (%d threads), %.3g rays/s (1 thread); %zu points, %zu bricks\n", rays / ls_n,
                 max_threads, rays / ls_1, ls->size(), geom->num_bricks());
     std::printf("triangles: %.3g rays/s (%d threads), %.3g rays/s (1 thread); %zu triangles\n", rays / tri_n,
-                max_threads, rays / tri_1, mesh.num_triangles());
+                max_threads, rays / tri_1, mesh.num_faces());
     std::printf("ratio %.3f (1 thread %.3f), silhouette IoU %.5f, max depth error %.3g\n", tri_n / ls_n,
                 tri_1 / ls_1, ls_vs_tri.iou, ls_vs_tri.max_depth);
     std::printf("OpenVDB:   %.3g rays/s (%d threads), ratio %.3f (1 thread %.3f)\n", rays / vdb_n, max_threads,

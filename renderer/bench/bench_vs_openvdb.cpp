@@ -33,7 +33,6 @@
 #include "pbls/core/sampling.h"
 #include "pbls/core/shapes.h"
 #include "render/tracing/level_set_geometry.h"
-#include "render/tracing/mesh.h"
 #include "render/tracing/scene.h"
 
 #include <nlohmann/json.hpp>
@@ -72,7 +71,7 @@ struct Surface {
   std::shared_ptr<const LevelSet<3>> ls;  // ours
   double ours_build_seconds = 0.0;        // sampling or conversion, and the fits
   VdbLevelSet vdb;
-  render::TriangleMesh triangles;  // Embree's reference
+  TriangleMesh triangles;  // Embree's reference
   render::CameraParams camera;
 };
 
@@ -85,7 +84,7 @@ Json compare_tracing(const Surface& s, int width, int height, int threads, int r
   render::Scene ours(threads), tri(threads);
   ours.add_level_set(geom, render::Transform{}, 0);
   ours.commit();
-  tri.add_mesh(s.triangles, 0, -1, true);
+  tri.add_mesh(s.triangles, render::Transform{}, 0, -1, true);
   tri.commit();
   const render::Camera cam(s.camera, width, height);
   const std::vector<BenchRay> rays = camera_rays(cam);
@@ -108,7 +107,7 @@ Json compare_tracing(const Surface& s, int width, int height, int threads, int r
       {"spacing_h", s.h},
       {"rays", rays.size()},
       {"rays_hitting_triangles", hits},
-      {"embree_triangles", {{"count", s.triangles.num_triangles()}, {"rays_per_second", n / median(s_tri)}}},
+      {"embree_triangles", {{"count", s.triangles.num_faces()}, {"rays_per_second", n / median(s_tri)}}},
       {"openvdb",
        {{"voxel_size", s.h},
         {"samples", s.vdb.active_voxels()},
@@ -155,7 +154,7 @@ Surface torus_surface(double h, int half_width, int threads) {
                                 {b.lo.x(), b.lo.y(), b.lo.z()}, {b.hi.x(), b.hi.y(), b.hi.z()}, h, half_width);
   // Chordal error (R + r)(1 - cos(pi / 1024)) + r (1 - cos(pi / 512)) =
   // 1.3e-5 + 7.5e-6, far below either level set's error at h >= 0.01.
-  s.triangles = render::make_torus_mesh(Vec3f::Zero(), 1.0f, 0.4f, 1024, 512);
+  s.triangles = make_torus_mesh(Vec3d::Zero(), 1.0, 0.4, 1024, 512);
   s.camera.eye = Vec3f(0.0f, -3.4f, 2.3f);
   s.camera.target = Vec3f(0.0f, 0.0f, -0.15f);
   s.camera.up = Vec3f(0, 0, 1);
@@ -194,15 +193,8 @@ Surface mesh_surface(const std::string& path, int half_width, int threads) {
   });
   s.ours_build_seconds = seconds_since(t0);
   BenchMesh bm;
-  render::TriangleMesh& tm = s.triangles;
-  for (const Vec3d& v : mesh.vertices) {
-    bm.vertices.push_back({float(v.x()), float(v.y()), float(v.z())});
-    tm.positions.push_back(v.cast<float>());
-  }
-  for (const Face& f : mesh.faces) {
-    bm.triangles.push_back({f[0], f[1], f[2]});
-    tm.indices.insert(tm.indices.end(), {f[0], f[1], f[2]});
-  }
+  for (const Vec3d& v : mesh.vertices) bm.vertices.push_back({float(v.x()), float(v.y()), float(v.z())});
+  for (const Face& f : mesh.faces) bm.triangles.push_back({f[0], f[1], f[2]});
   s.vdb = VdbLevelSet::from_mesh(bm, s.h, half_width, threads);
   // From the front-right and above, the bounding sphere filling a 30 degree view.
   const Vec3d c = box.center();
@@ -212,6 +204,7 @@ Surface mesh_surface(const std::string& path, int half_width, int threads) {
   s.camera.target = c.cast<float>();
   s.camera.up = Vec3f(0, 1, 0);
   s.camera.fov_degrees = 30.0f;
+  s.triangles = std::move(mesh);
   return s;
 }
 

@@ -1,16 +1,14 @@
 # pbls::render — Embree scene, level-set user geometry, cameras, film,
-# integrators, scene files (which convert meshes through pbls::mesh and
-# import OpenVDB grids through pbls::vdb), sequences. Embree's headers are
+# integrators, scene files (which read and convert meshes through pbls::mesh,
+# public because Scene::add_mesh takes its TriangleMesh, and import OpenVDB
+# grids through pbls::io), sequences. Embree's headers are
 # included by scene.cpp only and nlohmann-json's by the scene-file reader
 # (json_document.h), to keep compile times down.
-find_package(assimp REQUIRED)
-
 add_library(pbls_render STATIC
   camera.cpp
   film.cpp
   json_document.cpp
   level_set_geometry.cpp
-  mesh.cpp
   path_tracer.cpp
   renderer.cpp
   scene.cpp
@@ -23,5 +21,5 @@ add_library(pbls_render STATIC
 add_library(pbls::render ALIAS pbls_render)
 target_include_directories(pbls_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_render
-  PUBLIC pbls::core pbls::evolution pbls::shading pbls::imaging Eigen3::Eigen
-  PRIVATE pbls::mesh pbls::io embree assimp::assimp nlohmann_json::nlohmann_json TBB::tbb pbls_options)
+  PUBLIC pbls::core pbls::evolution pbls::mesh pbls::shading pbls::imaging Eigen3::Eigen
+  PRIVATE pbls::io embree nlohmann_json::nlohmann_json TBB::tbb pbls_options)

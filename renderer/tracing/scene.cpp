@@ -47,7 +47,7 @@ struct Geom {
   GeometryKind kind = GeometryKind::Mesh;
   int material = -1, emitter = -1;
   bool two_sided = false;
-  std::shared_ptr<const TriangleMesh> mesh;         // Mesh: normals and uvs
+  std::shared_ptr<const MeshShading> shading;       // Mesh: per-corner normals and uvs, in world space
   Vec3f normal = Vec3f(0, 0, 1);                    // Quad: front normal
   SphereData sphere;                                // Sphere
   std::shared_ptr<const LevelSetGeometry> level_set;  // LevelSet
@@ -298,32 +298,58 @@ int Scene::add_light(LightPtr light) {
   return int(lights_.size()) - 1;
 }
 
-uint32_t Scene::add_mesh(const TriangleMesh& mesh, int material, int emitter, bool two_sided) {
-  if (mesh.indices.empty() || mesh.indices.size() % 3 != 0) throw Error("scene: a mesh needs whole triangles");
-  for (uint32_t i : mesh.indices)
-    if (i >= mesh.positions.size()) throw Error("scene: a mesh index is out of range");
+uint32_t Scene::add_mesh(const TriangleMesh& mesh, const Transform& object_to_world, int material, int emitter,
+                         bool two_sided, const MeshShading* shading) {
+  if (mesh.faces.empty()) throw Error("scene: a mesh needs triangles");
+  for (const Face& f : mesh.faces)
+    for (uint32_t i : f)
+      if (i >= mesh.vertices.size()) throw Error("scene: a mesh index is out of range");
+  const size_t corners = 3 * mesh.num_faces();
+  if (shading && ((!shading->normals.empty() && shading->normals.size() != corners) ||
+                  (!shading->uvs.empty() && shading->uvs.size() != corners)))
+    throw Error("scene: a mesh's shading attributes need one entry per face corner");
+  const Transform& xf = object_to_world;
+  const bool identity = xf.is_identity();
+  // A mirroring transform turns counter-clockwise triangles clockwise:
+  // corners 1 and 2 trade places, in the index buffer and in the shading.
+  const bool mirror = xf.linear.determinant() < 0.0f;
+  const int c1 = mirror ? 2 : 1, c2 = mirror ? 1 : 2;
   RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                        3 * sizeof(float), mesh.positions.size()));
+                                                        3 * sizeof(float), mesh.num_vertices()));
   auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                             3 * sizeof(uint32_t), mesh.num_triangles()));
+                                                             3 * sizeof(uint32_t), mesh.num_faces()));
   impl_->check("allocating a triangle mesh");
-  for (size_t i = 0; i < mesh.positions.size(); ++i)
-    for (int k = 0; k < 3; ++k) v[3 * i + size_t(k)] = mesh.positions[i][k];
-  std::memcpy(idx, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
+  for (size_t i = 0; i < mesh.num_vertices(); ++i) {
+    const Vec3f p = mesh.vertices[i].cast<float>();
+    const Vec3f q = identity ? p : xf.point(p);
+    for (int k = 0; k < 3; ++k) v[3 * i + size_t(k)] = q[k];
+  }
+  for (size_t f = 0; f < mesh.num_faces(); ++f) {
+    idx[3 * f] = mesh.faces[f][0];
+    idx[3 * f + 1] = mesh.faces[f][size_t(c1)];
+    idx[3 * f + 2] = mesh.faces[f][size_t(c2)];
+  }
   Geom info;
   info.kind = GeometryKind::Mesh;
   info.material = material;
   info.emitter = emitter;
   info.two_sided = two_sided;
-  if (!mesh.normals.empty() || !mesh.uvs.empty()) {
-    auto m = std::make_shared<TriangleMesh>();
-    m->normals = mesh.normals;
-    m->uvs = mesh.uvs;
-    m->indices = mesh.indices;
-    info.mesh = std::move(m);
+  if (shading && (!shading->normals.empty() || !shading->uvs.empty())) {
+    auto world = std::make_shared<MeshShading>();
+    const Mat3f nm = xf.linear.inverse().transpose();
+    auto reorder = [&](const auto& in, auto& out, auto&& map) {
+      if (in.empty()) return;
+      out.reserve(in.size());
+      for (size_t f = 0; f < mesh.num_faces(); ++f)
+        for (int k : {0, c1, c2}) out.push_back(map(in[3 * f + size_t(k)]));
+    };
+    reorder(shading->normals, world->normals,
+            [&](const Vec3f& n) { return identity ? n : Vec3f((nm * n).normalized()); });
+    reorder(shading->uvs, world->uvs, [](const Vec2f& uv) { return uv; });
+    info.shading = std::move(world);
   }
-  stats_.triangles += mesh.num_triangles();
+  stats_.triangles += mesh.num_faces();
   return impl_->attach(g, std::move(info), "adding a triangle mesh");
 }
 
@@ -468,18 +494,17 @@ bool Scene::intersect(const Ray& ray, SurfaceHit* hit, MarchCounters* counters) 
     case GeometryKind::Mesh: {
       h.ng = ng_raw.normalized();
       h.ns = h.ng;
-      if (g.mesh) {
-        const uint32_t* tri = g.mesh->indices.data() + 3 * size_t(h.prim_id);
+      if (g.shading) {
+        const size_t c = 3 * size_t(h.prim_id);  // the hit triangle's first corner
         const float u = rh.hit.u, v = rh.hit.v, w = 1.0f - u - v;
-        if (!g.mesh->normals.empty()) {
-          const Vec3f n = w * g.mesh->normals[tri[0]] + u * g.mesh->normals[tri[1]] + v * g.mesh->normals[tri[2]];
+        if (const auto& ns = g.shading->normals; !ns.empty()) {
+          const Vec3f n = w * ns[c] + u * ns[c + 1] + v * ns[c + 2];
           const float len = n.norm();
           if (len > 0.0f) h.ns = n / len;
           // The file's normals say where outside is; the winding may not.
           if (h.ng.dot(h.ns) < 0.0f) h.ng = -h.ng;
         }
-        if (!g.mesh->uvs.empty())
-          h.uv = w * g.mesh->uvs[tri[0]] + u * g.mesh->uvs[tri[1]] + v * g.mesh->uvs[tri[2]];
+        if (const auto& uvs = g.shading->uvs; !uvs.empty()) h.uv = w * uvs[c] + u * uvs[c + 1] + v * uvs[c + 2];
       }
       break;
     }

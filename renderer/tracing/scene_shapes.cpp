@@ -6,6 +6,7 @@
 
 #include "pbls/base/error.h"
 #include "pbls/mesh/convert.h"
+#include "pbls/mesh/mesh.h"
 #include "pbls/io/ply.h"
 #include "pbls/core/sampling.h"
 #include "pbls/core/shapes.h"
@@ -289,14 +290,18 @@ void read_shape(const JsonValue& v, SceneBuilder& b, size_t index) {
     const bool two_sided = v.boolean_or("two_sided", false);
     const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
     b.heavy.push_back([&scene, file, path, smooth, two_sided, xf, material] {
+      // Drawn as the file has it: no repair_mesh(), whose re-orientation of
+      // open patches is a guess the conversion needs and a renderer must
+      // not make for a sheet the file orients on purpose.
       TriangleMesh mesh;
+      MeshShading shading;
       try {
-        mesh = load_mesh(path, smooth);
+        mesh = read_mesh(path, nullptr, &shading);
       } catch (const Error& e) {
-        file.fail(e.what());
+        file.fail("mesh " + std::string(e.what()));
       }
-      mesh.transform(xf);
-      scene.add_mesh(mesh, material, -1, two_sided);
+      if (!smooth) shading.normals.clear();
+      scene.add_mesh(mesh, xf, material, -1, two_sided, &shading);
     });
   } else if (type == "sphere") {
     const int material = b.material(v);

@@ -203,3 +203,126 @@ end_header
 )");
   CHECK(contains(error_of([&] { read_mesh(inf_ply); }), inf_ply + ": vertex 3 has a non-finite coordinate"));
 }
+
+TEST_CASE("load with shading: per-corner normals and texture coordinates survive the position weld") {
+  // Every quad of the cube gives its corners its own normal (the side's) and
+  // texture coordinates (vt 1..4 in its corner order), so each position has
+  // three normals and up to three uvs: only per-corner attributes keep them.
+  const std::string path = write_text("cube_shading.obj", R"(v -1 -1 -1
+v 1 -1 -1
+v 1 1 -1
+v -1 1 -1
+v -1 -1 1
+v 1 -1 1
+v 1 1 1
+v -1 1 1
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+vn 0 0 -1
+vn 0 0 1
+vn 0 -1 0
+vn 0 1 0
+vn -1 0 0
+vn 1 0 0
+f 1/1/1 4/2/1 3/3/1 2/4/1
+f 5/1/2 6/2/2 7/3/2 8/4/2
+f 1/1/3 2/2/3 6/3/3 5/4/3
+f 4/1/4 8/2/4 7/3/4 3/4/4
+f 1/1/5 5/2/5 8/3/5 4/4/5
+f 2/1/6 3/2/6 7/3/6 6/4/6
+)");
+  const int quads[6][4] = {{1, 4, 3, 2}, {5, 6, 7, 8}, {1, 2, 6, 5}, {4, 8, 7, 3}, {1, 5, 8, 4}, {2, 3, 7, 6}};
+  const Vec3d normal[6] = {{0, 0, -1}, {0, 0, 1}, {0, -1, 0}, {0, 1, 0}, {-1, 0, 0}, {1, 0, 0}};
+  const Vec2f uv[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  const Vec3d file_vertex[9] = {{}, {-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
+                                {-1, -1, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}};
+  MeshShading shading;
+  const TriangleMesh m = read_mesh(path, nullptr, &shading);
+  REQUIRE(m.num_faces() == 12);
+  CHECK(m.num_vertices() == 8);
+  REQUIRE(shading.normals.size() == 36);
+  REQUIRE(shading.uvs.size() == 36);
+  for (size_t f = 0; f < m.num_faces(); ++f) {
+    CAPTURE(f);
+    // The side this triangle came from: the one whose normal is its own.
+    const Vec3d n = m.area_vector(f).normalized();
+    int side = 0;
+    while (side < 5 && !(n - normal[side]).isZero(1e-12)) ++side;
+    REQUIRE(n.isApprox(normal[side]));
+    for (int k = 0; k < 3; ++k) {
+      CHECK(shading.normals[3 * f + size_t(k)].cast<double>().isApprox(normal[side]));
+      int corner = 0;
+      while (corner < 3 && file_vertex[quads[side][corner]] != m.corner(f, k)) ++corner;
+      REQUIRE(file_vertex[quads[side][corner]] == m.corner(f, k));
+      CHECK(shading.uvs[3 * f + size_t(k)] == uv[corner]);
+    }
+  }
+}
+
+TEST_CASE("load with shading: a file without normals gets the mean of the unit face normals at each vertex") {
+  // Each corner of the box touches faces of three sides, one or two
+  // triangles per side, of three different areas: the mean differs from
+  // every face normal there and from the area-weighted mean. As OBJ, whose
+  // reader gives assimp one vertex per face corner: for readers that share
+  // vertices (OFF, PLY) assimp's aiProcess_GenSmoothNormals gives each
+  // vertex the normal of one of its faces instead (mesh.h).
+  const TriangleMesh box = make_box_mesh(Vec3d(0, 0, 0), Vec3d(1, 2, 3), 1);
+  std::string text;
+  auto index = [](uint32_t i) { return " " + std::to_string(i + 1); };
+  for (const Vec3d& v : box.vertices)
+    text += "v " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
+  for (const Face& f : box.faces) text += "f" + index(f[0]) + index(f[1]) + index(f[2]) + "\n";
+  const std::string obj = write_text("box_normals.obj", text);
+  MeshShading shading;
+  const TriangleMesh m = read_mesh(obj, nullptr, &shading);
+  REQUIRE(shading.normals.size() == 3 * m.num_faces());
+  CHECK(shading.uvs.empty());
+  std::vector<Vec3d> sum(m.num_vertices(), Vec3d::Zero()), area_sum(m.num_vertices(), Vec3d::Zero());
+  for (size_t f = 0; f < m.num_faces(); ++f)
+    for (uint32_t v : m.faces[f]) {
+      sum[v] += m.area_vector(f).normalized();
+      area_sum[v] += m.area_vector(f);
+    }
+  size_t not_flat = 0, not_area_weighted = 0;
+  for (size_t f = 0; f < m.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t v = m.faces[f][size_t(k)];
+      const Vec3d got = shading.normals[3 * f + size_t(k)].cast<double>();
+      CHECK((got - sum[v].normalized()).norm() < 1e-6);
+      not_flat += (got - m.area_vector(f).normalized()).norm() > 0.1;
+      not_area_weighted += (got - area_sum[v].normalized()).norm() > 1e-3;
+    }
+  CHECK(not_flat == 36);
+  CHECK(not_area_weighted == 36);
+}
+
+TEST_CASE("load with shading: an attribute some parts lack is left out for all, and the geometry is unchanged") {
+  // Texture coordinates on the first material's faces only.
+  const std::string path = write_text("half_uvs.obj", R"(v 0 0 0
+v 1 0 0
+v 0 1 0
+v 0 0 1
+vt 0 0
+vt 1 0
+vt 0 1
+usemtl red
+f 1/1 3/3 2/2
+f 1/1 2/2 4/3
+usemtl blue
+f 1 4 3
+f 2 3 4
+)");
+  MeshShading shading;
+  MeshReport rep;
+  const TriangleMesh m = read_mesh(path, &rep, &shading);
+  const TriangleMesh plain = read_mesh(path);
+  CHECK(shading.uvs.empty());
+  CHECK(shading.normals.size() == 12);
+  CHECK(m.num_vertices() == 4);
+  CHECK(rep.triangles == 4);
+  REQUIRE(m.num_faces() == plain.num_faces());
+  for (size_t f = 0; f < m.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) CHECK(m.corner(f, k) == plain.corner(f, k));
+}

@@ -38,16 +38,16 @@ TriangleMesh uv_sphere(int n_phi, int n_theta) {
     const double th = M_PI * j / n_theta;
     for (int i = 0; i < n_phi; ++i) {
       const double ph = 2.0 * M_PI * i / n_phi;
-      m.positions.emplace_back(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)),
-                               float(std::cos(th)));
+      m.vertices.emplace_back(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)),
+                              float(std::cos(th)));
     }
   }
   auto id = [&](int i, int j) { return uint32_t(j * n_phi + (i % n_phi)); };
   for (int j = 0; j < n_theta; ++j) {
     for (int i = 0; i < n_phi; ++i) {
       // Counter-clockwise seen from outside (theta grows downwards from +z).
-      if (j > 0) m.indices.insert(m.indices.end(), {id(i, j), id(i, j + 1), id(i + 1, j)});
-      if (j + 1 < n_theta) m.indices.insert(m.indices.end(), {id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)});
+      if (j > 0) m.faces.push_back({id(i, j), id(i, j + 1), id(i + 1, j)});
+      if (j + 1 < n_theta) m.faces.push_back({id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)});
     }
   }
   return m;
@@ -114,7 +114,7 @@ TEST_CASE("furnace: an albedo-1 diffuse level-set sphere vanishes in a uniform e
 
 TEST_CASE("furnace: an albedo-1 diffuse mesh sphere vanishes in a uniform environment") {
   Scene scene(0);
-  scene.add_mesh(uv_sphere(48, 24), white_diffuse(scene));
+  scene.add_mesh(uv_sphere(48, 24), Transform{}, white_diffuse(scene));
   const Furnace f = render_furnace(scene, 256, 8);
   CHECK(f.nan_samples == 0);
   CHECK(std::abs(f.mean - 1.0) < 0.005);

@@ -1,10 +1,12 @@
 // Scene geometry other than level sets: assimp meshes in the formats users
-// bring (OBJ, PLY, OFF, STL), their errors, winding and transforms, the
-// analytic torus triangulation, analytic spheres and quads.
+// bring (OBJ, PLY, OFF, STL) read by pbls::read_mesh as the renderer reads
+// them, their errors, winding and transforms, the analytic torus
+// triangulation, analytic spheres and quads.
 #include "render/tracing/scene.h"
 
 #include "pbls/base/error.h"
 #include "pbls/core/shapes.h"
+#include "pbls/mesh/generate.h"
 
 #include <doctest/doctest.h>
 
@@ -72,12 +74,12 @@ std::string cube_stl() {
   return s + "endsolid cube\n";
 }
 
-// A ray into the cube from each side finds the face at the right distance
-// with the outward normal.
-void check_cube(const TriangleMesh& mesh) {
-  CHECK(mesh.num_triangles() == 12);
+// A ray into the cube (placed by xf) from each side finds the face at the
+// right distance with the outward normal.
+void check_cube(const TriangleMesh& mesh, const Transform& xf = {}) {
+  CHECK(mesh.num_faces() == 12);
   Scene scene(0);
-  scene.add_mesh(mesh, 0);
+  scene.add_mesh(mesh, xf, 0);
   scene.commit();
   const Vec3f c(0.5f, 0.5f, 0.5f);
   for (int a = 0; a < 3; ++a) {
@@ -97,9 +99,11 @@ void check_cube(const TriangleMesh& mesh) {
   }
 }
 
+// The message of reading a mesh as a mesh shape does (with shading).
 std::string error_of(const std::string& path) {
   try {
-    load_mesh(path);
+    MeshShading shading;
+    read_mesh(path, nullptr, &shading);
   } catch (const Error& e) {
     return e.what();
   }
@@ -115,12 +119,12 @@ TEST_CASE("scene: assimp reads OBJ, PLY, OFF and STL, with outward winding") {
   write(scratch("cube.stl"), cube_stl());
   for (const std::string f : {"cube.obj", "cube.off", "cube.ply", "cube.stl"}) {
     CAPTURE(f);
-    check_cube(load_mesh(scratch(f).string(), false));
+    check_cube(read_mesh(scratch(f).string()));
   }
 }
 
 TEST_CASE("scene: unreadable and empty meshes are errors that name the file") {
-  CHECK(error_of(scratch("missing.obj").string()).find("missing.obj: no such file") != std::string::npos);
+  CHECK(error_of(scratch("missing.obj").string()).find("missing.obj: cannot read mesh") != std::string::npos);
   write(scratch("garbage.stl"), "this is not a mesh\n\x01\x02\x03");
   CHECK(error_of(scratch("garbage.stl").string()).find("garbage.stl") != std::string::npos);
   write(scratch("points.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
@@ -133,25 +137,56 @@ TEST_CASE("scene: unreadable and empty meshes are errors that name the file") {
 
 TEST_CASE("scene: a mirroring transform keeps triangle normals outward") {
   write(scratch("cube.obj"), cube_obj());
-  TriangleMesh m = load_mesh(scratch("cube.obj").string(), false);
-  m.transform(Transform::scale(Vec3f(-1, 1, 1)) * Transform::translate(Vec3f(-1, 0, 0)));
-  check_cube(m);
+  const TriangleMesh m = read_mesh(scratch("cube.obj").string());
+  check_cube(m, Transform::scale(Vec3f(-1, 1, 1)) * Transform::translate(Vec3f(-1, 0, 0)));
+}
+
+TEST_CASE("scene: a mirroring, scaling transform carries per-corner normals and uvs with their corners") {
+  // One triangle with three distinct corner normals and uvs, mirrored in x
+  // and stretched in y: the shading normal at a hit is the barycentric mix
+  // of the corners' transformed normals (inverse transpose, renormalised),
+  // whatever order the mirror puts the corners in for Embree.
+  TriangleMesh tri;
+  tri.vertices = {Vec3d(0, 0, 0), Vec3d(1, 0, 0), Vec3d(0, 1, 0)};
+  tri.faces = {{0, 1, 2}};
+  MeshShading shading;
+  shading.normals = {Vec3f(0, 0, 1), Vec3f(1, 0, 1).normalized(), Vec3f(0, 1, 1).normalized()};
+  shading.uvs = {Vec2f(0, 0), Vec2f(1, 0), Vec2f(0, 1)};
+  const Transform xf = Transform::scale(Vec3f(-1, 2, 1));
+  Scene scene(0);
+  scene.add_mesh(tri, xf, 0, -1, false, &shading);
+  scene.commit();
+  // The object point with barycentrics (0.2, 0.6, 0.2), seen from +z.
+  const Vec3f object(0.6f, 0.2f, 0.0f);
+  Ray ray;
+  ray.o = xf.point(object) + Vec3f(0, 0, 2);
+  ray.d = Vec3f(0, 0, -1);
+  SurfaceHit hit;
+  REQUIRE(scene.intersect(ray, &hit));
+  CHECK(hit.t == doctest::Approx(2.0f));
+  CHECK(hit.ng.z() == doctest::Approx(1.0f));  // still counter-clockwise seen from +z
+  auto world = [&](const Vec3f& n) { return xf.normal(n).normalized(); };
+  const Vec3f ns = (0.2f * world(shading.normals[0]) + 0.6f * world(shading.normals[1]) +
+                    0.2f * world(shading.normals[2])).normalized();
+  CHECK((hit.ns - ns).norm() < 1e-5f);
+  CHECK((hit.uv - Vec2f(0.6f, 0.2f)).norm() < 1e-5f);
 }
 
 TEST_CASE("scene: the torus triangulation stays within its chordal error bound") {
   const float R = 1.0f, r = 0.4f;
   const int n = 64, m = 32;
-  const TriangleMesh mesh = make_torus_mesh(Vec3f::Zero(), R, r, n, m);
-  CHECK(mesh.num_triangles() == size_t(2 * n * m));
+  MeshShading normals;
+  const TriangleMesh mesh = make_torus_mesh(Vec3d::Zero(), R, r, n, m, &normals);
+  CHECK(mesh.num_faces() == size_t(2 * n * m));
   const double bound = (R + r) * (1.0 - std::cos(M_PI / n)) + r * (1.0 - std::cos(M_PI / m));
   const Torus torus(Vec3d::Zero(), R, r);
   double worst = 0.0;
-  for (size_t t = 0; t < mesh.num_triangles(); t += 7) {
-    const Vec3f* p[3] = {&mesh.positions[mesh.indices[3 * t]], &mesh.positions[mesh.indices[3 * t + 1]],
-                         &mesh.positions[mesh.indices[3 * t + 2]]};
+  for (size_t t = 0; t < mesh.num_faces(); t += 7) {
+    const Vec3f p[3] = {mesh.corner(t, 0).cast<float>(), mesh.corner(t, 1).cast<float>(),
+                        mesh.corner(t, 2).cast<float>()};
     for (float a : {0.2f, 0.33f, 0.5f})
       for (float b : {0.2f, 0.33f}) {
-        const Vec3f q = (1 - a - b) * *p[0] + a * *p[1] + b * *p[2];
+        const Vec3f q = (1 - a - b) * p[0] + a * p[1] + b * p[2];
         worst = std::max(worst, std::abs(torus.sdf(Vec3d(q.cast<double>()))));
       }
   }
@@ -159,7 +194,7 @@ TEST_CASE("scene: the torus triangulation stays within its chordal error bound")
   CHECK(worst > 0.25 * bound);  // the bound is not vacuous
   // Outward winding: Embree's geometric normal agrees with the exact one.
   Scene scene(0);
-  scene.add_mesh(mesh, 0);
+  scene.add_mesh(mesh, Transform{}, 0, -1, false, &normals);
   scene.commit();
   Ray ray;
   ray.o = Vec3f(3, 0.2f, 0.1f);
@@ -215,8 +250,8 @@ TEST_CASE("scene: invalid geometry is rejected") {
   CHECK_THROWS_AS(scene.add_quad(Vec3f::Zero(), Vec3f(1, 0, 0), Vec3f(2, 0, 0), 0), Error);
   CHECK_THROWS_AS(scene.add_sphere(Vec3f::Zero(), -1.0f, 0), Error);
   TriangleMesh bad;
-  bad.positions = {Vec3f::Zero(), Vec3f(1, 0, 0)};
-  bad.indices = {0, 1, 2};
-  CHECK_THROWS_AS(scene.add_mesh(bad, 0), Error);
+  bad.vertices = {Vec3d::Zero(), Vec3d(1, 0, 0)};
+  bad.faces = {{0, 1, 2}};
+  CHECK_THROWS_AS(scene.add_mesh(bad, Transform{}, 0), Error);
   CHECK_THROWS_AS(scene.add_level_set(nullptr, Transform{}, 0), Error);
 }

@@ -15,7 +15,11 @@ TriangleMesh make_box_mesh(const Vec3d& lo, const Vec3d& hi, int n);
 
 /// Torus about the z axis through `center`: major radius R, minor radius r,
 /// nu segments around the axis and nv around the tube (2 nu nv triangles).
-TriangleMesh make_torus_mesh(const Vec3d& center, double major, double minor, int nu, int nv);
+/// `normals`, if given, receives the exact surface normal at every corner
+/// (for shading; no texture coordinates). The chordal error is at most
+/// (R + r)(1 - cos(pi / nu)) + r (1 - cos(pi / nv)).
+TriangleMesh make_torus_mesh(const Vec3d& center, double major, double minor, int nu, int nv,
+                             MeshShading* normals = nullptr);
 
 /// Sphere: the box grid of make_box_mesh projected onto the sphere.
 TriangleMesh make_sphere_mesh(const Vec3d& center, double radius, int n);

@@ -1,17 +1,20 @@
 /// @file mesh.h
 /// @brief Triangle meshes: the data, reading any format assimp knows, and the
-/// report of what loading and repair did to it.
+/// report of what loading and repair did to it. The one mesh type and loader
+/// of the project: the conversion to level sets (convert.h) and the
+/// renderer's mesh shapes both read files through read_mesh().
 ///
 /// Thesis ch. 5 starts from "consistent face normals"; real files rarely give
 /// them. Loading therefore has two halves: read_mesh() turns a file into
 /// triangles over merged vertices (assimp triangulates polygons and joins
 /// identical vertices; we then weld equal positions across assimp's separate
-/// meshes), and repair_mesh() (mesh_repair.h) checks and fixes what the
+/// meshes), and repair_mesh() (repair.h) checks and fixes what the
 /// conversion depends on. load_mesh() does both.
 ///
 /// Coordinates are kept in double: the distance and winding-number queries
 /// that decide every sample's value subtract nearby vertices, and assimp's
-/// float input is exactly representable in double.
+/// float input is exactly representable in double, so a renderer that casts
+/// them back to float gets the file's coordinates bit for bit.
 #pragma once
 
 #include "pbls/core/types.h"
@@ -40,6 +43,16 @@ struct TriangleMesh {
   double area(size_t f) const { return 0.5 * area_vector(f).norm(); }
   double total_area() const;
   BoxD bounds() const;
+};
+
+/// What a renderer shades with and the conversion does not use: normals and
+/// texture coordinates per face corner, entry 3 f + k for corner k of face f.
+/// Per corner rather than per vertex because the position weld joins
+/// vertices that a file keeps apart exactly where these differ (a crease, a
+/// texture seam). Each array is empty or holds 3 num_faces() entries.
+struct MeshShading {
+  std::vector<Vec3f> normals;  ///< unit
+  std::vector<Vec2f> uvs;      ///< the file's first set of texture coordinates
 };
 
 /// What loading and repair found and changed. Every repair is counted, so a
@@ -78,9 +91,23 @@ struct MeshReport {
 ///    in the file's vertex list for OFF and PLY, whose readers keep it);
 ///  - "PATH: the file holds no triangles" for an empty mesh.
 /// Does not repair; see load_mesh().
-TriangleMesh read_mesh(const std::string& path, MeshReport* report = nullptr);
+///
+/// With `shading`, also fills it for rendering: the file's normals, or where
+/// the file has none smooth ones (aiProcess_GenSmoothNormals), and its
+/// texture coordinates; an attribute some of the file's meshes lack is left
+/// out for all. Point and line primitives are then dropped by assimp
+/// (aiProcess_SortByPType) and normals and texture coordinates take part in
+/// assimp's join, as a renderer wants; the weld still joins by position, so
+/// the triangles are the same, but the report's merge counts may differ
+/// from a read without shading. assimp's smooth normal is the normalised sum
+/// of the unit normals of the faces around a position when the reader gives
+/// it one vertex per face corner (OBJ, STL); readers that share vertices
+/// (OFF, PLY) leave each vertex with the normal of one of its faces. That
+/// is what the renderer has always shaded with (the mesh regression image
+/// depends on it), so it is kept.
+TriangleMesh read_mesh(const std::string& path, MeshReport* report = nullptr, MeshShading* shading = nullptr);
 
-/// read_mesh() followed by repair_mesh() (mesh_repair.h).
+/// read_mesh() followed by repair_mesh() (repair.h).
 TriangleMesh load_mesh(const std::string& path, MeshReport* report = nullptr);
 
 /// Writes an ASCII OFF file (atomically). For tests and for exporting

@@ -12,8 +12,9 @@
 #include "render/shading/light.h"
 #include "render/shading/material.h"
 #include "render/shading/math.h"
-#include "render/tracing/mesh.h"
 #include "render/tracing/transform.h"
+
+#include "pbls/mesh/mesh.h"
 
 #include <memory>
 #include <string>
@@ -49,7 +50,16 @@ class Scene {
   /// A two-sided surface is shaded on whichever side a ray arrives (thin
   /// sheets: floors, walls, open meshes); closed surfaces are one-sided so
   /// that refraction knows inside from outside.
-  uint32_t add_mesh(const TriangleMesh& mesh, int material, int emitter = -1, bool two_sided = false);
+  ///
+  /// A triangle mesh (pbls/mesh/mesh.h) placed by `object_to_world`: its
+  /// vertices are cast to float (exact for coordinates read from a file)
+  /// and then transformed in float, which is what Embree stores. `shading`
+  /// (per-corner normals, mapped by the inverse transpose and renormalised,
+  /// and texture coordinates) is copied; without normals the mesh is
+  /// shaded flat. A mirroring transform reverses each triangle's corners so
+  /// that counter-clockwise faces stay counter-clockwise.
+  uint32_t add_mesh(const TriangleMesh& mesh, const Transform& object_to_world, int material, int emitter = -1,
+                    bool two_sided = false, const MeshShading* shading = nullptr);
   /// The parallelogram corner + a u + b v, (a, b) in [0, 1]^2; its front
   /// (normal) side is edge_u x edge_v.
   uint32_t add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v, int material, int emitter = -1,
