@@ -3,7 +3,7 @@
 # header is visible only to targets that link its library: an include of a
 # library that a target does not declare fails to compile.
 #
-#   base/       pbls::base       errors, random numbers, atomic files, timing (std only)
+#   base/       pbls::base       errors, random numbers, atomic files, timing, type tables (std only)
 #   core/       pbls::core       point clouds, kernel, cell grid, MLS fits, Dolbow
 #                                interpolation, quadratics and curvature, analytic shapes, sampling
 #   evolution/  pbls::evolution  marching, reinitialisation, advection, resampling,

@@ -1,6 +1,6 @@
 # pbls::base: what every other library needs and nothing more (the C++
 # standard library only): pbls::Error, the seeded random numbers, atomic file
-# writes, timing.
+# writes, timing, the tables that register each family of kinds.
 add_library(pbls_base STATIC atomic_file.cpp)
 add_library(pbls::base ALIAS pbls_base)
 target_include_directories(pbls_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,6 +1,7 @@
 #include "pbls/evolution/simulation.h"
 
 #include "pbls/base/error.h"
+#include "pbls/base/type_table.h"
 
 #include <cerrno>
 #include <cmath>
@@ -95,12 +96,86 @@ struct Simulation<D>::Op {
   bool active(double t) const { return t >= start && t < end; }
 };
 
+namespace {
+
+constexpr double kHuge = 1e30;
+
+template <int D>
+using Op = typename Simulation<D>::Op;
+
+template <int D>
+void read_advect(ParamReader& rd, Op<D>& op) {
+  op.kind = Op<D>::Kind::Advect;
+  VelocityFieldSpec fs;
+  const std::string* name = rd.text("field");
+  if (!name) rd.fail("parameter 'field' is required; valid: " + velocity_field_names<D>());
+  fs.name = *name;
+  fs.period = rd.number("period", 0.0, 0.0, kHuge);
+  fs.center = rd.numbers("center");
+  fs.axis = rd.numbers("axis");
+  AdvectionParams& ap = op.advection;
+  try {
+    op.field = make_velocity_field<D>(fs);
+    if (const std::string* s = rd.text("integrator")) ap.integrator = parse_integrator(*s);
+    if (const std::string* s = rd.text("surface")) ap.surface = parse_surface_mode(*s);
+  } catch (const Error& e) {
+    rd.fail(e.what());
+  }
+  ap.spacing = float(rd.number("spacing", 0.0, 0.0, kHuge, true));
+  ap.radius = float(rd.number("radius", 0.0, 0.0, kHuge));
+  ap.band = float(rd.number("band", 0.0, 0.0, kHuge));
+  ap.surface_spacing = float(rd.number("surface_spacing", 0.0, 0.0, kHuge));
+  ap.rebuild_interval = rd.integer("rebuild_interval", ap.rebuild_interval, 0, 1 << 30);
+  ap.surface_interval = rd.integer("surface_interval", ap.surface_interval, 1, 1 << 30);
+  op.max_dt = rd.number("max_dt", 0.0, 0.0, kHuge, true);
+  if (!(op.max_dt > 0.0)) rd.fail("parameter 'max_dt' must be positive");
+  try {
+    ap.validate();
+  } catch (const Error& e) {
+    rd.fail(e.what());
+  }
+}
+
+template <int D>
+void read_flow(ParamReader& rd, Op<D>& op, bool curvature) {
+  op.kind = curvature ? Op<D>::Kind::MeanCurvature : Op<D>::Kind::NormalMotion;
+  op.flow.dt = rd.number("dt", 0.0, 0.0, kHuge);
+  op.flow.remarch_interval = rd.integer("remarch_interval", op.flow.remarch_interval, 0, 1 << 30);
+  if (!curvature) op.speed = rd.number("speed", 0.0, -kHuge, kHuge, true);
+}
+
+template <int D>
+void read_mean_curvature(ParamReader& rd, Op<D>& op) { read_flow<D>(rd, op, true); }
+template <int D>
+void read_normal_motion(ParamReader& rd, Op<D>& op) { read_flow<D>(rd, op, false); }
+
+// One reader per dimension for each kind.
+struct OperationReaders {
+  void (*d2)(ParamReader&, Op<2>&);
+  void (*d3)(ParamReader&, Op<3>&);
+};
+
+const TypeTable<OperationReaders>& operation_table() {
+  static const TypeTable<OperationReaders> table(
+      "operation",
+      {{"advect", "move the points with a velocity field (the field parameter)",
+        {read_advect<2>, read_advect<3>}},
+       {"mean_curvature", "mean curvature flow, phi_t = kappa |grad phi|",
+        {read_mean_curvature<2>, read_mean_curvature<3>}},
+       {"normal_motion", "motion at a constant speed along the normal, phi_t + speed |grad phi| = 0",
+        {read_normal_motion<2>, read_normal_motion<3>}}});
+  return table;
+}
+
+}  // namespace
+
+std::vector<TypeInfo> simulation_operation_types() { return operation_table().info(); }
+
 template <int D>
 Simulation<D>::Simulation(LevelSet<D> initial, std::vector<OperationSpec> ops, double t0)
     : current_(std::move(initial)), time_(t0) {
   if (!std::isfinite(t0)) throw Error("simulation: start time must be finite");
   if (current_.empty()) throw Error("simulation: the initial level set is empty");
-  constexpr double kHuge = 1e30;
   for (size_t i = 0; i < ops.size(); ++i) {
     const OperationSpec& spec = ops[i];
     ParamReader rd(spec, i);
@@ -109,45 +184,10 @@ Simulation<D>::Simulation(LevelSet<D> initial, std::vector<OperationSpec> ops, d
       rd.fail("needs a finite start before its end");
     op->start = spec.start;
     op->end = spec.end;
-    if (spec.kind == "advect") {
-      op->kind = Op::Kind::Advect;
-      VelocityFieldSpec fs;
-      const std::string* name = rd.text("field");
-      if (!name) rd.fail("parameter 'field' is required; valid: " + velocity_field_names<D>());
-      fs.name = *name;
-      fs.period = rd.number("period", 0.0, 0.0, kHuge);
-      fs.center = rd.numbers("center");
-      fs.axis = rd.numbers("axis");
-      AdvectionParams& ap = op->advection;
-      try {
-        op->field = make_velocity_field<D>(fs);
-        if (const std::string* s = rd.text("integrator")) ap.integrator = parse_integrator(*s);
-        if (const std::string* s = rd.text("surface")) ap.surface = parse_surface_mode(*s);
-      } catch (const Error& e) {
-        rd.fail(e.what());
-      }
-      ap.spacing = float(rd.number("spacing", 0.0, 0.0, kHuge, true));
-      ap.radius = float(rd.number("radius", 0.0, 0.0, kHuge));
-      ap.band = float(rd.number("band", 0.0, 0.0, kHuge));
-      ap.surface_spacing = float(rd.number("surface_spacing", 0.0, 0.0, kHuge));
-      ap.rebuild_interval = rd.integer("rebuild_interval", ap.rebuild_interval, 0, 1 << 30);
-      ap.surface_interval = rd.integer("surface_interval", ap.surface_interval, 1, 1 << 30);
-      op->max_dt = rd.number("max_dt", 0.0, 0.0, kHuge, true);
-      if (!(op->max_dt > 0.0)) rd.fail("parameter 'max_dt' must be positive");
-      try {
-        ap.validate();
-      } catch (const Error& e) {
-        rd.fail(e.what());
-      }
-    } else if (spec.kind == "mean_curvature" || spec.kind == "normal_motion") {
-      const bool curvature = spec.kind == "mean_curvature";
-      op->kind = curvature ? Op::Kind::MeanCurvature : Op::Kind::NormalMotion;
-      op->flow.dt = rd.number("dt", 0.0, 0.0, kHuge);
-      op->flow.remarch_interval = rd.integer("remarch_interval", op->flow.remarch_interval, 0, 1 << 30);
-      if (!curvature) op->speed = rd.number("speed", 0.0, -kHuge, kHuge, true);
-    } else {
-      rd.fail("unknown operation; valid: advect, mean_curvature, normal_motion");
-    }
+    const auto* kind = operation_table().find(spec.kind);
+    if (!kind) rd.fail("unknown operation; valid: " + operation_table().list());
+    if constexpr (D == 2) kind->read.d2(rd, *op);
+    else kind->read.d3(rd, *op);
     rd.finish();
     ops_.push_back(std::move(op));
   }

@@ -179,47 +179,86 @@ MatD<D> SampledField<D>::jacobian(const VecD<D>& x, double) const {
 
 // -------------------------------------------------------------- factory ----
 
+namespace {
+
+// Parameters of the rotation are errors for the other fields: a misspelt
+// field name must not pass with a centre it ignores.
+void no_rotation_keys(const VelocityFieldSpec& spec) {
+  for (const auto& [key, values] : {std::pair{"center", &spec.center}, std::pair{"axis", &spec.axis}})
+    if (!values->empty())
+      throw Error("velocity field '" + spec.name + "': parameter '" + key + "' does not apply to this field");
+}
+
+template <int D>
+VelocityFieldPtr<D> make_rotation(const VelocityFieldSpec& spec) {
+  check_period("rotation", spec.period);
+  VecD<D> c = VecD<D>::Zero();
+  if (!spec.center.empty()) {
+    if (spec.center.size() != size_t(D))
+      throw Error("velocity field 'rotation': center needs " + std::to_string(D) + " numbers, got " +
+                  std::to_string(spec.center.size()));
+    for (int k = 0; k < D; ++k) c[k] = spec.center[size_t(k)];
+  }
+  Vec3d axis(0, 0, 1);
+  if (!spec.axis.empty()) {
+    if (D != 3) throw Error("velocity field 'rotation': parameter 'axis' does not apply to this field");
+    if (spec.axis.size() != 3)
+      throw Error("velocity field 'rotation': axis needs 3 numbers, got " + std::to_string(spec.axis.size()));
+    axis = Vec3d(spec.axis[0], spec.axis[1], spec.axis[2]);
+  }
+  return std::make_shared<RotationField<D>>(c, spec.period, axis);
+}
+
+VelocityFieldPtr<3> make_enright(const VelocityFieldSpec& spec) {
+  no_rotation_keys(spec);
+  if (spec.period != 0.0) check_period(spec.name, spec.period);
+  return std::make_shared<EnrightField>(spec.period > 0.0 ? spec.period : 3.0);
+}
+
+VelocityFieldPtr<2> make_vortex(const VelocityFieldSpec& spec) {
+  no_rotation_keys(spec);
+  if (spec.period != 0.0) check_period(spec.name, spec.period);
+  return std::make_shared<VortexField>(spec.period > 0.0 ? spec.period : 8.0);
+}
+
+template <int D>
+auto maker(const VelocityFieldMakers& m) {
+  if constexpr (D == 2) return m.d2;
+  else return m.d3;
+}
+
+}  // namespace
+
+const TypeTable<VelocityFieldMakers>& velocity_field_types() {
+  static const TypeTable<VelocityFieldMakers> table(
+      "velocity field",
+      {{"rotation", "rigid rotation about center (3D: about the axis through it), one turn per period",
+        {make_rotation<2>, make_rotation<3>}},
+       {"enright", "Enright's 3D deformation test, reversing at period / 2 (default period 3)",
+        {nullptr, make_enright}},
+       {"vortex", "the 2D single vortex, reversing at period / 2 (default period 8)", {make_vortex, nullptr}}});
+  return table;
+}
+
 template <int D>
 std::string velocity_field_names() {
-  return D == 3 ? "rotation, enright" : "rotation, vortex";
+  std::string names;
+  for (const auto& e : velocity_field_types().entries())
+    if (maker<D>(e.read)) names += (names.empty() ? "" : ", ") + e.name;
+  return names;
 }
 
 template <int D>
 VelocityFieldPtr<D> make_velocity_field(const VelocityFieldSpec& spec) {
-  const std::string& n = spec.name;
-  const bool known = n == "rotation" || (D == 3 && n == "enright") || (D == 2 && n == "vortex");
-  if (!known) {
-    if (n == "enright" || n == "vortex")
-      throw Error("velocity field '" + n + "' is " + (n == "enright" ? "three" : "two") +
-                  "-dimensional; in " + std::to_string(D) + "D use: " + velocity_field_names<D>());
-    throw Error("unknown velocity field '" + n + "'; valid: " + velocity_field_names<D>());
+  const auto* entry = velocity_field_types().find(spec.name);
+  if (!entry) throw Error("unknown velocity field '" + spec.name + "'; valid: " + velocity_field_names<D>());
+  const auto make = maker<D>(entry->read);
+  if (!make) {
+    const bool three = maker<3>(entry->read) != nullptr;
+    throw Error("velocity field '" + spec.name + "' is " + (three ? "three" : "two") + "-dimensional; in " +
+                std::to_string(D) + "D use: " + velocity_field_names<D>());
   }
-  auto unused = [&](const char* what) {
-    throw Error("velocity field '" + n + "': parameter '" + what + "' does not apply to this field");
-  };
-  if (n != "rotation" && !spec.center.empty()) unused("center");
-  if (n != "rotation" && !spec.axis.empty()) unused("axis");
-  if (spec.period != 0.0 || n == "rotation") check_period(n, spec.period);
-  const double period = spec.period;
-  if (n == "rotation") {
-    VecD<D> c = VecD<D>::Zero();
-    if (!spec.center.empty()) {
-      if (spec.center.size() != size_t(D))
-        throw Error("velocity field 'rotation': center needs " + std::to_string(D) + " numbers, got " +
-                    std::to_string(spec.center.size()));
-      for (int k = 0; k < D; ++k) c[k] = spec.center[size_t(k)];
-    }
-    Vec3d axis(0, 0, 1);
-    if (!spec.axis.empty()) {
-      if (D != 3) unused("axis");
-      if (spec.axis.size() != 3)
-        throw Error("velocity field 'rotation': axis needs 3 numbers, got " + std::to_string(spec.axis.size()));
-      axis = Vec3d(spec.axis[0], spec.axis[1], spec.axis[2]);
-    }
-    return std::make_shared<RotationField<D>>(c, period, axis);
-  }
-  if constexpr (D == 3) return std::make_shared<EnrightField>(period > 0.0 ? period : 3.0);
-  else return std::make_shared<VortexField>(period > 0.0 ? period : 8.0);
+  return make(spec);
 }
 
 template VelocityFieldPtr<2> make_velocity_field<2>(const VelocityFieldSpec&);

@@ -145,11 +145,15 @@ int render_frames(const Args& args, const std::string& scene_path, const render:
 int render_scene(int argc, char** argv) {
   Args args("pbls render", argc, argv,
             {"out", "spp", "resolution", "threads", "integrator", "seed", "stats", "frames", "cache-dir"},
-            {"quiet", "force", "no-cache"});
+            {"quiet", "force", "no-cache", "list-types"});
+  if (args.flag("list-types")) {
+    std::fputs(render::scene_types_text().c_str(), stdout);
+    return 0;
+  }
   if (args.positional().size() != 1)
     throw Error("usage: pbls render SCENE.json [--out DIR] [--spp N] [--resolution WxH] [--threads N] "
                 "[--integrator NAME] [--seed N] [--stats FILE.json] [--frames N | A-B] [--force] "
-                "[--cache-dir DIR | --no-cache] [--quiet]");
+                "[--cache-dir DIR | --no-cache] [--quiet], or pbls render --list-types");
   const std::string scene_path = args.positional()[0];
   render::SceneOverrides over;
   if (auto v = args.get_int("spp", 1, 1 << 24)) over.spp = int(*v);

@@ -43,16 +43,6 @@ float erfinv(float x) {
 
 }  // namespace
 
-const char* filter_type_names() { return "box, tent, gaussian"; }
-
-bool parse_filter_type(const std::string& name, FilterType* type) {
-  if (name == "box") *type = FilterType::Box;
-  else if (name == "tent") *type = FilterType::Tent;
-  else if (name == "gaussian") *type = FilterType::Gaussian;
-  else return false;
-  return true;
-}
-
 Filter::Filter(const FilterParams& params) : p_(params) {
   if (!(p_.radius > 0.0f) || !std::isfinite(p_.radius)) throw Error("filter: radius must be positive");
   if (p_.type == FilterType::Gaussian) {

@@ -2,6 +2,8 @@
 // importance sampling (Veach 1997, ch. 9), and the primary-hit integrators.
 #include "render/tracing/integrator.h"
 
+#include "integrator_kinds.h"
+
 #include "pbls/base/error.h"
 
 #include <algorithm>
@@ -9,7 +11,7 @@
 
 namespace pbls::render {
 
-const char* integrator_names() { return "path, normals, depth"; }
+std::string integrator_names() { return integrator_table().list(); }
 
 namespace {
 
@@ -203,17 +205,26 @@ class PrimaryIntegrator final : public Integrator {
 
 }  // namespace
 
+std::unique_ptr<Integrator> make_path_tracer(const IntegratorParams& params, const Scene& scene) {
+  if (params.max_depth < 0 || params.max_depth > 1024)
+    throw Error("integrator: max_depth must be in [0, 1024], got " + std::to_string(params.max_depth));
+  if (params.rr_depth < 1)
+    throw Error("integrator: rr_depth must be at least 1, got " + std::to_string(params.rr_depth));
+  return std::make_unique<PathTracer>(params, scene);
+}
+
+std::unique_ptr<Integrator> make_normals_integrator(const IntegratorParams&, const Scene& scene) {
+  return std::make_unique<PrimaryIntegrator>(false, scene);
+}
+
+std::unique_ptr<Integrator> make_depth_integrator(const IntegratorParams&, const Scene& scene) {
+  return std::make_unique<PrimaryIntegrator>(true, scene);
+}
+
 std::unique_ptr<Integrator> make_integrator(const IntegratorParams& params, const Scene& scene) {
-  if (params.type == "path") {
-    if (params.max_depth < 0 || params.max_depth > 1024)
-      throw Error("integrator: max_depth must be in [0, 1024], got " + std::to_string(params.max_depth));
-    if (params.rr_depth < 1)
-      throw Error("integrator: rr_depth must be at least 1, got " + std::to_string(params.rr_depth));
-    return std::make_unique<PathTracer>(params, scene);
-  }
-  if (params.type == "normals") return std::make_unique<PrimaryIntegrator>(false, scene);
-  if (params.type == "depth") return std::make_unique<PrimaryIntegrator>(true, scene);
-  throw Error("unknown integrator '" + params.type + "'; valid: " + integrator_names());
+  const auto* kind = integrator_table().find(params.type);
+  if (!kind) throw Error("unknown integrator '" + params.type + "'; valid: " + integrator_names());
+  return kind->read.make(params, scene);
 }
 
 }  // namespace pbls::render

@@ -1,10 +1,13 @@
 // Scene files, part 1: the document, camera, film, integrator, materials
-// and lights. Shapes are in scene_shapes.cpp. Reading happens in two
-// phases: every key is read and checked first (cheap), and the expensive
-// work (level-set fits, mesh loading, environment maps) is queued and runs
-// only once the whole file has been validated, so a typo is reported in
-// milliseconds, not after the fits.
+// and lights, each family of types a table beside its readers (the
+// integrators' table also builds them: make_integrator reads it). Shapes
+// are in scene_shapes.cpp. Reading happens in two phases: every key is read
+// and checked first (cheap), and the expensive work (level-set fits, mesh
+// loading, environment maps) is queued and runs only once the whole file
+// has been validated, so a typo is reported in milliseconds, not after the
+// fits.
 #include "scene_file_detail.h"
+#include "integrator_kinds.h"
 #include "pbls/base/timing.h"
 
 #include "render/shading/lights.h"
@@ -12,6 +15,9 @@
 
 #include "pbls/base/error.h"
 
+#include "pbls/evolution/velocity_field.h"
+
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -66,9 +72,23 @@ Transform read_transform(const JsonValue& v, bool rigid) {
 
 namespace {
 
+// --- camera ---------------------------------------------------------------
+
+using CameraReader = void (*)(const JsonValue& v, CameraParams& cam);
+
+const TypeTable<CameraReader>& camera_types() {
+  static const TypeTable<CameraReader> table(
+      "camera", {{"pinhole", "a pinhole: everything in focus", [](const JsonValue&, CameraParams&) {}},
+                 {"thin_lens", "a thin lens of radius aperture focused at focus_distance: depth of field",
+                  [](const JsonValue& v, CameraParams& cam) {
+                    cam.aperture_radius = v.at("aperture").real(0.0, 1e6);
+                    cam.focus_distance = v.real_or("focus_distance", 0.0f, 0.0, 1e9);
+                  }}});
+  return table;
+}
 
 void read_camera(const JsonValue& v, CameraParams& cam, CameraAnimation& anim) {
-  const std::string type = v.type({"pinhole", "thin_lens"}, "camera");
+  const auto& kind = read_type(v, camera_types());
   // A keyframed camera takes eye and target from its keys only.
   if (!v.has("keyframes")) {
     cam.eye = v.at("eye").vec3();
@@ -76,15 +96,34 @@ void read_camera(const JsonValue& v, CameraParams& cam, CameraAnimation& anim) {
   }
   cam.up = v.vec3_or("up", Vec3f(0, 1, 0));
   cam.fov_degrees = v.real_or("fov", 40.0f, 1e-3, 179.0);
-  if (type == "thin_lens") {
-    cam.aperture_radius = v.at("aperture").real(0.0, 1e6);
-    cam.focus_distance = v.real_or("focus_distance", 0.0f, 0.0, 1e9);
-  }
+  kind.read(v, cam);
   read_camera_animation(v, cam, anim);
   if (anim.type == CameraAnimation::Type::Keyframes) {
     cam.eye = anim.keys.front().eye;
     cam.target = anim.keys.front().target;
   }
+}
+
+// --- film -----------------------------------------------------------------
+
+// The filter's own keys; the radius (half width, pixels) defaults to the
+// filter's natural support.
+template <FilterType type, float default_radius>
+void read_filter(const JsonValue& v, FilterParams& f) {
+  f.type = type;
+  f.radius = v.real_or("radius", default_radius, 1e-3, 16.0);
+  if (type == FilterType::Gaussian) f.sigma = v.real_or("sigma", 0.5f, 1e-3, 16.0);
+}
+
+using FilterReader = void (*)(const JsonValue& v, FilterParams& f);
+
+const TypeTable<FilterReader>& filter_types() {
+  static const TypeTable<FilterReader> table(
+      "filter", {{"box", "the pixel's square (radius 0.5): no blur, most aliasing", read_filter<FilterType::Box, 0.5f>},
+                 {"tent", "a triangle of radius 1", read_filter<FilterType::Tent, 1.0f>},
+                 {"gaussian", "a Gaussian of sigma 0.5 cut at radius 1.5 (the default filter)",
+                  read_filter<FilterType::Gaussian, 1.5f>}});
+  return table;
 }
 
 void read_film(const JsonValue& v, RenderJob& job) {
@@ -94,13 +133,7 @@ void read_film(const JsonValue& v, RenderJob& job) {
     job.settings.width = int(e[0].integer(1, 65536));
     job.settings.height = int(e[1].integer(1, 65536));
   }
-  if (const auto f = v.find("filter")) {
-    const std::string type = f->type({"box", "tent", "gaussian"}, "filter");
-    parse_filter_type(type, &job.filter.type);
-    const float def_radius = type == "box" ? 0.5f : (type == "tent" ? 1.0f : 1.5f);
-    job.filter.radius = f->real_or("radius", def_radius, 1e-3, 16.0);
-    if (type == "gaussian") job.filter.sigma = f->real_or("sigma", 0.5f, 1e-3, 16.0);
-  }
+  if (const auto f = v.find("filter")) read_type(*f, filter_types()).read(*f, job.filter);
   if (const auto layers = v.find("layers")) {
     for (const JsonValue& l : layers->elements()) {
       const std::string name = l.string();
@@ -118,15 +151,17 @@ void read_film(const JsonValue& v, RenderJob& job) {
   job.display.exposure = v.real_or("exposure", 0.0f, -64.0, 64.0);
 }
 
+// --- integrator -------------------------------------------------------------
+
 void read_integrator(const JsonValue& v, RenderJob& job) {
-  job.integrator.type = v.type({"path", "normals", "depth"}, "integrator");
+  const auto& kind = read_type(v, integrator_table());
+  job.integrator.type = kind.name;
   job.settings.spp = int(v.integer_or("spp", job.settings.spp, 1, 1 << 24));
   job.settings.seed = uint64_t(v.integer_or("seed", 0, 0, LLONG_MAX));
-  if (job.integrator.type == "path") {
-    job.integrator.max_depth = int(v.integer_or("max_depth", job.integrator.max_depth, 0, 1024));
-    job.integrator.rr_depth = int(v.integer_or("rr_depth", job.integrator.rr_depth, 1, 1024));
-  }
+  kind.read.read(v, job.integrator);
 }
+
+// --- materials --------------------------------------------------------------
 
 // Constructs with the material's own validation, reported at the material.
 template <class M, class P>
@@ -138,48 +173,65 @@ MaterialPtr make_checked(const JsonValue& v, const P& params) {
   }
 }
 
-MaterialPtr read_material(const JsonValue& v) {
-  const std::string type = v.type({"diffuse", "dielectric", "conductor", "plastic"}, "material");
-  if (type == "diffuse") {
-    DiffuseParams p;
-    p.albedo = v.color_or("albedo", p.albedo);
-    return make_checked<Diffuse>(v, p);
-  }
-  if (type == "dielectric") {
-    DielectricParams p;
-    p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
-    p.transmittance = v.color_or("transmittance", p.transmittance);
-    return make_checked<Dielectric>(v, p);
-  }
-  if (type == "conductor") {
-    ConductorParams p;
-    const auto metal = v.find("metal");
-    const auto eta = v.find("eta");
-    const auto color = v.find("color");
-    if (int(bool(metal)) + int(bool(eta)) + int(bool(color)) > 1)
-      v.fail("give one of 'metal', 'eta' and 'k', or 'color'");
-    if (metal) {
-      try {
-        p.ior = conductor_preset(metal->string());
-      } catch (const Error& e) {
-        metal->fail(e.what());
-      }
-    } else if (eta) {
-      p.ior.eta = eta->color();
-      p.ior.k = v.at("k").color();
-    } else if (color) {
-      p.color = color->color();
+MaterialPtr read_diffuse(const JsonValue& v) {
+  DiffuseParams p;
+  p.albedo = v.color_or("albedo", p.albedo);
+  return make_checked<Diffuse>(v, p);
+}
+
+MaterialPtr read_dielectric(const JsonValue& v) {
+  DielectricParams p;
+  p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
+  p.transmittance = v.color_or("transmittance", p.transmittance);
+  return make_checked<Dielectric>(v, p);
+}
+
+MaterialPtr read_conductor(const JsonValue& v) {
+  ConductorParams p;
+  const auto metal = v.find("metal");
+  const auto eta = v.find("eta");
+  const auto color = v.find("color");
+  if (int(bool(metal)) + int(bool(eta)) + int(bool(color)) > 1)
+    v.fail("give one of 'metal', 'eta' and 'k', or 'color'");
+  if (metal) {
+    try {
+      p.ior = conductor_preset(metal->string());
+    } catch (const Error& e) {
+      metal->fail(e.what());
     }
-    p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
-    if (const auto rv = v.find("roughness_v")) p.roughness_v = rv->real(0.0, 1.0);
-    return make_checked<Conductor>(v, p);
+  } else if (eta) {
+    p.ior.eta = eta->color();
+    p.ior.k = v.at("k").color();
+  } else if (color) {
+    p.color = color->color();
   }
+  p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
+  if (const auto rv = v.find("roughness_v")) p.roughness_v = rv->real(0.0, 1.0);
+  return make_checked<Conductor>(v, p);
+}
+
+MaterialPtr read_plastic(const JsonValue& v) {
   PlasticParams p;
   p.albedo = v.color_or("albedo", p.albedo);
   p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
   p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
   return make_checked<Plastic>(v, p);
 }
+
+using MaterialReader = MaterialPtr (*)(const JsonValue& v);
+
+const TypeTable<MaterialReader>& material_types() {
+  static const TypeTable<MaterialReader> table(
+      "material", {{"diffuse", "Lambertian reflection of an albedo", read_diffuse},
+                   {"dielectric", "glass: Fresnel reflection and refraction at an ior, tinted by transmittance",
+                    read_dielectric},
+                   {"conductor", "metal: GGX microfacets with a measured or given complex ior, or a colour",
+                    read_conductor},
+                   {"plastic", "a diffuse base under a smooth or rough dielectric coat", read_plastic}});
+  return table;
+}
+
+// --- lights -----------------------------------------------------------------
 
 template <class L, class P>
 LightPtr make_light(const JsonValue& v, const P& params) {
@@ -192,48 +244,69 @@ LightPtr make_light(const JsonValue& v, const P& params) {
 
 // Area lights are also geometry: the quad or sphere a BSDF-sampled ray can
 // hit, which then reports the light as its emitter.
-void read_light(const JsonValue& v, SceneBuilder& b) {
-  const std::string type = v.type({"quad", "sphere", "sun", "environment", "environment_map"}, "light");
+void read_quad_light(const JsonValue& v, SceneBuilder& b) {
   Scene& scene = *b.job.scene;
-  if (type == "quad") {
-    QuadLightParams p;
-    p.corner = v.at("corner").vec3();
-    p.edge_u = v.at("edge_u").vec3();
-    p.edge_v = v.at("edge_v").vec3();
-    p.radiance = v.at("radiance").color();
-    p.two_sided = v.boolean_or("two_sided", false);
-    b.heavy.push_back([&scene, v, p] {
-      const int id = scene.add_light(make_light<QuadLight>(v, p));
-      scene.add_quad(p.corner, p.edge_u, p.edge_v, -1, id, p.two_sided);
-    });
-  } else if (type == "sphere") {
-    SphereLightParams p;
-    p.centre = v.at("center").vec3();
-    p.radius = v.at("radius").real(1e-9, 1e9);
-    p.radiance = v.at("radiance").color();
-    p.two_sided = v.boolean_or("two_sided", false);
-    b.heavy.push_back([&scene, v, p] {
-      const int id = scene.add_light(make_light<SphereLight>(v, p));
-      scene.add_sphere(p.centre, p.radius, -1, id);
-    });
-  } else if (type == "sun") {
-    SunLightParams p;
-    p.direction = v.at("direction").vec3();
-    if (!(p.direction.norm() > 0.0f)) v.fail_member("direction", "the direction must not be zero");
-    p.irradiance = v.at("irradiance").color();
-    p.angular_radius_deg = v.real_or("angular_radius", 0.2665f, 0.0, 89.0);
-    b.heavy.push_back([&scene, v, p] { scene.add_light(make_light<SunLight>(v, p)); });
-  } else if (type == "environment") {
-    const Spectrum radiance = v.at("radiance").color();
-    b.heavy.push_back([&scene, radiance] { scene.add_light(std::make_shared<const ConstantEnvironment>(radiance)); });
-  } else {
-    EnvironmentMapParams p;
-    p.path = b.resolve_file(v.at("file"));
-    p.scale = v.real_or("scale", 1.0f, 0.0, 1e9);
-    if (const auto r = v.find("rotate")) p.to_world = read_rotation(*r);
-    const JsonValue file = v.at("file");
-    b.heavy.push_back([&scene, file, p] { scene.add_light(make_light<EnvironmentMap>(file, p)); });
-  }
+  QuadLightParams p;
+  p.corner = v.at("corner").vec3();
+  p.edge_u = v.at("edge_u").vec3();
+  p.edge_v = v.at("edge_v").vec3();
+  p.radiance = v.at("radiance").color();
+  p.two_sided = v.boolean_or("two_sided", false);
+  b.heavy.push_back([&scene, v, p] {
+    const int id = scene.add_light(make_light<QuadLight>(v, p));
+    scene.add_quad(p.corner, p.edge_u, p.edge_v, -1, id, p.two_sided);
+  });
+}
+
+void read_sphere_light(const JsonValue& v, SceneBuilder& b) {
+  Scene& scene = *b.job.scene;
+  SphereLightParams p;
+  p.centre = v.at("center").vec3();
+  p.radius = v.at("radius").real(1e-9, 1e9);
+  p.radiance = v.at("radiance").color();
+  p.two_sided = v.boolean_or("two_sided", false);
+  b.heavy.push_back([&scene, v, p] {
+    const int id = scene.add_light(make_light<SphereLight>(v, p));
+    scene.add_sphere(p.centre, p.radius, -1, id);
+  });
+}
+
+void read_sun(const JsonValue& v, SceneBuilder& b) {
+  Scene& scene = *b.job.scene;
+  SunLightParams p;
+  p.direction = v.at("direction").vec3();
+  if (!(p.direction.norm() > 0.0f)) v.fail_member("direction", "the direction must not be zero");
+  p.irradiance = v.at("irradiance").color();
+  p.angular_radius_deg = v.real_or("angular_radius", 0.2665f, 0.0, 89.0);
+  b.heavy.push_back([&scene, v, p] { scene.add_light(make_light<SunLight>(v, p)); });
+}
+
+void read_environment(const JsonValue& v, SceneBuilder& b) {
+  Scene& scene = *b.job.scene;
+  const Spectrum radiance = v.at("radiance").color();
+  b.heavy.push_back([&scene, radiance] { scene.add_light(std::make_shared<const ConstantEnvironment>(radiance)); });
+}
+
+void read_environment_map(const JsonValue& v, SceneBuilder& b) {
+  Scene& scene = *b.job.scene;
+  EnvironmentMapParams p;
+  p.path = b.resolve_file(v.at("file"));
+  p.scale = v.real_or("scale", 1.0f, 0.0, 1e9);
+  if (const auto r = v.find("rotate")) p.to_world = read_rotation(*r);
+  const JsonValue file = v.at("file");
+  b.heavy.push_back([&scene, file, p] { scene.add_light(make_light<EnvironmentMap>(file, p)); });
+}
+
+using LightReader = void (*)(const JsonValue& v, SceneBuilder& b);
+
+const TypeTable<LightReader>& light_types() {
+  static const TypeTable<LightReader> table(
+      "light", {{"quad", "a parallelogram emitting from its front (or both sides)", read_quad_light},
+                {"sphere", "a sphere emitting outwards (or both ways)", read_sphere_light},
+                {"sun", "a distant disc of given angular radius (0: a delta light)", read_sun},
+                {"environment", "the same radiance from every direction", read_environment},
+                {"environment_map", "radiance from a lat-long image", read_environment_map}});
+  return table;
 }
 
 }  // namespace
@@ -242,11 +315,62 @@ void read_light(const JsonValue& v, SceneBuilder& b) {
 
 namespace pbls::render {
 
+// The integrators' own keys; spp and seed are every integrator's.
+const TypeTable<IntegratorKind>& integrator_table() {
+  static const TypeTable<IntegratorKind> table(
+      "integrator",
+      {{"path", "unidirectional path tracing with next-event estimation and MIS",
+        {[](const JsonValue& v, IntegratorParams& p) {
+           p.max_depth = int(v.integer_or("max_depth", p.max_depth, 0, 1024));
+           p.rr_depth = int(v.integer_or("rr_depth", p.rr_depth, 1, 1024));
+         },
+         make_path_tracer}},
+       {"normals", "the first hit's shading normal as a colour", {[](const JsonValue&, IntegratorParams&) {},
+                                                                  make_normals_integrator}},
+       {"depth", "the distance to the first hit as grey", {[](const JsonValue&, IntegratorParams&) {},
+                                                          make_depth_integrator}}});
+  return table;
+}
+
 std::string default_cache_dir() {
   if (const char* d = std::getenv("PBLS_CACHE_DIR")) return d;
   if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return (std::filesystem::path(x) / "pbls").string();
   if (const char* h = std::getenv("HOME"); h && *h) return (std::filesystem::path(h) / ".cache" / "pbls").string();
   return "";
+}
+
+std::vector<SceneTypeFamily> scene_types() {
+  // Scene files are 3D: the velocity fields that have a 3D form.
+  std::vector<TypeInfo> fields;
+  for (const auto& e : velocity_field_types().entries())
+    if (e.read.d3) fields.push_back({e.name, e.summary});
+  return {
+      {"camera", "/camera/type", "Camera", detail::camera_types().info()},
+      {"camera animation", "/camera/animation/type", "Animated cameras", detail::animation_types().info()},
+      {"filter", "/film/filter/type", "Film", detail::filter_types().info()},
+      {"integrator", "/integrator/type, or --integrator", "Integrator", integrator_table().info()},
+      {"material", "/materials/NAME/type", "Materials", detail::material_types().info()},
+      {"light", "/lights/N/type", "Lights", detail::light_types().info()},
+      {"shape", "/shapes/N/type", "Shapes", detail::shape_types().info()},
+      {"analytic shape", "/shapes/N/shape/type, and each shape of a CSG", "Level sets",
+       detail::analytic_shape_types().info()},
+      {"operation", "/sequence/simulation/operations/N/type", "Simulations", detail::operation_types().info()},
+      {"velocity field", "/sequence/simulation/operations/N/field of an advect", "Simulations",
+       std::move(fields)},
+  };
+}
+
+std::string scene_types_text() {
+  std::string text;
+  for (const SceneTypeFamily& f : scene_types()) {
+    if (!text.empty()) text += "\n";
+    text += f.family + " (" + f.key + "; scenes/README.md, " + f.section + "):\n";
+    size_t width = 0;
+    for (const TypeInfo& t : f.types) width = std::max(width, t.name.size());
+    for (const TypeInfo& t : f.types)
+      text += "  " + t.name + std::string(width + 2 - t.name.size(), ' ') + t.summary + "\n";
+  }
+  return text;
 }
 
 RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, double time) {
@@ -278,11 +402,11 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, c
   if (const auto i = root.find("integrator")) detail::read_integrator(*i, job);
   if (const auto ms = root.find("materials")) {
     for (const auto& [name, m] : ms->members()) {
-      b.materials[name] = job.scene->add_material(detail::read_material(m));
+      b.materials[name] = job.scene->add_material(detail::read_type(m, detail::material_types()).read(m));
     }
   }
   if (const auto ls = root.find("lights"))
-    for (const JsonValue& l : ls->elements()) detail::read_light(l, b);
+    for (const JsonValue& l : ls->elements()) detail::read_type(l, detail::light_types()).read(l, b);
   if (const auto ss = root.find("shapes")) {
     const auto shapes = ss->elements();
     for (size_t k = 0; k < shapes.size(); ++k) detail::read_shape(shapes[k], b, k);

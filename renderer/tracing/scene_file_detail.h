@@ -1,10 +1,15 @@
-// Shared between the two halves of the scene-file reader.
+// Shared between the parts of the scene-file reader: scene_file.cpp (the
+// document, camera, film, integrator, materials, lights), scene_shapes.cpp
+// and scene_sequence.cpp. Each family of kinds that a "type" key names is
+// one TypeTable (pbls/base/type_table.h) beside its readers; scene_types()
+// (scene_file.h) lists them all.
 #pragma once
 
 #include "json_document.h"
 #include "render/tracing/scene_file.h"
 #include "render/tracing/transform.h"
 
+#include "pbls/base/type_table.h"
 #include "pbls/evolution/simulation.h"
 #include "pbls/core/shapes.h"
 
@@ -46,6 +51,27 @@ struct SceneBuilder {
   /// The index of the material the shape's "material" key names.
   int material(const JsonValue& shape) const;
 };
+
+/// The entry of `table` that v's "type" names; an unknown name is an error
+/// at v/type listing the table's names in table order.
+template <class Reader>
+const typename TypeTable<Reader>::Entry& read_type(const JsonValue& v, const TypeTable<Reader>& table) {
+  return *table.find(v.type(table.names(), table.family().c_str()));
+}
+
+/// The families, each defined beside its readers.
+using ShapeReader = void (*)(const JsonValue& v, SceneBuilder& b, size_t index);
+const TypeTable<ShapeReader>& shape_types();  // scene_shapes.cpp
+using AnalyticShapeReader = ShapePtr<3> (*)(const JsonValue& v);
+const TypeTable<AnalyticShapeReader>& analytic_shape_types();  // scene_shapes.cpp
+struct SimulationPlan;
+/// Reads one operation of a simulation into the plan; a continuous one is
+/// also appended to `continuous`, for validation at its place.
+using OperationReader = void (*)(const JsonValue& op, SceneBuilder& b, SimulationPlan& plan,
+                                 std::vector<JsonValue>& continuous);
+const TypeTable<OperationReader>& operation_types();  // scene_sequence.cpp
+using AnimationReader = void (*)(const JsonValue& v, const CameraParams& cam, CameraAnimation& a);
+const TypeTable<AnimationReader>& animation_types();  // scene_sequence.cpp
 
 /// {"axis": [x, y, z], "degrees": d}, right-handed.
 Mat3f read_rotation(const JsonValue& r);

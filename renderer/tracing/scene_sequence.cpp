@@ -71,17 +71,30 @@ CameraParams animate_camera(const CameraParams& base, const CameraAnimation& ani
 
 namespace detail {
 
+namespace {
+
+void read_turntable(const JsonValue& v, const CameraParams& cam, CameraAnimation& a) {
+  a.type = CameraAnimation::Type::Turntable;
+  a.center = v.vec3_or("center", cam.target);
+  a.axis = v.vec3_or("axis", Vec3f(0, 1, 0));
+  if (!(a.axis.norm() > 0.0f)) v.fail_member("axis", "the turntable axis must not be zero");
+  a.degrees = v.real_or("degrees", 360.0f, -1e6, 1e6);
+}
+
+}  // namespace
+
+const TypeTable<AnimationReader>& animation_types() {
+  static const TypeTable<AnimationReader> table(
+      "camera animation", {{"turntable", "orbit eye, target and up about an axis over the sequence", read_turntable}});
+  return table;
+}
+
 void read_camera_animation(const JsonValue& camera, const CameraParams& cam, CameraAnimation& a) {
   const auto anim = camera.find("animation");
   const auto keys = camera.find("keyframes");
   if (anim && keys) camera.fail("give one of 'animation' (a turntable) and 'keyframes'");
   if (anim) {
-    anim->type({"turntable"}, "camera animation");
-    a.type = CameraAnimation::Type::Turntable;
-    a.center = anim->vec3_or("center", cam.target);
-    a.axis = anim->vec3_or("axis", Vec3f(0, 1, 0));
-    if (!(a.axis.norm() > 0.0f)) anim->fail_member("axis", "the turntable axis must not be zero");
-    a.degrees = anim->real_or("degrees", 360.0f, -1e6, 1e6);
+    read_type(*anim, animation_types()).read(*anim, cam, a);
   } else if (keys) {
     a.type = CameraAnimation::Type::Keyframes;
     const auto list = keys->elements();
@@ -141,9 +154,6 @@ std::string parameter_text(const JsonValue& v) {
     const std::string key = msg.substr(from, to - from);
     if (op.raw().contains(key)) op.fail_member(key, msg);
   }
-  if (msg.rfind("unknown operation", 0) == 0)
-    op.fail_member("type", "unknown operation type '" + op.at("type").string() +
-                               "'; valid types: advect, mean_curvature, normal_motion, union, intersection, difference");
   op.fail(msg);
 }
 
@@ -165,6 +175,30 @@ std::string fingerprint(const std::string& text) {
   char b[20];
   std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
   return b;
+}
+
+// A continuous operation goes to pbls::Simulation as text, which reads and
+// checks its parameters (read_simulation validates each at its place).
+void read_continuous(const JsonValue& op, SceneBuilder&, SimulationPlan& plan, std::vector<JsonValue>& continuous) {
+  OperationSpec spec;
+  spec.kind = op.at("type").string();
+  for (const auto& [key, value] : op.members()) {
+    if (key == "type") continue;
+    if (key == "start") spec.start = value.number();
+    else if (key == "end") spec.end = value.number();
+    else spec.params[key] = parameter_text(value);
+  }
+  plan.operations.push_back(spec);
+  continuous.push_back(op);
+}
+
+template <CsgOp csg>
+void read_csg_event(const JsonValue& op, SceneBuilder& b, SimulationPlan& plan, std::vector<JsonValue>&) {
+  SimulationPlan::CsgEvent e;
+  e.op = csg;
+  e.at = op.at("at").number(-1e9, 1e9);
+  e.operand = read_level_set_source(op.at("level_set"), b);
+  plan.events.push_back(e);
 }
 
 std::shared_ptr<const SimulationPlan> read_simulation(const JsonValue& v, SceneBuilder& b, const Sequence& seq,
@@ -206,28 +240,8 @@ std::shared_ptr<const SimulationPlan> read_simulation(const JsonValue& v, SceneB
                              {"steps_per_frame", seq.steps_per_frame}};
 
   std::vector<JsonValue> continuous;
-  const auto ops = v.at("operations").elements();
-  for (const JsonValue& op : ops) {
-    const std::string type = op.at("type").string();
-    if (type == "union" || type == "intersection" || type == "difference") {
-      SimulationPlan::CsgEvent e;
-      e.op = type == "union" ? CsgOp::Union : (type == "intersection" ? CsgOp::Intersection : CsgOp::Difference);
-      e.at = op.at("at").number(-1e9, 1e9);
-      e.operand = read_level_set_source(op.at("level_set"), b);
-      plan->events.push_back(e);
-      continue;
-    }
-    OperationSpec spec;
-    spec.kind = type;
-    for (const auto& [key, value] : op.members()) {
-      if (key == "type") continue;
-      if (key == "start") spec.start = value.number();
-      else if (key == "end") spec.end = value.number();
-      else spec.params[key] = parameter_text(value);
-    }
-    plan->operations.push_back(spec);
-    continuous.push_back(op);
-  }
+  for (const JsonValue& op : v.at("operations").elements())
+    read_type(op, operation_types()).read(op, b, *plan, continuous);
   // Validate each operation alone, so that the error names its place.
   const LevelSet<3> dummy = stand_in();
   for (size_t k = 0; k < continuous.size(); ++k) {
@@ -244,6 +258,21 @@ std::shared_ptr<const SimulationPlan> read_simulation(const JsonValue& v, SceneB
 }
 
 }  // namespace
+
+// pbls::Simulation's operations (its table, simulation.cpp), then the
+// instantaneous CSG events that the sequence applies itself.
+const TypeTable<OperationReader>& operation_types() {
+  static const TypeTable<OperationReader> table("operation", [] {
+    std::vector<TypeTable<OperationReader>::Entry> entries;
+    for (const TypeInfo& t : simulation_operation_types()) entries.push_back({t.name, t.summary, read_continuous});
+    entries.push_back({"union", "at time at, the union with another level set", read_csg_event<CsgOp::Union>});
+    entries.push_back(
+        {"intersection", "at time at, the intersection with another level set", read_csg_event<CsgOp::Intersection>});
+    entries.push_back({"difference", "at time at, subtract another level set", read_csg_event<CsgOp::Difference>});
+    return entries;
+  }());
+  return table;
+}
 
 std::shared_ptr<const Sequence> read_sequence(const JsonValue& v, SceneBuilder& b, const CameraParams& base_camera,
                                               const CameraAnimation& animation,

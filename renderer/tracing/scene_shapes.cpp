@@ -20,40 +20,53 @@ namespace pbls::render::detail {
 
 namespace {
 
-// An analytic signed distance shape (pbls/shapes.h), recursively for CSG.
-ShapePtr<3> read_analytic(const JsonValue& v) {
-  const std::string type =
-      v.type({"sphere", "box", "torus", "capsule", "union", "intersection", "difference"}, "analytic shape");
-  auto vec = [&](const char* key, const Vec3f& def) { return Vec3d(v.vec3_or(key, def).cast<double>()); };
-  ShapePtr<3> shape;
-  if (type == "sphere") {
-    shape = std::make_shared<Sphere<3>>(vec("center", Vec3f::Zero()), v.at("radius").number(1e-9, 1e9));
-  } else if (type == "box") {
-    const Vec3d half = Vec3d(v.at("half_extents").vec3().cast<double>());
-    if (!(half.minCoeff() > 0.0)) v.fail_member("half_extents", "half extents must be positive");
-    shape = std::make_shared<BoxShape<3>>(vec("center", Vec3f::Zero()), half);
-  } else if (type == "torus") {
-    const double major = v.at("major").number(1e-9, 1e9);
-    const double minor = v.at("minor").number(1e-9, 1e9);
-    if (!(minor < major)) v.fail_member("minor", "the tube radius must be smaller than the major radius");
-    shape = std::make_shared<Torus>(vec("center", Vec3f::Zero()), major, minor);
-  } else if (type == "capsule") {
-    shape = std::make_shared<Capsule<3>>(Vec3d(v.at("a").vec3().cast<double>()),
-                                         Vec3d(v.at("b").vec3().cast<double>()), v.at("radius").number(1e-9, 1e9));
-  } else {
-    const auto parts = v.at("shapes").elements();
-    if (parts.size() < 2) v.fail_member("shapes", "a " + type + " needs at least two shapes");
-    const CsgOp op = type == "union" ? CsgOp::Union : (type == "intersection" ? CsgOp::Intersection : CsgOp::Difference);
-    // Difference: the first shape minus the union of the others.
-    shape = read_analytic(parts[0]);
-    ShapePtr<3> rest;
-    for (size_t k = 1; k < parts.size(); ++k) {
-      ShapePtr<3> s = read_analytic(parts[k]);
-      if (op == CsgOp::Difference) rest = rest ? std::make_shared<Csg<3>>(CsgOp::Union, rest, s) : s;
-      else shape = std::make_shared<Csg<3>>(op, shape, s);
-    }
-    if (op == CsgOp::Difference) shape = std::make_shared<Csg<3>>(CsgOp::Difference, shape, rest);
+// Analytic signed distance shapes (pbls/core/shapes.h), recursively for CSG.
+ShapePtr<3> read_analytic(const JsonValue& v);
+
+Vec3d vec3d_or(const JsonValue& v, const char* key, const Vec3f& def) {
+  return Vec3d(v.vec3_or(key, def).cast<double>());
+}
+
+ShapePtr<3> read_sphere(const JsonValue& v) {
+  return std::make_shared<Sphere<3>>(vec3d_or(v, "center", Vec3f::Zero()), v.at("radius").number(1e-9, 1e9));
+}
+
+ShapePtr<3> read_box(const JsonValue& v) {
+  const Vec3d half = Vec3d(v.at("half_extents").vec3().cast<double>());
+  if (!(half.minCoeff() > 0.0)) v.fail_member("half_extents", "half extents must be positive");
+  return std::make_shared<BoxShape<3>>(vec3d_or(v, "center", Vec3f::Zero()), half);
+}
+
+ShapePtr<3> read_torus(const JsonValue& v) {
+  const double major = v.at("major").number(1e-9, 1e9);
+  const double minor = v.at("minor").number(1e-9, 1e9);
+  if (!(minor < major)) v.fail_member("minor", "the tube radius must be smaller than the major radius");
+  return std::make_shared<Torus>(vec3d_or(v, "center", Vec3f::Zero()), major, minor);
+}
+
+ShapePtr<3> read_capsule(const JsonValue& v) {
+  return std::make_shared<Capsule<3>>(Vec3d(v.at("a").vec3().cast<double>()), Vec3d(v.at("b").vec3().cast<double>()),
+                                      v.at("radius").number(1e-9, 1e9));
+}
+
+template <CsgOp op>
+ShapePtr<3> read_csg(const JsonValue& v) {
+  const auto parts = v.at("shapes").elements();
+  if (parts.size() < 2) v.fail_member("shapes", "a " + v.at("type").string() + " needs at least two shapes");
+  // Difference: the first shape minus the union of the others.
+  ShapePtr<3> shape = read_analytic(parts[0]);
+  ShapePtr<3> rest;
+  for (size_t k = 1; k < parts.size(); ++k) {
+    ShapePtr<3> s = read_analytic(parts[k]);
+    if (op == CsgOp::Difference) rest = rest ? std::make_shared<Csg<3>>(CsgOp::Union, rest, s) : s;
+    else shape = std::make_shared<Csg<3>>(op, shape, s);
   }
+  if (op == CsgOp::Difference) shape = std::make_shared<Csg<3>>(CsgOp::Difference, shape, rest);
+  return shape;
+}
+
+ShapePtr<3> read_analytic(const JsonValue& v) {
+  ShapePtr<3> shape = read_type(v, analytic_shape_types()).read(v);
   if (const auto t = v.find("transform")) {
     // Rigid only: a scaled sdf is no longer a distance.
     const Transform xf = read_transform(*t, true);
@@ -63,6 +76,18 @@ ShapePtr<3> read_analytic(const JsonValue& v) {
 }
 
 }  // namespace
+
+const TypeTable<AnalyticShapeReader>& analytic_shape_types() {
+  static const TypeTable<AnalyticShapeReader> table(
+      "analytic shape", {{"sphere", "a ball of radius about center", read_sphere},
+                         {"box", "an axis-aligned box of half_extents about center (sharp edges)", read_box},
+                         {"torus", "a ring of tube radius minor about the z axis at major from center", read_torus},
+                         {"capsule", "the points within radius of the segment from a to b", read_capsule},
+                         {"union", "the union of two or more shapes", read_csg<CsgOp::Union>},
+                         {"intersection", "the intersection of two or more shapes", read_csg<CsgOp::Intersection>},
+                         {"difference", "the first shape minus the union of the others", read_csg<CsgOp::Difference>}});
+  return table;
+}
 
 std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuilder& b, nlohmann::json* identity,
                                                    std::shared_ptr<SourceLog>* log) {
@@ -268,10 +293,63 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
   });
 }
 
+void read_mesh_shape(const JsonValue& v, SceneBuilder& b, size_t) {
+  Scene& scene = *b.job.scene;
+  const int material = b.material(v);
+  const JsonValue file = v.at("file");
+  const std::string path = b.resolve_file(file);
+  const bool smooth = v.boolean_or("smooth", true);
+  const bool two_sided = v.boolean_or("two_sided", false);
+  const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
+  b.heavy.push_back([&scene, file, path, smooth, two_sided, xf, material] {
+    // Drawn as the file has it: no repair_mesh(), whose re-orientation of
+    // open patches is a guess the conversion needs and a renderer must
+    // not make for a sheet the file orients on purpose.
+    TriangleMesh mesh;
+    MeshShading shading;
+    try {
+      mesh = read_mesh(path, nullptr, &shading);
+    } catch (const Error& e) {
+      file.fail("mesh " + std::string(e.what()));
+    }
+    if (!smooth) shading.normals.clear();
+    scene.add_mesh(mesh, xf, material, -1, two_sided, &shading);
+  });
+}
+
+void read_sphere_shape(const JsonValue& v, SceneBuilder& b, size_t) {
+  Scene& scene = *b.job.scene;
+  const int material = b.material(v);
+  const Vec3f c = v.vec3_or("center", Vec3f::Zero());
+  const float r = v.at("radius").real(1e-9, 1e9);
+  b.heavy.push_back([&scene, c, r, material] { scene.add_sphere(c, r, material); });
+}
+
+void read_quad_shape(const JsonValue& v, SceneBuilder& b, size_t) {
+  Scene& scene = *b.job.scene;
+  const int material = b.material(v);
+  const Vec3f corner = v.at("corner").vec3(), eu = v.at("edge_u").vec3(), ev = v.at("edge_v").vec3();
+  if (!(eu.cross(ev).norm() > 0.0f)) v.fail("edge_u and edge_v must span a parallelogram");
+  const bool two_sided = v.boolean_or("two_sided", true);
+  b.heavy.push_back([&scene, corner, eu, ev, two_sided, material] {
+    scene.add_quad(corner, eu, ev, material, -1, two_sided);
+  });
+}
+
 }  // namespace
 
+const TypeTable<ShapeReader>& shape_types() {
+  static const TypeTable<ShapeReader> table(
+      "shape", {{"level_set", "a point-based level set from an analytic shape, a point cache, a mesh or a grid",
+                 read_level_set},
+                {"mesh", "a triangle mesh file, drawn as it is", read_mesh_shape},
+                {"sphere", "an analytic sphere", read_sphere_shape},
+                {"quad", "a parallelogram (two-sided by default)", read_quad_shape}});
+  return table;
+}
+
 void read_shape(const JsonValue& v, SceneBuilder& b, size_t index) {
-  const std::string type = v.type({"level_set", "mesh", "sphere", "quad"}, "shape");
+  const auto& kind = read_type(v, shape_types());
   if (const auto name = v.find("name")) {
     // A label other keys refer to (a sequence's simulation).
     const std::string n = name->string();
@@ -279,44 +357,7 @@ void read_shape(const JsonValue& v, SceneBuilder& b, size_t index) {
     if (!b.shape_names.emplace(n, index).second)
       name->fail("another shape (" + std::to_string(b.shape_names[n]) + ") is already named '" + n + "'");
   }
-  Scene& scene = *b.job.scene;
-  if (type == "level_set") {
-    read_level_set(v, b, index);
-  } else if (type == "mesh") {
-    const int material = b.material(v);
-    const JsonValue file = v.at("file");
-    const std::string path = b.resolve_file(file);
-    const bool smooth = v.boolean_or("smooth", true);
-    const bool two_sided = v.boolean_or("two_sided", false);
-    const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
-    b.heavy.push_back([&scene, file, path, smooth, two_sided, xf, material] {
-      // Drawn as the file has it: no repair_mesh(), whose re-orientation of
-      // open patches is a guess the conversion needs and a renderer must
-      // not make for a sheet the file orients on purpose.
-      TriangleMesh mesh;
-      MeshShading shading;
-      try {
-        mesh = read_mesh(path, nullptr, &shading);
-      } catch (const Error& e) {
-        file.fail("mesh " + std::string(e.what()));
-      }
-      if (!smooth) shading.normals.clear();
-      scene.add_mesh(mesh, xf, material, -1, two_sided, &shading);
-    });
-  } else if (type == "sphere") {
-    const int material = b.material(v);
-    const Vec3f c = v.vec3_or("center", Vec3f::Zero());
-    const float r = v.at("radius").real(1e-9, 1e9);
-    b.heavy.push_back([&scene, c, r, material] { scene.add_sphere(c, r, material); });
-  } else {
-    const int material = b.material(v);
-    const Vec3f corner = v.at("corner").vec3(), eu = v.at("edge_u").vec3(), ev = v.at("edge_v").vec3();
-    if (!(eu.cross(ev).norm() > 0.0f)) v.fail("edge_u and edge_v must span a parallelogram");
-    const bool two_sided = v.boolean_or("two_sided", true);
-    b.heavy.push_back([&scene, corner, eu, ev, two_sided, material] {
-      scene.add_quad(corner, eu, ev, material, -1, two_sided);
-    });
-  }
+  kind.read(v, b, index);
 }
 
 }  // namespace pbls::render::detail

@@ -117,6 +117,63 @@ TEST_CASE("scene files: pbls render --help lists the options on stdout and exits
   }
 }
 
+TEST_CASE("scene files: pbls render --list-types prints every registered type with its line and exits 0") {
+  const fs::path out = scratch_dir("list_types_out");
+  const std::string pbls = (fs::path(PBLS_BINARY_DIR) / "renderer" / "pbls").string();
+  const std::string cmd = "'" + pbls + "' render --list-types > '" + (out / "stdout.txt").string() + "'";
+  const int status = std::system(cmd.c_str());
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  std::ifstream f(out / "stdout.txt");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string text = ss.str();
+  const auto families = scene_types();
+  CHECK(families.size() >= 10);
+  for (const SceneTypeFamily& family : families) {
+    CHECK_MESSAGE(text.find(family.family + " (" + family.key) != std::string::npos, family.family);
+    for (const TypeInfo& t : family.types) {
+      CHECK_MESSAGE(text.find("  " + t.name + " ") != std::string::npos, family.family, ": ", t.name);
+      CHECK_MESSAGE(text.find(t.summary + "\n") != std::string::npos, family.family, ": ", t.summary);
+    }
+  }
+}
+
+// The scene format's documentation must keep up with the reader: every
+// name of every family's table appears, as `name`, in the section of
+// scenes/README.md that the family says documents it (up to the next
+// heading of the same or a higher level).
+TEST_CASE("scene files: every registered type is documented in its section of scenes/README.md") {
+  std::ifstream in(fs::path(PBLS_SOURCE_DIR) / "scenes" / "README.md");
+  REQUIRE(in.good());
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  auto section = [&](const std::string& heading) {
+    std::string text;
+    size_t level = 0;
+    for (const std::string& line : lines) {
+      const size_t hashes = line.find_first_not_of('#');
+      const bool is_heading = hashes != 0 && hashes != std::string::npos && line[hashes] == ' ';
+      if (level == 0) {
+        if (is_heading && line.substr(hashes + 1) == heading) level = hashes;
+      } else {
+        if (is_heading && hashes <= level) break;
+        text += line + "\n";
+      }
+    }
+    return text;
+  };
+  for (const SceneTypeFamily& family : scene_types()) {
+    CAPTURE(family.family);
+    const std::string text = section(family.section);
+    REQUIRE_MESSAGE(!text.empty(), "no section '", family.section, "' in scenes/README.md");
+    REQUIRE(!family.types.empty());
+    for (const TypeInfo& t : family.types)
+      CHECK_MESSAGE(text.find("`" + t.name + "`") != std::string::npos, family.family, " type '", t.name,
+                    "' is not documented under '", family.section, "' in scenes/README.md");
+  }
+}
+
 TEST_CASE("scene files: the README's example scene loads") {
   // The first ```json block of README.md, written out and built at 8x8.
   std::ifstream in(fs::path(PBLS_SOURCE_DIR) / "README.md");

@@ -28,6 +28,7 @@
 
 #include "pbls/evolution/advection.h"
 #include "pbls/evolution/normal_flow.h"
+#include "pbls/base/type_table.h"
 
 #include <limits>
 #include <map>
@@ -44,9 +45,18 @@ struct OperationSpec {
   std::map<std::string, std::string> params;  ///< values as text, parsed and checked at construction
 };
 
+/// The operation kinds (advect, mean_curvature, normal_motion) with their
+/// documentation lines, in the order of the documentation; the registry is
+/// simulation.cpp's table, which also reads each kind's parameters.
+std::vector<TypeInfo> simulation_operation_types();
+
 template <int D>
 class Simulation {
  public:
+  /// One operation's state; defined in simulation.cpp, where each kind's
+  /// reader fills it.
+  struct Op;
+
   /// Validates every operation: pbls::Error naming the operation's index and
   /// kind and what is wrong (unknown kind or parameter, bad number, unknown
   /// field or integrator, negative time step, start >= end, ...).
@@ -60,7 +70,6 @@ class Simulation {
   const LevelSet<D>& level_set();
 
  private:
-  struct Op;
   void sync_level_set();
 
   std::vector<std::unique_ptr<Op>> ops_;

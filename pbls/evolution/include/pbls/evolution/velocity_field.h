@@ -29,6 +29,7 @@
 #pragma once
 
 #include "pbls/core/level_set.h"
+#include "pbls/base/type_table.h"
 
 #include <memory>
 #include <string>
@@ -126,13 +127,25 @@ struct VelocityFieldSpec {
   std::vector<double> axis;     ///< 3D rotation axis, 3 numbers (default +z)
 };
 
+/// How an analytic field is built in each dimension; null where the field
+/// does not exist (enright is 3D only, vortex 2D only).
+struct VelocityFieldMakers {
+  VelocityFieldPtr<2> (*d2)(const VelocityFieldSpec&) = nullptr;
+  VelocityFieldPtr<3> (*d3)(const VelocityFieldSpec&) = nullptr;
+};
+
+/// The analytic fields, one entry each (type_table.h): what
+/// make_velocity_field accepts and the scene files' `field` parameter lists.
+const TypeTable<VelocityFieldMakers>& velocity_field_types();
+
 /// Builds an analytic field. Throws pbls::Error for an unknown name (listing
 /// the valid ones for this dimension), a field of the wrong dimension, a
 /// non-positive or non-finite period, or a malformed centre or axis.
 template <int D>
 VelocityFieldPtr<D> make_velocity_field(const VelocityFieldSpec& spec);
 
-/// Names accepted by make_velocity_field for dimension D, comma separated.
+/// Names accepted by make_velocity_field for dimension D, comma separated,
+/// in table order.
 template <int D>
 std::string velocity_field_names();
 

@@ -27,11 +27,6 @@ struct FilterParams {
   float sigma = 0.5f;  ///< Gaussian standard deviation in pixels
 };
 
-/// Valid names for FilterType, for messages: "box, tent, gaussian".
-const char* filter_type_names();
-/// Parses a name of filter_type_names(); false if it is none of them.
-bool parse_filter_type(const std::string& name, FilterType* type);
-
 class Filter {
  public:
   /// Throws pbls::Error for a non-positive radius or sigma.

@@ -26,8 +26,9 @@ struct IntegratorParams {
   int rr_depth = 3;           ///< Russian roulette from this many scattering events on
 };
 
-/// "path, normals, depth".
-const char* integrator_names();
+/// The valid types, in the order of their documentation: "path, normals,
+/// depth" (the registry is in the scene-file reader, with each kind's keys).
+std::string integrator_names();
 
 /// What the camera ray saw first (zero where it escaped).
 struct FirstHit {

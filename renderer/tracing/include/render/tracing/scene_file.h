@@ -22,6 +22,7 @@
 #include "render/tracing/renderer.h"
 #include "render/tracing/scene.h"
 
+#include "pbls/base/type_table.h"
 #include "pbls/core/level_set.h"
 
 #include <map>
@@ -152,5 +153,21 @@ struct LoadOptions {
 /// the file comment); nothing is written anywhere.
 RenderJob load_scene(const std::string& path, const SceneOverrides& overrides = {}, double time = 0.0);
 RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, const LoadOptions& options);
+
+/// One family of kinds that scene files name: by a "type" key (cameras,
+/// lights, shapes, ...), or by the `field` of an advect operation.
+struct SceneTypeFamily {
+  std::string family;           ///< as error messages name it: "light"
+  std::string key;              ///< where a scene file names a kind: "/lights/N/type"
+  std::string section;          ///< the heading of scenes/README.md that documents the kinds
+  std::vector<TypeInfo> types;  ///< every kind the reader accepts, in its table's (the documentation's) order
+};
+
+/// Every family, from the tables the reader itself uses (type_table.h).
+std::vector<SceneTypeFamily> scene_types();
+
+/// scene_types() as text for `pbls render --list-types`: per family a
+/// heading line (family, key, README section), then one line per kind.
+std::string scene_types_text();
 
 }  // namespace pbls::render
