@@ -29,6 +29,7 @@
 #include <memory>
 #include <mutex>
 #include <sstream>
+#include <string_view>
 
 namespace pbls::app {
 
@@ -157,6 +158,9 @@ int render_scene(int argc, char** argv) {
                   "per frame for a sequence) as JSON")
       .default_text("none");
   args.add_flag("--quiet", "no progress bar and no summary on stderr (warnings still print)");
+  args.add_flag("--list-types", "print every kind of camera, filter, integrator, material, light, shape, "
+                "simulation operation and velocity field that scene files accept, one line each, and exit "
+                "(no SCENE.json needed)");
   args.group("scene overrides (each replaces the scene file's value)");
   args.add_option("--spp", "N", "samples per pixel (integrator \"spp\")")
       .integer(1, 1 << 24)
@@ -189,6 +193,12 @@ int render_scene(int argc, char** argv) {
       .default_text("$PBLS_CACHE_DIR (set but empty: no cache), else $XDG_CACHE_HOME/pbls, else ~/.cache/pbls")
       .excludes("no-cache");
   args.add_flag("--no-cache", "convert meshes without reading or writing the cache");
+  // The list needs no scene, so it is answered before the positional is checked.
+  for (int i = 0; i < argc; ++i)
+    if (std::string_view(argv[i]) == "--list-types") {
+      std::fputs(render::scene_types_text().c_str(), stdout);
+      return 0;
+    }
   args.parse(argc, argv);
   const std::string scene_path = args.positional()[0];
   render::SceneOverrides over;
