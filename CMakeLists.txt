@@ -12,10 +12,20 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# The hot loops (MLS fits, Dolbow sums, sphere tracing) gain about 1.5x from
-# AVX2+FMA. x86-64-v3 is every x86 server CPU since 2013; set PBLS_ARCH to ""
-# for a baseline build.
-set(PBLS_ARCH "x86-64-v3" CACHE STRING "Value for -march (empty: compiler default)")
+# The build targets the compiler's baseline (x86-64: SSE2) and runs on any
+# CPU of the architecture. The hot loops (MLS fits, Dolbow sums, the ray
+# marcher's segment sums) also have AVX2+FMA versions, about 1.5x faster,
+# chosen at run time when the CPU has them (pbls/core/include/pbls/core/simd.h).
+# PBLS_MARCH compiles everything else for a given CPU too (native,
+# x86-64-v3); the binary then needs that CPU.
+set(PBLS_MARCH "" CACHE STRING "Value for -march of the whole build, e.g. native or x86-64-v3 (empty: compiler default)")
+if(DEFINED CACHE{PBLS_ARCH})
+  # PBLS_ARCH defaulted to x86-64-v3; a cache that still holds it would
+  # keep building a binary that dies on older CPUs.
+  message(WARNING "PBLS_ARCH (${PBLS_ARCH}) is no longer read and was removed from the cache; "
+                  "set PBLS_MARCH for a whole-build -march")
+  unset(PBLS_ARCH CACHE)
+endif()
 option(PBLS_BUILD_TESTS "Build the test suite" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -44,8 +54,8 @@ set(BUILD_SHARED_LIBS OFF)
 add_library(pbls_options INTERFACE)
 target_compile_options(pbls_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wno-unused-parameter)
-if(PBLS_ARCH)
-  target_compile_options(pbls_options INTERFACE -march=${PBLS_ARCH})
+if(PBLS_MARCH)
+  target_compile_options(pbls_options INTERFACE -march=${PBLS_MARCH})
 endif()
 
 add_subdirectory(pbls)

@@ -1,6 +1,7 @@
 # pbls::core: the representation of thesis ch. 2. Point clouds, the Wendland
 # kernel, the cell grid, MLS quadratic fits, Dolbow interpolation, curvature
-# of a quadratic, analytic shapes and their sampling.
+# of a quadratic, analytic shapes and their sampling; the run-time choice of
+# the AVX2+FMA kernels (simd.h).
 add_library(pbls_core STATIC
   grid.cpp
   level_set.cpp
@@ -8,6 +9,7 @@ add_library(pbls_core STATIC
   point_cloud.cpp
   sampling.cpp
   shapes.cpp
+  simd.cpp
 )
 add_library(pbls::core ALIAS pbls_core)
 target_include_directories(pbls_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,15 +1,15 @@
 #include "pbls/core/level_set.h"
 
 #include "pbls/base/error.h"
+#include "pbls/core/simd.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <sstream>
 
-#if defined(__AVX2__) && defined(__FMA__)
+#if PBLS_AVX2_KERNELS
 #include <immintrin.h>
-#define PBLS_DOLBOW_AVX2 1
 #endif
 
 namespace pbls {
@@ -124,10 +124,10 @@ void LevelSet<D>::sums_scalar(const Vec<D>& x, DolbowSums<D>& s) const {
   });
 }
 
-#ifdef PBLS_DOLBOW_AVX2
+#if PBLS_AVX2_KERNELS
 namespace {
 
-inline float hsum(__m256 v) {
+PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline float hsum(__m256 v) {
   const __m128 lo = _mm256_castps256_ps128(v), hi = _mm256_extractf128_ps(v, 1);
   __m128 s = _mm_add_ps(lo, hi);
   s = _mm_add_ps(s, _mm_movehl_ps(s, s));
@@ -137,8 +137,12 @@ inline float hsum(__m256 v) {
 
 // Lane masks for a block of n < 8 remaining points.
 alignas(32) const int32_t kTail[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
-inline __m256i tail_mask(uint32_t n) {
+PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline __m256i tail_mask(uint32_t n) {
   return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTail + 8 - n));
+}
+PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline __m256 load8(const float* a, uint32_t i, bool full,
+                                                                         __m256i lanes) {
+  return full ? _mm256_loadu_ps(a + i) : _mm256_maskload_ps(a + i, lanes);
 }
 
 // Dolbow sums in 2D and 3D, eight candidate points per step. Every
@@ -148,9 +152,9 @@ inline __m256i tail_mask(uint32_t n) {
 // coefficient. Quadratic layout (quadratic.h): a, g_k, H_kk, then the
 // off-diagonal H_ab in the order off_a/off_b give.
 template <int D, bool kGrad, bool kHess>
-void sums_avx2(const PointCloud<D>& cloud, const NeighborGrid<D>& grid,
-               const std::array<std::vector<float>, size_t(quadratic_size(D))>& coef, float R, const Vec<D>& x,
-               DolbowSums<D>& s) {
+PBLS_TARGET_AVX2_FMA void sums_avx2(const PointCloud<D>& cloud, const NeighborGrid<D>& grid,
+                                    const std::array<std::vector<float>, size_t(quadratic_size(D))>& coef, float R,
+                                    const Vec<D>& x, DolbowSums<D>& s) {
   constexpr int NC = quadratic_size(D);
   constexpr int NOFF = sym_size(D) - D;
   using Q = Quadratic<D>;
@@ -178,18 +182,17 @@ void sums_avx2(const PointCloud<D>& cloud, const NeighborGrid<D>& grid,
       const uint32_t n = e - i;
       const bool full = n >= 8;
       const __m256i lanes = full ? _mm256_set1_epi32(-1) : tail_mask(n);
-      auto load = [&](const float* a) { return full ? _mm256_loadu_ps(a + i) : _mm256_maskload_ps(a + i, lanes); };
       __m256 d[D];
       __m256 r2 = zero;
 #pragma GCC unroll 3
       for (int k = 0; k < D; ++k) {
-        d[k] = _mm256_sub_ps(X[k], load(px[k]));
+        d[k] = _mm256_sub_ps(X[k], load8(px[k], i, full, lanes));
         r2 = _mm256_fmadd_ps(d[k], d[k], r2);
       }
       __m256 in, q;
       if (per_point) {
         // Masked-out lanes load radius 0 and fail r2 < 0.
-        const __m256 ri = load(rad);
+        const __m256 ri = load8(rad, i, full, lanes);
         in = _mm256_and_ps(_mm256_cmp_ps(r2, _mm256_mul_ps(ri, ri), _CMP_LT_OQ), _mm256_castsi256_ps(lanes));
         const int m = _mm256_movemask_ps(in);
         if (m == 0) continue;
@@ -209,7 +212,7 @@ void sums_avx2(const PointCloud<D>& cloud, const NeighborGrid<D>& grid,
 
       __m256 cf[NC];
 #pragma GCC unroll 10
-      for (int k = 0; k < NC; ++k) cf[k] = load(c[k]);
+      for (int k = 0; k < NC; ++k) cf[k] = load8(c[k], i, full, lanes);
       // S(d) = a + sum_k d_k (g_k + H_kk d_k / 2) + sum_{a<b} H_ab d_a d_b.
       __m256 S = cf[0];
 #pragma GCC unroll 3
@@ -262,24 +265,27 @@ void sums_avx2(const PointCloud<D>& cloud, const NeighborGrid<D>& grid,
 
 template <int D>
 void LevelSet<D>::sums_value(const Vec<D>& x, DolbowSums<D>& s) const {
-#ifdef PBLS_DOLBOW_AVX2
-  if constexpr (D >= 2) return sums_avx2<D, false, false>(cloud_, grid_, coef_, params_.radius, x, s);
+#if PBLS_AVX2_KERNELS
+  if constexpr (D >= 2)
+    if (use_avx2_fma()) return sums_avx2<D, false, false>(cloud_, grid_, coef_, params_.radius, x, s);
 #endif
   sums_scalar<kValue>(x, s);
 }
 
 template <int D>
 void LevelSet<D>::sums_gradient(const Vec<D>& x, DolbowSums<D>& s) const {
-#ifdef PBLS_DOLBOW_AVX2
-  if constexpr (D >= 2) return sums_avx2<D, true, false>(cloud_, grid_, coef_, params_.radius, x, s);
+#if PBLS_AVX2_KERNELS
+  if constexpr (D >= 2)
+    if (use_avx2_fma()) return sums_avx2<D, true, false>(cloud_, grid_, coef_, params_.radius, x, s);
 #endif
   sums_scalar<kValue | kGradient>(x, s);
 }
 
 template <int D>
 void LevelSet<D>::sums_all(const Vec<D>& x, DolbowSums<D>& s) const {
-#ifdef PBLS_DOLBOW_AVX2
-  if constexpr (D >= 2) return sums_avx2<D, true, true>(cloud_, grid_, coef_, params_.radius, x, s);
+#if PBLS_AVX2_KERNELS
+  if constexpr (D >= 2)
+    if (use_avx2_fma()) return sums_avx2<D, true, true>(cloud_, grid_, coef_, params_.radius, x, s);
 #endif
   sums_scalar<kValue | kGradient | kHessian>(x, s);
 }

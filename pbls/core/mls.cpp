@@ -2,10 +2,12 @@
 
 #include "pbls/core/kernel.h"
 
+#include "pbls/core/simd.h"
+
 #include <algorithm>
 #include <cmath>
 
-#if defined(__AVX2__) && defined(__FMA__)
+#if PBLS_AVX2_KERNELS
 #include <immintrin.h>
 #endif
 
@@ -32,7 +34,7 @@ Fitter<D>::Fitter(const PointCloud<D>& cloud, const NeighborGrid<D>& grid, const
 
 namespace {
 
-#if defined(__AVX2__) && defined(__FMA__)
+#if PBLS_AVX2_KERNELS
 // Permutations that move the lanes selected by an 8-bit mask to the front,
 // for compressing vectors with _mm256_permutevar8x32_ps.
 struct CompressTable {
@@ -47,6 +49,56 @@ struct CompressTable {
   }
 };
 const CompressTable kCompress;
+
+// Lane masks for a block of n < 8 remaining points: kTail + 8 - n.
+alignas(32) const int32_t kTail[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
+
+PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline __m256 load8(const float* a, uint32_t i, bool full,
+                                                                         __m256i lanes) {
+  return full ? _mm256_loadu_ps(a + i) : _mm256_maskload_ps(a + i, lanes);
+}
+
+// The points of [b, e) within sqrt(r2) of x, eight candidates per step:
+// distance test, Wendland weight, and the selected lanes compressed to the
+// front of the scratch arrays at n. Returns the new count. The arrays have
+// room for e - b + 8 more entries.
+template <int D>
+PBLS_TARGET_AVX2_FMA int gather_range_avx2(const float* const* pos, const float* values, const float* x, float r2,
+                                           float inv_r, uint32_t b, uint32_t e, float* const* d_out, float* w_out,
+                                           float* s_out, int n) {
+  __m256 X[D];
+  for (int k = 0; k < D; ++k) X[k] = _mm256_set1_ps(x[k]);
+  const __m256 R2 = _mm256_set1_ps(r2), IR = _mm256_set1_ps(inv_r);
+  const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
+  for (uint32_t i = b; i < e; i += 8) {
+    const uint32_t left = e - i;
+    const bool full = left >= 8;
+    const __m256i lanes =
+        full ? _mm256_set1_epi32(-1) : _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTail + 8 - left));
+    // d = x_i - x (neighbour minus centre), as the scaled basis expects.
+    __m256 d[D];
+    __m256 d2 = _mm256_setzero_ps();
+#pragma GCC unroll 3
+    for (int k = 0; k < D; ++k) {
+      d[k] = _mm256_sub_ps(load8(pos[k], i, full, lanes), X[k]);
+      d2 = _mm256_fmadd_ps(d[k], d[k], d2);
+    }
+    const __m256 in = _mm256_and_ps(_mm256_cmp_ps(d2, R2, _CMP_LT_OQ), _mm256_castsi256_ps(lanes));
+    const int m = _mm256_movemask_ps(in);
+    if (m == 0) continue;
+    const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(d2), IR);
+    const __m256 a = _mm256_sub_ps(one, q);
+    const __m256 a2 = _mm256_mul_ps(a, a);
+    const __m256 w = _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one));
+    const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.perm[m]));
+#pragma GCC unroll 3
+    for (int k = 0; k < D; ++k) _mm256_storeu_ps(d_out[k] + n, _mm256_permutevar8x32_ps(d[k], perm));
+    _mm256_storeu_ps(w_out + n, _mm256_permutevar8x32_ps(w, perm));
+    _mm256_storeu_ps(s_out + n, _mm256_permutevar8x32_ps(load8(values, i, full, lanes), perm));
+    n += __builtin_popcount(unsigned(m));
+  }
+  return n;
+}
 #endif
 
 }  // namespace
@@ -64,49 +116,27 @@ int Fitter<D>::gather(const Vec<D>& x, float r, const float* values) {
       w_.resize(cap);
     }
   };
-#if defined(__AVX2__) && defined(__FMA__)
+  bool gathered = false;
+#if PBLS_AVX2_KERNELS
   if constexpr (D >= 2) {
-    // Eight candidates per step: distance test, Wendland weight, and the
-    // selected lanes compressed to the front of the scratch arrays.
-    __m256 X[D];
-    for (int k = 0; k < D; ++k) X[k] = _mm256_set1_ps(x[k]);
-    const __m256 R2 = _mm256_set1_ps(r2), IR = _mm256_set1_ps(inv_r);
-    const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
-    alignas(32) static const int32_t tail[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
-    grid_.for_each_range(x, r, [&](uint32_t b, uint32_t e) {
-      reserve(int(e - b) + 8);
-      for (uint32_t i = b; i < e; i += 8) {
-        const uint32_t left = e - i;
-        const bool full = left >= 8;
-        const __m256i lanes = full ? _mm256_set1_epi32(-1)
-                                   : _mm256_loadu_si256(reinterpret_cast<const __m256i*>(tail + 8 - left));
-        auto load = [&](const float* a) { return full ? _mm256_loadu_ps(a + i) : _mm256_maskload_ps(a + i, lanes); };
-        // d = x_i - x (neighbour minus centre), as the scaled basis expects.
-        __m256 d[D];
-        __m256 d2 = _mm256_setzero_ps();
-#pragma GCC unroll 3
-        for (int k = 0; k < D; ++k) {
-          d[k] = _mm256_sub_ps(load(cloud_.pos[size_t(k)].data()), X[k]);
-          d2 = _mm256_fmadd_ps(d[k], d[k], d2);
-        }
-        const __m256 in = _mm256_and_ps(_mm256_cmp_ps(d2, R2, _CMP_LT_OQ), _mm256_castsi256_ps(lanes));
-        const int m = _mm256_movemask_ps(in);
-        if (m == 0) continue;
-        const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(d2), IR);
-        const __m256 a = _mm256_sub_ps(one, q);
-        const __m256 a2 = _mm256_mul_ps(a, a);
-        const __m256 w = _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one));
-        const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.perm[m]));
-#pragma GCC unroll 3
-        for (int k = 0; k < D; ++k) _mm256_storeu_ps(d_[k].data() + n, _mm256_permutevar8x32_ps(d[k], perm));
-        _mm256_storeu_ps(w_.data() + n, _mm256_permutevar8x32_ps(w, perm));
-        _mm256_storeu_ps(s_.data() + n, _mm256_permutevar8x32_ps(load(values), perm));
-        n += __builtin_popcount(unsigned(m));
+    if (use_avx2_fma()) {
+      const float* pos[D];
+      float xc[D];
+      for (int k = 0; k < D; ++k) {
+        pos[k] = cloud_.pos[size_t(k)].data();
+        xc[k] = x[k];
       }
-    });
-  } else
+      grid_.for_each_range(x, r, [&](uint32_t b, uint32_t e) {
+        reserve(int(e - b) + 8);
+        float* dst[D];
+        for (int k = 0; k < D; ++k) dst[k] = d_[k].data();
+        n = gather_range_avx2<D>(pos, values, xc, r2, inv_r, b, e, dst, w_.data(), s_.data(), n);
+      });
+      gathered = true;
+    }
+  }
 #endif
-  {
+  if (!gathered) {
     grid_.for_each_range(x, r, [&](uint32_t b, uint32_t e) {
       reserve(int(e - b) + 8);
       for (uint32_t i = b; i < e; ++i) {
@@ -184,20 +214,30 @@ struct MomentTable {
   }
 };
 
-// Four doubles per operation: GCC/Clang vector extension, AVX2 where
-// available, two SSE2 halves otherwise.
+template <int D>
+constexpr MomentTable<D> kMomentTable{};
+
+// Four doubles per operation: GCC/Clang vector extension, one AVX register
+// in the AVX2+FMA version (with the products contracted into FMAs), two
+// SSE2 halves in the baseline one.
 typedef double v4d __attribute__((vector_size(32)));
 
-}  // namespace
-
 template <int D>
-void Fitter<D>::assemble(int n, float r) {
+using Moments = double[quadratic_size(D)][quadratic_size(D)];
+
+// The normal equations M, b of the n gathered points (offsets d[k], weights
+// w, values s, padded to a multiple of 4) in the scaled basis u = d / r.
+// One body for both versions: always_inline puts a copy into each wrapper
+// below, compiled for that wrapper's target.
+template <int D>
+__attribute__((always_inline)) inline void assemble_body(const float* const* d, const float* w_in, const float* s_in,
+                                                         int n, float r, Moments<D>& M, double* b) {
   constexpr int N = quadratic_size(D);
-  static constexpr MomentTable<D> tab{};
+  constexpr const MomentTable<D>& tab = kMomentTable<D>;
   constexpr int K = MomentTable<D>::kMoments;
   v4d mom[K], rhs[N];
   for (auto& m : mom) m = v4d{0, 0, 0, 0};
-  for (auto& b : rhs) b = v4d{0, 0, 0, 0};
+  for (auto& v : rhs) v = v4d{0, 0, 0, 0};
   const double inv_r = 1.0 / double(r);
   for (int i = 0; i < n; i += 4) {
     // Powers u^0..u^4 of the scaled offsets u = d / r, per axis.
@@ -205,12 +245,12 @@ void Fitter<D>::assemble(int n, float r) {
     for (int k = 0; k < 3; ++k) {
       pw[k][0] = v4d{1, 1, 1, 1};
       if (k >= D) continue;
-      const float* d = d_[k].data() + i;
-      const v4d u = v4d{d[0], d[1], d[2], d[3]} * inv_r;
+      const float* dk = d[k] + i;
+      const v4d u = v4d{dk[0], dk[1], dk[2], dk[3]} * inv_r;
       for (int p = 1; p <= 4; ++p) pw[k][p] = pw[k][p - 1] * u;
     }
-    const float* wf = w_.data() + i;
-    const float* sf = s_.data() + i;
+    const float* wf = w_in + i;
+    const float* sf = s_in + i;
     const v4d w = v4d{wf[0], wf[1], wf[2], wf[3]};
     const v4d ws = w * v4d{sf[0], sf[1], sf[2], sf[3]};
     // sum w u^i v^j w^k: one product per (i, j) pair, one FMA per moment.
@@ -227,39 +267,40 @@ void Fitter<D>::assemble(int n, float r) {
   double msum[K];
   for (int m = 0; m < K; ++m) msum[m] = mom[m][0] + mom[m][1] + mom[m][2] + mom[m][3];
   for (int a = 0; a < N; ++a) {
-    b_[a] = rhs[a][0] + rhs[a][1] + rhs[a][2] + rhs[a][3];
-    for (int b = 0; b < N; ++b) M_[a][b] = msum[tab.entry[a][b]];
+    b[a] = rhs[a][0] + rhs[a][1] + rhs[a][2] + rhs[a][3];
+    for (int c = 0; c < N; ++c) M[a][c] = msum[tab.entry[a][c]];
   }
 }
 
-// Cholesky factorisation of the leading nterms x nterms block of M_ with a
+// Cholesky factorisation of the leading nterms x nterms block of M with a
 // pivot test, then the solve. Terms are taken in order; a term whose pivot
-// d_k = M_kk - sum_m L_km^2 is below pivot_tolerance * M_kk (or whose M_kk
-// is numerically zero against M_00) is undetermined by the data. With
+// d_k = M_kk - sum_m L_km^2 is below tol * M_kk (or whose M_kk is
+// numerically zero against M_00) is undetermined by the data. With
 // all_or_nothing the solve fails on the first such term; otherwise the term
 // is dropped (its coefficient set to 0) and the rest is solved.
 template <int D>
-bool Fitter<D>::solve(int nterms, bool all_or_nothing, double* beta, int* rank) const {
+__attribute__((always_inline)) inline bool solve_body(const Moments<D>& M, const double* b_in, double tol, int nterms,
+                                                      bool all_or_nothing, double* beta, int* rank) {
   constexpr int N = quadratic_size(D);
   if (all_or_nothing && nterms == N) {
     // The common case, without the bookkeeping of dropped terms.
     double L[N][N];
-    const double tol = params_.pivot_tolerance, m00 = M_[0][0];
+    const double m00 = M[0][0];
     for (int k = 0; k < N; ++k) {
-      double d = M_[k][k];
+      double d = M[k][k];
       for (int m = 0; m < k; ++m) d -= L[k][m] * L[k][m];
-      if (!(M_[k][k] > 1e-8 * m00 && d > tol * M_[k][k])) return false;
+      if (!(M[k][k] > 1e-8 * m00 && d > tol * M[k][k])) return false;
       const double lkk = std::sqrt(d), inv = 1.0 / lkk;
       L[k][k] = lkk;
       for (int i = k + 1; i < N; ++i) {
-        double v = M_[i][k];
+        double v = M[i][k];
         for (int m = 0; m < k; ++m) v -= L[i][m] * L[k][m];
         L[i][k] = v * inv;
       }
     }
     double y[N];
     for (int i = 0; i < N; ++i) {
-      double v = b_[i];
+      double v = b_in[i];
       for (int m = 0; m < i; ++m) v -= L[i][m] * y[m];
       y[i] = v / L[i][i];
     }
@@ -273,14 +314,13 @@ bool Fitter<D>::solve(int nterms, bool all_or_nothing, double* beta, int* rank) 
   }
   double L[N][N];
   bool keep[N];
-  const double tol = params_.pivot_tolerance;
-  const double m00 = M_[0][0];
+  const double m00 = M[0][0];
   for (int k = 0; k < nterms; ++k) {
     keep[k] = false;
-    double d = M_[k][k];
+    double d = M[k][k];
     for (int m = 0; m < k; ++m)
       if (keep[m]) d -= L[k][m] * L[k][m];
-    const bool ok = M_[k][k] > 1e-8 * m00 && d > tol * M_[k][k];
+    const bool ok = M[k][k] > 1e-8 * m00 && d > tol * M[k][k];
     if (!ok) {
       if (all_or_nothing) return false;
       for (int i = k; i < nterms; ++i) L[i][k] = 0.0;
@@ -290,7 +330,7 @@ bool Fitter<D>::solve(int nterms, bool all_or_nothing, double* beta, int* rank) 
     const double lkk = std::sqrt(d);
     L[k][k] = lkk;
     for (int i = k + 1; i < nterms; ++i) {
-      double v = M_[i][k];
+      double v = M[i][k];
       for (int m = 0; m < k; ++m)
         if (keep[m]) v -= L[i][m] * L[k][m];
       L[i][k] = v / lkk;
@@ -303,7 +343,7 @@ bool Fitter<D>::solve(int nterms, bool all_or_nothing, double* beta, int* rank) 
       y[i] = 0.0;
       continue;
     }
-    double v = b_[i];
+    double v = b_in[i];
     for (int m = 0; m < i; ++m)
       if (keep[m]) v -= L[i][m] * y[m];
     y[i] = v / L[i][i];
@@ -323,6 +363,52 @@ bool Fitter<D>::solve(int nterms, bool all_or_nothing, double* beta, int* rank) 
   for (int i = nterms; i < N; ++i) beta[i] = 0.0;
   *rank = rk;
   return true;
+}
+
+template <int D>
+void assemble_baseline(const float* const* d, const float* w, const float* s, int n, float r, Moments<D>& M,
+                       double* b) {
+  assemble_body<D>(d, w, s, n, r, M, b);
+}
+template <int D>
+bool solve_baseline(const Moments<D>& M, const double* b, double tol, int nterms, bool all_or_nothing, double* beta,
+                    int* rank) {
+  return solve_body<D>(M, b, tol, nterms, all_or_nothing, beta, rank);
+}
+
+#if PBLS_AVX2_KERNELS
+template <int D>
+PBLS_TARGET_AVX2_FMA void assemble_avx2(const float* const* d, const float* w, const float* s, int n, float r,
+                                        Moments<D>& M, double* b) {
+  assemble_body<D>(d, w, s, n, r, M, b);
+}
+// The solve is a small part of a fit, but compiled with FMA it rounds like
+// the x86-64-v3 build did, so that the AVX2 version gives the same fits.
+template <int D>
+PBLS_TARGET_AVX2_FMA bool solve_avx2(const Moments<D>& M, const double* b, double tol, int nterms,
+                                     bool all_or_nothing, double* beta, int* rank) {
+  return solve_body<D>(M, b, tol, nterms, all_or_nothing, beta, rank);
+}
+#endif
+
+}  // namespace
+
+template <int D>
+void Fitter<D>::assemble(int n, float r) {
+  const float* d[D];
+  for (int k = 0; k < D; ++k) d[k] = d_[k].data();
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return assemble_avx2<D>(d, w_.data(), s_.data(), n, r, M_, b_);
+#endif
+  assemble_baseline<D>(d, w_.data(), s_.data(), n, r, M_, b_);
+}
+
+template <int D>
+bool Fitter<D>::solve(int nterms, bool all_or_nothing, double* beta, int* rank) const {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return solve_avx2<D>(M_, b_, params_.pivot_tolerance, nterms, all_or_nothing, beta, rank);
+#endif
+  return solve_baseline<D>(M_, b_, params_.pivot_tolerance, nterms, all_or_nothing, beta, rank);
 }
 
 template <int D>

@@ -1,12 +1,13 @@
 #include "segment_dolbow.h"
 
+#include "pbls/core/simd.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#if defined(__AVX2__) && defined(__FMA__)
+#if PBLS_AVX2_KERNELS
 #include <immintrin.h>
-#define PBLS_SEGMENT_AVX2 1
 #endif
 
 namespace pbls::render {
@@ -15,14 +16,81 @@ namespace {
 
 constexpr float kUndefined = std::numeric_limits<float>::infinity();
 
-#if PBLS_SEGMENT_AVX2
-inline float hsum(__m256 v) {
+#if PBLS_AVX2_KERNELS
+PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline float hsum(__m256 v) {
   __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
   s = _mm_add_ps(s, _mm_movehl_ps(s, s));
   return _mm_cvtss_f32(_mm_add_ss(s, _mm_shuffle_ps(s, s, 1)));
 }
 // Lane masks for a block of n < 8 remaining points.
 alignas(32) const int32_t kTail[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
+
+// Appends to index the points i in [begin, end) whose squared distance to
+// the segment a + t ab, t in [0, 1], is below their r2 (the shared R2, or
+// their own radius squared times r2_scale when rad is not null).
+PBLS_TARGET_AVX2_FMA void gather_row_avx2(const float* px, const float* py, const float* pz, const float* rad,
+                                          const Vec3f& a, const Vec3f& ab, float inv_l2, float R2, float r2_scale,
+                                          uint32_t begin, uint32_t end, std::vector<uint32_t>& index) {
+  const __m256 ax = _mm256_set1_ps(a.x()), ay = _mm256_set1_ps(a.y()), az = _mm256_set1_ps(a.z());
+  const __m256 bx = _mm256_set1_ps(ab.x()), by = _mm256_set1_ps(ab.y()), bz = _mm256_set1_ps(ab.z());
+  const __m256 il2 = _mm256_set1_ps(inv_l2), zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+  const __m256 vR2 = _mm256_set1_ps(R2);
+  for (uint32_t i = begin; i < end; i += 8) {
+    const uint32_t left = end - i;
+    const __m256i lanes = left >= 8 ? _mm256_set1_epi32(-1)
+                                    : _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTail + 8 - left));
+    const __m256 dx = _mm256_sub_ps(_mm256_maskload_ps(px + i, lanes), ax);
+    const __m256 dy = _mm256_sub_ps(_mm256_maskload_ps(py + i, lanes), ay);
+    const __m256 dz = _mm256_sub_ps(_mm256_maskload_ps(pz + i, lanes), az);
+    __m256 t = _mm256_mul_ps(_mm256_fmadd_ps(dz, bz, _mm256_fmadd_ps(dy, by, _mm256_mul_ps(dx, bx))), il2);
+    t = _mm256_min_ps(_mm256_max_ps(t, zero), one);
+    const __m256 ex = _mm256_fnmadd_ps(t, bx, dx), ey = _mm256_fnmadd_ps(t, by, dy), ez = _mm256_fnmadd_ps(t, bz, dz);
+    const __m256 d2 = _mm256_fmadd_ps(ez, ez, _mm256_fmadd_ps(ey, ey, _mm256_mul_ps(ex, ex)));
+    __m256 r2 = vR2;
+    if (rad) {
+      const __m256 r = _mm256_maskload_ps(rad + i, lanes);
+      r2 = _mm256_mul_ps(_mm256_mul_ps(r, r), _mm256_set1_ps(r2_scale));
+    }
+    unsigned m = unsigned(
+        _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(d2, r2, _CMP_LT_OQ), _mm256_castsi256_ps(lanes))));
+    while (m) {
+      index.push_back(i + unsigned(__builtin_ctz(m)));
+      m &= m - 1;
+    }
+  }
+}
+
+// The sums of SegmentDolbow::value over n (a multiple of 8) gathered points.
+PBLS_TARGET_AVX2_FMA float value_avx2(const Vec3f& x, size_t n, const float* px, const float* py, const float* pz,
+                                      const float* pr2, const float* pinv_r, const std::vector<float>* c) {
+  const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
+  const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
+  __m256 P = _mm256_setzero_ps(), W = _mm256_setzero_ps();
+  for (size_t i = 0; i < n; i += 8) {
+    const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(px + i));
+    const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(py + i));
+    const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(pz + i));
+    const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+    const __m256 in = _mm256_cmp_ps(r2, _mm256_loadu_ps(pr2 + i), _CMP_LT_OQ);
+    // Wendland C2, eq. 2.2: (1 - q)^4 (4 q + 1), q = |d| / r.
+    const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(r2), _mm256_loadu_ps(pinv_r + i));
+    const __m256 a = _mm256_sub_ps(one, q);
+    const __m256 a2 = _mm256_mul_ps(a, a);
+    const __m256 w = _mm256_and_ps(in, _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one)));
+    // S(d) = a + sum_k d_k (g_k + H_kk / 2 d_k) + H01 dx dy + H12 dy dz + H02 dx dz.
+    __m256 S = _mm256_fmadd_ps(dx, _mm256_fmadd_ps(_mm256_loadu_ps(c[4].data() + i), dx, _mm256_loadu_ps(c[1].data() + i)),
+                               _mm256_loadu_ps(c[0].data() + i));
+    S = _mm256_fmadd_ps(dy, _mm256_fmadd_ps(_mm256_loadu_ps(c[5].data() + i), dy, _mm256_loadu_ps(c[2].data() + i)), S);
+    S = _mm256_fmadd_ps(dz, _mm256_fmadd_ps(_mm256_loadu_ps(c[6].data() + i), dz, _mm256_loadu_ps(c[3].data() + i)), S);
+    S = _mm256_fmadd_ps(_mm256_loadu_ps(c[7].data() + i), _mm256_mul_ps(dx, dy), S);
+    S = _mm256_fmadd_ps(_mm256_loadu_ps(c[8].data() + i), _mm256_mul_ps(dy, dz), S);
+    S = _mm256_fmadd_ps(_mm256_loadu_ps(c[9].data() + i), _mm256_mul_ps(dx, dz), S);
+    P = _mm256_add_ps(P, _mm256_and_ps(in, _mm256_mul_ps(w, S)));
+    W = _mm256_add_ps(W, w);
+  }
+  const float sw = hsum(W), sp = hsum(P);
+  return sw > 0.0f ? sp / sw : kUndefined;
+}
 #endif
 
 }  // namespace
@@ -58,43 +126,18 @@ void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b
     for (int y = lo[1]; y <= hi[1]; ++y) {
       const size_t row = (size_t(z) * size_t(dims[1]) + size_t(y)) * size_t(dims[0]);
       const uint32_t begin = grid.cell_begin(row + size_t(lo[0])), end = grid.cell_end(row + size_t(hi[0]));
-#if PBLS_SEGMENT_AVX2
-      const __m256 ax = _mm256_set1_ps(a.x()), ay = _mm256_set1_ps(a.y()), az = _mm256_set1_ps(a.z());
-      const __m256 bx = _mm256_set1_ps(ab.x()), by = _mm256_set1_ps(ab.y()), bz = _mm256_set1_ps(ab.z());
-      const __m256 il2 = _mm256_set1_ps(inv_l2), zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
-      const __m256 vR2 = _mm256_set1_ps(R2);
-      for (uint32_t i = begin; i < end; i += 8) {
-        const uint32_t left = end - i;
-        const __m256i lanes = left >= 8 ? _mm256_set1_epi32(-1)
-                                        : _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTail + 8 - left));
-        const __m256 dx = _mm256_sub_ps(_mm256_maskload_ps(px + i, lanes), ax);
-        const __m256 dy = _mm256_sub_ps(_mm256_maskload_ps(py + i, lanes), ay);
-        const __m256 dz = _mm256_sub_ps(_mm256_maskload_ps(pz + i, lanes), az);
-        __m256 t = _mm256_mul_ps(_mm256_fmadd_ps(dz, bz, _mm256_fmadd_ps(dy, by, _mm256_mul_ps(dx, bx))), il2);
-        t = _mm256_min_ps(_mm256_max_ps(t, zero), one);
-        const __m256 ex = _mm256_fnmadd_ps(t, bx, dx), ey = _mm256_fnmadd_ps(t, by, dy),
-                     ez = _mm256_fnmadd_ps(t, bz, dz);
-        const __m256 d2 = _mm256_fmadd_ps(ez, ez, _mm256_fmadd_ps(ey, ey, _mm256_mul_ps(ex, ex)));
-        __m256 r2 = vR2;
-        if (per_point) {
-          const __m256 r = _mm256_maskload_ps(rad + i, lanes);
-          r2 = _mm256_mul_ps(_mm256_mul_ps(r, r), _mm256_set1_ps(1.0f + 2e-6f));
-        }
-        unsigned m = unsigned(_mm256_movemask_ps(
-            _mm256_and_ps(_mm256_cmp_ps(d2, r2, _CMP_LT_OQ), _mm256_castsi256_ps(lanes))));
-        while (m) {
-          index_.push_back(i + unsigned(__builtin_ctz(m)));
-          m &= m - 1;
-        }
+#if PBLS_AVX2_KERNELS
+      if (use_avx2_fma()) {
+        gather_row_avx2(px, py, pz, per_point ? rad : nullptr, a, ab, inv_l2, R2, 1.0f + 2e-6f, begin, end, index_);
+        continue;
       }
-#else
+#endif
       for (uint32_t i = begin; i < end; ++i) {
         const Vec3f d(px[i] - a.x(), py[i] - a.y(), pz[i] - a.z());
         const float t = std::clamp(d.dot(ab) * inv_l2, 0.0f, 1.0f);
         const float r2 = per_point ? rad[i] * rad[i] * (1.0f + 2e-6f) : R2;
         if ((d - t * ab).squaredNorm() < r2) index_.push_back(i);
       }
-#endif
     }
   }
   // Copy the gathered points column by column, padded to whole blocks of 8
@@ -123,34 +166,9 @@ void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b
 
 float SegmentDolbow::value(const Vec3f& x) const {
   const size_t n = x_.size();
-#if PBLS_SEGMENT_AVX2
-  const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
-  const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
-  __m256 P = _mm256_setzero_ps(), W = _mm256_setzero_ps();
-  for (size_t i = 0; i < n; i += 8) {
-    const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(x_.data() + i));
-    const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(y_.data() + i));
-    const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(z_.data() + i));
-    const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
-    const __m256 in = _mm256_cmp_ps(r2, _mm256_loadu_ps(r2_.data() + i), _CMP_LT_OQ);
-    // Wendland C2, eq. 2.2: (1 - q)^4 (4 q + 1), q = |d| / r.
-    const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(r2), _mm256_loadu_ps(inv_r_.data() + i));
-    const __m256 a = _mm256_sub_ps(one, q);
-    const __m256 a2 = _mm256_mul_ps(a, a);
-    const __m256 w = _mm256_and_ps(in, _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one)));
-    // S(d) = a + sum_k d_k (g_k + H_kk / 2 d_k) + H01 dx dy + H12 dy dz + H02 dx dz.
-    __m256 S = _mm256_fmadd_ps(dx, _mm256_fmadd_ps(_mm256_loadu_ps(c_[4].data() + i), dx, _mm256_loadu_ps(c_[1].data() + i)),
-                               _mm256_loadu_ps(c_[0].data() + i));
-    S = _mm256_fmadd_ps(dy, _mm256_fmadd_ps(_mm256_loadu_ps(c_[5].data() + i), dy, _mm256_loadu_ps(c_[2].data() + i)), S);
-    S = _mm256_fmadd_ps(dz, _mm256_fmadd_ps(_mm256_loadu_ps(c_[6].data() + i), dz, _mm256_loadu_ps(c_[3].data() + i)), S);
-    S = _mm256_fmadd_ps(_mm256_loadu_ps(c_[7].data() + i), _mm256_mul_ps(dx, dy), S);
-    S = _mm256_fmadd_ps(_mm256_loadu_ps(c_[8].data() + i), _mm256_mul_ps(dy, dz), S);
-    S = _mm256_fmadd_ps(_mm256_loadu_ps(c_[9].data() + i), _mm256_mul_ps(dx, dz), S);
-    P = _mm256_add_ps(P, _mm256_and_ps(in, _mm256_mul_ps(w, S)));
-    W = _mm256_add_ps(W, w);
-  }
-  const float sw = hsum(W), sp = hsum(P);
-#else
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return value_avx2(x, n, x_.data(), y_.data(), z_.data(), r2_.data(), inv_r_.data(), c_);
+#endif
   float sw = 0.0f, sp = 0.0f;
   for (size_t i = 0; i < n; ++i) {
     const float dx = x.x() - x_[i], dy = x.y() - y_[i], dz = x.z() - z_[i];
@@ -164,7 +182,6 @@ float SegmentDolbow::value(const Vec3f& x) const {
     sp += w * S;
     sw += w;
   }
-#endif
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 

@@ -111,8 +111,9 @@ class LevelSet {
 
   float value(const Vec<D>& x) const { return dolbow<kValue>(x).value; }
 
-  /// The raw weighted sums; the 3D versions are vectorised (AVX2) in
-  /// level_set.cpp, the others are the plain loop below.
+  /// The raw weighted sums. In 2D and 3D they run eight points at a time
+  /// with AVX2+FMA where the CPU has it (simd.h); otherwise, and in 1D,
+  /// they are the plain loop sums_scalar. The two agree to float rounding.
   void sums_value(const Vec<D>& x, DolbowSums<D>& s) const;
   void sums_gradient(const Vec<D>& x, DolbowSums<D>& s) const;
   void sums_all(const Vec<D>& x, DolbowSums<D>& s) const;
