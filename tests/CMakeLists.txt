@@ -29,3 +29,26 @@ add_subdirectory(mesh)
 add_subdirectory(vdb)
 add_subdirectory(sources)
 add_subdirectory(fluids)
+
+# The default build must run on x86-64 CPUs without AVX2 (the kernels are
+# chosen at run time, pbls/core/include/pbls/core/simd.h). The program may
+# hold AVX instructions only in those kernels (a scan of its code). With
+# qemu's user-mode emulator installed, a subset of test_core and test_render
+# runs on an emulated CPU without AVX: it must pass on the baseline kernels,
+# and an AVX instruction run outside them is SIGILL. Skipped without qemu.
+# Neither is registered for a PBLS_MARCH build, which needs its CPU.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND NOT PBLS_MARCH)
+  add_test(NAME "pbls: AVX instructions only in the run-time kernels"
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_avx2_confined.sh $<TARGET_FILE:pbls>)
+  find_program(PBLS_QEMU_X86_64 qemu-x86_64 DOC "qemu user-mode emulator (qemu-user), for the tests without AVX2")
+  function(pbls_add_test_without_avx2 suite cases)
+    set(name "${suite} without AVX2 (qemu Nehalem)")
+    add_test(NAME "${name}"
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_without_avx2.sh "${PBLS_QEMU_X86_64}"
+                     $<TARGET_FILE:${suite}> "--test-case=${cases}")
+    set_tests_properties("${name}" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+                         ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache")
+  endfunction()
+  pbls_add_test_without_avx2(test_core "simd: the kernels*,MLS*,degenerate*,per-point*,convergence: circle*")
+  pbls_add_test_without_avx2(test_render "intersection: rays from outside*")
+endif()

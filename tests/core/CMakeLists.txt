@@ -5,5 +5,6 @@ pbls_add_test_suite(test_core
   test_convergence.cpp
   test_degenerate.cpp
   test_ply.cpp
+  test_simd.cpp
 )
 target_link_libraries(test_core PRIVATE pbls::core pbls::io pbls::testing)

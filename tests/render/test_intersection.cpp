@@ -12,6 +12,7 @@
 #include "pbls/base/rng.h"
 #include "pbls/core/sampling.h"
 #include "pbls/core/shapes.h"
+#include "pbls/core/simd.h"
 
 #include <doctest/doctest.h>
 
@@ -19,6 +20,7 @@
 #include <cstdio>
 #include <string>
 #include <memory>
+#include <optional>
 
 using namespace pbls;
 using namespace pbls::render;
@@ -144,6 +146,50 @@ TEST_CASE("intersection: rays grazing the silhouette hit inside it and miss outs
     // point's distance from the sphere is not.
     if (found) CHECK(std::abs(hit.p.norm() - 1.0f) < kDepthTolerance);
   }
+}
+
+TEST_CASE("intersection: the baseline kernels find the hits the AVX2+FMA ones find" *
+          doctest::skip(cpu_simd() != Simd::Avx2Fma)) {
+  // Each scene is fitted, bricked and traced with one set of kernels
+  // (pbls/core/simd.h). Both must hit the exact sphere within the depth
+  // tolerance, and each other within the marcher's bracket tolerance (1e-4
+  // R): the fields differ by float rounding only (2.4e-7 measured here), so
+  // the refinements may stop at different steps of the same bracket.
+  struct Kernels {
+    explicit Kernels(Simd s) { set_simd(s); }
+    ~Kernels() { set_simd(cpu_simd()); }
+  };
+  std::optional<SphereScene> fast, base;
+  {
+    Kernels k(Simd::Avx2Fma);
+    fast.emplace();
+  }
+  {
+    Kernels k(Simd::Baseline);
+    base.emplace();
+  }
+  Rng rng(18, 1);
+  float worst = 0.0f;
+  for (int i = 0; i < 2000; ++i) {
+    Ray ray;
+    ray.o = i % 2 ? 3.0f * random_direction(rng) : 0.9f * std::cbrt(rng.uniform()) * random_direction(rng);
+    ray.d = i % 2 ? (0.95f * rng.uniform() * random_direction(rng) - ray.o).normalized() : random_direction(rng);
+    SurfaceHit a, b;
+    bool found_a, found_b;
+    {
+      Kernels k(Simd::Avx2Fma);
+      found_a = fast->scene.intersect(ray, &a);
+    }
+    {
+      Kernels k(Simd::Baseline);
+      check_ray(base->scene, ray.o, ray.d);
+      found_b = base->scene.intersect(ray, &b);
+    }
+    REQUIRE(found_a == found_b);
+    if (found_a) worst = std::max(worst, std::abs(a.t - b.t));
+  }
+  MESSAGE("largest depth difference ", worst);
+  CHECK(worst < fast->geometry->tolerance());
 }
 
 TEST_CASE("intersection: crossings on brick seams and rays along brick faces are found") {
