@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <optional>
+#include <string>
 
 using namespace pbls;
 
@@ -137,7 +138,8 @@ TEST_CASE("simd: the kernels in use are the CPU's best, and set_simd switches th
   CHECK(active_simd() == cpu_simd());
   // The qemu tests (tests/CMakeLists.txt) run this on an emulated CPU
   // without AVX2 and say so here: the detection must see it.
-  if (const char* expect = std::getenv("PBLS_EXPECT_SIMD")) CHECK(std::string(to_string(cpu_simd())) == expect);
+  if (const char* expect = std::getenv("PBLS_EXPECT_SIMD"))
+    CHECK(std::string(to_string(cpu_simd())) == std::string(expect));
   {
     UseSimd use(Simd::Baseline);
     CHECK(active_simd() == Simd::Baseline);
