@@ -14,8 +14,9 @@ endif()
 
 # The build targets the compiler's baseline (x86-64: SSE2) and runs on any
 # CPU of the architecture. The hot loops (MLS fits, Dolbow sums, the ray
-# marcher's segment sums) also have AVX2+FMA versions, about 1.5x faster,
-# chosen at run time when the CPU has them (pbls/core/include/pbls/core/simd.h).
+# marcher's segment sums) also have AVX2+FMA versions, two to three times
+# faster, chosen at run time when the CPU has them
+# (pbls/core/include/pbls/core/simd.h).
 # PBLS_MARCH compiles everything else for a given CPU too (native,
 # x86-64-v3); the binary then needs that CPU.
 set(PBLS_MARCH "" CACHE STRING "Value for -march of the whole build, e.g. native or x86-64-v3 (empty: compiler default)")

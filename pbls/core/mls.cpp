@@ -1,7 +1,6 @@
 #include "pbls/core/mls.h"
 
 #include "pbls/core/kernel.h"
-
 #include "pbls/core/simd.h"
 
 #include <algorithm>
@@ -227,8 +226,8 @@ using Moments = double[quadratic_size(D)][quadratic_size(D)];
 
 // The normal equations M, b of the n gathered points (offsets d[k], weights
 // w, values s, padded to a multiple of 4) in the scaled basis u = d / r.
-// One body for both versions: always_inline puts a copy into each wrapper
-// below, compiled for that wrapper's target.
+// One body for both versions: always_inline puts a copy into the AVX2+FMA
+// wrapper below, compiled for its target, and one into Fitter::assemble.
 template <int D>
 __attribute__((always_inline)) inline void assemble_body(const float* const* d, const float* w_in, const float* s_in,
                                                          int n, float r, Moments<D>& M, double* b) {
@@ -365,25 +364,15 @@ __attribute__((always_inline)) inline bool solve_body(const Moments<D>& M, const
   return true;
 }
 
-template <int D>
-void assemble_baseline(const float* const* d, const float* w, const float* s, int n, float r, Moments<D>& M,
-                       double* b) {
-  assemble_body<D>(d, w, s, n, r, M, b);
-}
-template <int D>
-bool solve_baseline(const Moments<D>& M, const double* b, double tol, int nterms, bool all_or_nothing, double* beta,
-                    int* rank) {
-  return solve_body<D>(M, b, tol, nterms, all_or_nothing, beta, rank);
-}
-
 #if PBLS_AVX2_KERNELS
 template <int D>
 PBLS_TARGET_AVX2_FMA void assemble_avx2(const float* const* d, const float* w, const float* s, int n, float r,
                                         Moments<D>& M, double* b) {
   assemble_body<D>(d, w, s, n, r, M, b);
 }
-// The solve is a small part of a fit, but compiled with FMA it rounds like
-// the x86-64-v3 build did, so that the AVX2 version gives the same fits.
+// The solve is a small part of a fit; compiled with FMA it rounds as the
+// rest of the AVX2 version does, and the fits on an AVX2 CPU are the same
+// bits as those of a whole build with PBLS_MARCH=x86-64-v3.
 template <int D>
 PBLS_TARGET_AVX2_FMA bool solve_avx2(const Moments<D>& M, const double* b, double tol, int nterms,
                                      bool all_or_nothing, double* beta, int* rank) {
@@ -400,7 +389,7 @@ void Fitter<D>::assemble(int n, float r) {
 #if PBLS_AVX2_KERNELS
   if (use_avx2_fma()) return assemble_avx2<D>(d, w_.data(), s_.data(), n, r, M_, b_);
 #endif
-  assemble_baseline<D>(d, w_.data(), s_.data(), n, r, M_, b_);
+  assemble_body<D>(d, w_.data(), s_.data(), n, r, M_, b_);
 }
 
 template <int D>
@@ -408,7 +397,7 @@ bool Fitter<D>::solve(int nterms, bool all_or_nothing, double* beta, int* rank) 
 #if PBLS_AVX2_KERNELS
   if (use_avx2_fma()) return solve_avx2<D>(M_, b_, params_.pivot_tolerance, nterms, all_or_nothing, beta, rank);
 #endif
-  return solve_baseline<D>(M_, b_, params_.pivot_tolerance, nterms, all_or_nothing, beta, rank);
+  return solve_body<D>(M_, b_, params_.pivot_tolerance, nterms, all_or_nothing, beta, rank);
 }
 
 template <int D>
