@@ -6,5 +6,6 @@ pbls_add_test_suite(test_core
   test_degenerate.cpp
   test_ply.cpp
   test_type_table.cpp
+  test_simd.cpp
 )
 target_link_libraries(test_core PRIVATE pbls::core pbls::io pbls::testing)
