@@ -32,7 +32,9 @@
 #endif
 
 /// Compiles one function for AVX2+FMA (see the file comment). Helpers it
-/// calls that use AVX2 intrinsics need the attribute too.
+/// calls that use AVX2 intrinsics need the attribute too. Name the
+/// functions that keep an out-of-line body *_avx2: the ctest scan
+/// tests/check_avx2_confined.sh allows AVX instructions in those only.
 #define PBLS_TARGET_AVX2_FMA __attribute__((target("avx2,fma")))
 
 namespace pbls {
