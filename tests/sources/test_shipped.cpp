@@ -41,6 +41,13 @@ TEST_CASE("shipped scenes: armadillo.json loads with every key known when the me
     std::getline(stamp, fetch);
     PBLS_SKIP_TEST(data_file_not_found(name, folders) << "; the build's fetch: " << (fetch.empty() ? "not run" : fetch));
   }
+#ifndef NDEBUG
+  // Measured: pbls convert of this mesh at 4x the scene's spacing took 2.4 s
+  // in the release build and 424 s in the debug-asan one.
+  PBLS_SKIP_TEST("an unoptimised build (the debug-asan preset) converts the armadillo at the scene's spacing about "
+                 "175 times slower than the release build, past ctest's 30-minute timeout; the release preset "
+                 "runs this test, and test_render validates the scene under every preset");
+#endif
   SceneOverrides over;
   over.width = 8;
   over.height = 8;
