@@ -4,6 +4,7 @@ add_executable(pbls
   main.cpp
   convert.cpp
   diff.cpp
+  farm.cpp
   interchange.cpp
   render.cpp
 )

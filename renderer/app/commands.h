@@ -15,5 +15,7 @@ int export_command(int argc, char** argv);
 /// pbls diff RENDER REFERENCE: exit 0 pass, 1 fail, 2 usage or input errors.
 int diff(int argc, char** argv);
 int convert(int argc, char** argv);
+/// pbls farm submit|status|plan (farm.cpp).
+int farm(int argc, char** argv);
 
 }  // namespace pbls::app

@@ -20,6 +20,8 @@ using Entry = pbls::app::Benchmark;
 
 const Entry kCommands[] = {
     {"render", "render a JSON scene (pbls render SCENE.json [--out DIR] [--spp N] ...)", pbls::app::render_scene},
+    {"farm", "a sequence on a cluster: Slurm scripts, status, plain commands (pbls farm submit|status|plan)",
+     pbls::app::farm},
     {"bench", "run a benchmark and print JSON (pbls bench NAME --json)", nullptr},
     {"import", "OpenVDB level set (.vdb) -> point cache (.ply)", pbls::app::import_command},
     {"export", "point cache or .vdb -> OpenVDB level set (.vdb) or mesh (.obj, .ply, .stl)", pbls::app::export_command},

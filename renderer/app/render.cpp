@@ -96,6 +96,21 @@ int render_frames(const Args& args, const std::string& scene_path, const render:
   opt.frames = args.get("frames");
   opt.force = args.flag("force");
   opt.overrides = over;
+  opt.simulate_only = args.flag("simulate-only");
+  opt.from_caches = args.flag("from-caches");
+  opt.claim = !args.flag("no-claim");
+  opt.claim_timeout = args.number("claim-timeout");
+  if (auto w = args.get("worker")) {
+    // I/N, 0 <= I < N: where this worker starts in the range (farm.cpp).
+    const size_t slash = w->find('/');
+    char* end = nullptr;
+    const long i = std::strtol(w->c_str(), &end, 10);
+    const long n = slash == std::string::npos ? 0 : std::strtol(w->c_str() + slash + 1, nullptr, 10);
+    if (slash == std::string::npos || end != w->c_str() + slash || n < 1 || i < 0 || i >= n)
+      throw Error("pbls render: --worker must be I/N with 0 <= I < N, got '" + *w + "'");
+    opt.worker = int(i);
+    opt.workers = int(n);
+  }
   ProgressBar bar(!quiet && isatty(fileno(stderr)));
   std::mutex mutex;
   int bar_frame = -1;
@@ -121,6 +136,7 @@ int render_frames(const Args& args, const std::string& scene_path, const render:
     frames.push_back({{"frame", f.frame},
                       {"time", f.time},
                       {"rendered", f.rendered},
+                      {"by_other_worker", f.by_other},
                       {"build_seconds", f.build_seconds},
                       {"seconds", f.render_seconds},
                       {"rays", f.rays},
@@ -188,6 +204,20 @@ int render_scene(int argc, char** argv) {
       .default_text("every frame");
   args.add_flag("--force", "render frames whose EXR and PNG exist too, and ignore point caches (the simulation "
                 "reruns from frame 0)");
+  args.add_flag("--simulate-only", "run a simulated sequence's simulation alone: write the point cache of every "
+                "frame up to the last of --frames, render nothing");
+  args.add_flag("--from-caches", "render a simulated sequence's frames from their point caches only, never "
+                "simulating; a missing or mismatched cache is an error naming the frame")
+      .excludes("simulate-only");
+  args.add_flag("--no-claim", "do not claim frames (<out>/.pbls-farm/claims) before rendering them; by default "
+                "concurrent workers on one folder render each frame once");
+  args.add_option("--claim-timeout", "SECONDS", "a claim whose holder sent no heartbeat for this long (another "
+                  "host, or a hung process) is taken over; a dead process on this host is taken over at once")
+      .number(0.001, 1e9)
+      .default_value(120.0);
+  args.add_option("--worker", "I/N", "this is worker I of N (0 <= I < N): start with the I-th share of the "
+                  "frames, then claim the others' leftovers")
+      .default_text("0/1");
   args.group("meshes (level sets converted from mesh files are cached)");
   args.add_option("--cache-dir", "DIR", "the cache folder")
       .default_text("$PBLS_CACHE_DIR (set but empty: no cache), else $XDG_CACHE_HOME/pbls, else ~/.cache/pbls")

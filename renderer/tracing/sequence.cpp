@@ -11,6 +11,8 @@
 
 #include "pbls/evolution/csg.h"
 #include "pbls/base/error.h"
+#include "pbls/base/atomic_file.h"
+#include "pbls/base/claim.h"
 #include "pbls/io/ply.h"
 #include "pbls/evolution/simulation.h"
 
@@ -19,7 +21,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
+#include <fstream>
 #include <sstream>
+#include <thread>
 
 namespace pbls::render {
 
@@ -178,6 +183,65 @@ void render_frame(const RenderJob& job, const std::optional<CameraParams>& camer
 
 }  // namespace
 
+fs::path farm_dir(const fs::path& out) { return out / ".pbls-farm"; }
+
+std::string frame_key(const std::string& name, int frame) {
+  const std::string f = frame_file("", name, frame, "x").string();
+  return f.substr(0, f.size() - 2);
+}
+
+namespace {
+
+// The render record of a claimed frame (sequence.h).
+void write_record(const fs::path& out, const std::string& name, const FrameOutcome& o, const Claim& claim,
+                  const ClaimHolder& me) {
+  const fs::path dir = farm_dir(out) / "records";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  const std::string file = frame_key(name, o.frame) + "." + me.host + "." + std::to_string(me.pid) + ".g" +
+                           std::to_string(claim.generation()) + ".json";
+  std::ostringstream j;
+  char b[160];
+  std::snprintf(b, sizeof b, "\"build_seconds\": %.6f, \"render_seconds\": %.6f, \"finished\": %lld",
+                o.build_seconds, o.render_seconds, (long long)std::time(nullptr));
+  auto quoted = [](const std::string& t) {
+    std::string q = "\"";
+    for (const char c : t) {
+      if (c == '"' || c == '\\') q += '\\';
+      if (c >= 0 && c < 0x20) continue;
+      q += c;
+    }
+    return q + "\"";
+  };
+  const ClaimState& r = claim.replaced();
+  j << "{\"frame\": " << o.frame << ", \"host\": " << quoted(me.host) << ", \"pid\": " << me.pid
+    << ", \"job\": " << quoted(me.job) << ", \"generation\": " << claim.generation() << ", \"started\": " << me.start
+    << ", " << b << ", \"took_over\": "
+    << (r.claimed ? "{\"from\": " + quoted(r.holder.text()) + ", \"why\": " + quoted(r.why_stale) + "}" : "null")
+    << "}\n";
+  write_atomically((dir / file).string(), [&](const std::string& tmp) {
+    std::ofstream f(tmp);
+    f << j.str();
+    if (!f) throw Error("cannot write " + tmp);
+  });
+}
+
+// Removes the temporaries (atomic_file.h: ".<file>.pbls-tmp.<pid>.<n>") of
+// a frame's outputs left by process `pid`, which held the frame's claim on
+// this host and is gone: no live process writes under those names.
+void remove_dead_temporaries(const fs::path& out, const std::string& key, long pid) {
+  const std::string prefix = "." + key + ".", mark = ".pbls-tmp." + std::to_string(pid) + ".";
+  std::error_code ec;
+  std::vector<fs::path> dead;
+  for (fs::directory_iterator it(out, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string f = it->path().filename().string();
+    if (f.rfind(prefix, 0) == 0 && f.find(mark) != std::string::npos) dead.push_back(it->path());
+  }
+  for (const fs::path& p : dead) fs::remove(p, ec);
+}
+
+}  // namespace
+
 SequenceReport render_sequence(const std::string& scene_path, const SequenceOptions& options) {
   const std::shared_ptr<const Sequence> seq = [&] {
     LoadOptions lo;
@@ -192,6 +256,10 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
   const std::string name = fs::path(scene_path).stem().string();
   SequenceReport report;
   report.range = options.frames ? parse_frame_range(*options.frames, seq->frames) : FrameRange{0, seq->frames - 1};
+  if (options.simulate_only && !seq->simulation)
+    throw Error(scene_path + ": --simulate-only is for simulated sequences; this one has no 'sequence/simulation'");
+  if (options.simulate_only && options.from_caches)
+    throw Error("--simulate-only and --from-caches exclude each other");
   auto log = [&](const std::string& s) {
     if (options.log) options.log(s);
   };
@@ -214,7 +282,8 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
     o.png = frame_file(options.out, name, k, "png").string();
     if (seq->simulation) o.ply = frame_file(options.out, name, k, "ply").string();
     std::error_code ec;
-    const bool done = fs::exists(o.exr, ec) && fs::exists(o.png, ec);
+    const bool done = options.simulate_only ? fs::exists(o.ply, ec)
+                                            : fs::exists(o.exr, ec) && fs::exists(o.png, ec);
     if (options.force || !done) todo.push_back(k);
     report.frames.push_back(o);
   }
@@ -222,88 +291,206 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
   const int skipped = report.range.count() - int(todo.size());
   if (skipped > 0)
     log("skipping " + std::to_string(skipped) + " frame" + (skipped == 1 ? "" : "s") +
-        " whose EXR and PNG exist (--force renders them again)");
+        (options.simulate_only ? " whose point cache exists" : " whose EXR and PNG exist") +
+        " (--force renders them again)");
   if (todo.empty()) return report;
+  if (options.from_caches && seq->simulation)
+    for (const int k : todo)
+      if (!fs::exists(outcome(k).ply))
+        throw Error("frame " + std::to_string(k) + ": no point cache " + outcome(k).ply +
+                    " (--from-caches renders from the caches that --simulate-only writes)");
 
   std::error_code ec;
   fs::create_directories(options.out, ec);
   if (ec) throw Error("cannot create the output directory " + options.out.string() + ": " + ec.message());
 
-  if (!seq->simulation) {
-    // Only the camera moves: the geometry is built once.
-    LoadOptions lo;
-    lo.time = seq->time_of(todo.front());
-    const auto t0 = Clock::now();
-    const RenderJob job = load_scene(scene_path, options.overrides, lo);
-    const double build = seconds_since(t0);
-    for (const int k : todo) {
-      FrameOutcome& o = outcome(k);
-      o.build_seconds = k == todo.front() ? build : 0.0;
-      render_frame(job, seq->camera_at(o.time), k, o.time, options, o);
+  const ClaimDirectory claims(farm_dir(options.out) / "claims", options.claim_timeout);
+  const ClaimHolder me = this_process();
+  auto frame_done = [&](int k) {
+    std::error_code e;
+    return fs::exists(outcome(k).exr, e) && fs::exists(outcome(k).png, e);
+  };
+  // Renders frame k under its claim (when claiming): false when another
+  // worker holds it or rendered it. `render` does the work.
+  auto claimed_render = [&](int k, const std::function<void(FrameOutcome&)>& render) {
+    FrameOutcome& o = outcome(k);
+    if (!options.claim) {
+      render(o);
       log_frame(o);
+      return true;
     }
-    return report;
-  }
+    ClaimState held;
+    std::unique_ptr<Claim> claim = claims.try_claim(frame_key(name, k), &held);
+    if (!claim) return false;
+    const ClaimState& was = claim->replaced();
+    if (was.claimed) {
+      log("frame " + std::to_string(k) + ": taking over the claim of " + was.holder.text() + ": " + was.why_stale);
+      if (was.holder.host == me.host && was.why_stale.find("is gone") != std::string::npos)
+        remove_dead_temporaries(options.out, frame_key(name, k), was.holder.pid);
+    }
+    // Done by another worker since this one looked (and released).
+    if (!options.force && frame_done(k)) {
+      claim->release();
+      o.by_other = true;
+      return true;
+    }
+    const fs::path failed = claims.dir() / (frame_key(name, k) + ".failed");
+    try {
+      render(o);
+    } catch (const std::exception& e) {
+      write_atomically(failed.string(), [&](const std::string& tmp) {
+        std::ofstream f(tmp);
+        f << me.text() << ": " << e.what() << "\n";
+      });
+      throw;  // the claim's destructor frees the frame for the next worker
+    }
+    fs::remove(failed, ec);
+    write_record(options.out, name, o, *claim, me);
+    claim->release();
+    log_frame(o);
+    return true;
+  };
 
-  const std::string& key = seq->simulation->key;
-  std::unique_ptr<SequenceSimulation> sim;
-  if (!options.force) {
-    for (int c = todo.front(); c >= 0 && !sim; --c) {
-      const fs::path ply = frame_file(options.out, name, c, "ply");
-      if (!fs::exists(ply, ec)) continue;
-      try {
-        PointCache cache = read_point_cache(ply.string());
-        if (cache.key != key) {
-          // Older caches are from the same edited scene, most likely: not
-          // worth reading them all.
-          log("not resuming from " + ply.string() + ": it was made by another version of the simulation");
-          break;
+  const std::string* key = seq->simulation ? &seq->simulation->key : nullptr;
+  // Frames left to the second pass: claimed by other workers (or all of
+  // them, rendered from caches / with a camera-only sequence).
+  std::vector<int> rest;
+  const auto reuse = std::make_shared<LevelSetReuse>();
+
+  if (seq->simulation && !options.from_caches) {
+    std::unique_ptr<SequenceSimulation> sim;
+    if (!options.force) {
+      for (int c = todo.front(); c >= 0 && !sim; --c) {
+        const fs::path ply = frame_file(options.out, name, c, "ply");
+        if (!fs::exists(ply, ec)) continue;
+        try {
+          PointCache cache = read_point_cache(ply.string());
+          if (cache.key != *key) {
+            // Older caches are from the same edited scene, most likely: not
+            // worth reading them all.
+            log("not resuming from " + ply.string() + ": it was made by another version of the simulation");
+            break;
+          }
+          if (cache.frame != c) {
+            log("not resuming from " + ply.string() + ": it holds frame " + std::to_string(cache.frame));
+            continue;
+          }
+          sim = std::make_unique<SequenceSimulation>(seq, std::move(cache));
+          report.resumed_from = c;
+          log("resuming the simulation from " + ply.string());
+        } catch (const Error& e) {
+          log(std::string("not resuming from ") + e.what());
         }
-        if (cache.frame != c) {
-          log("not resuming from " + ply.string() + ": it holds frame " + std::to_string(cache.frame));
-          continue;
-        }
-        sim = std::make_unique<SequenceSimulation>(seq, std::move(cache));
-        report.resumed_from = c;
-        log("resuming the simulation from " + ply.string());
-      } catch (const Error& e) {
-        log(std::string("not resuming from ") + e.what());
       }
     }
-  }
-  auto sim_t0 = Clock::now();
-  if (!sim) sim = std::make_unique<SequenceSimulation>(seq);
-  // Level sets that are not simulated are built at the first frame rendered
-  // and kept for the others.
-  const auto reuse = std::make_shared<LevelSetReuse>();
-  report.simulation_seconds += seconds_since(sim_t0);
-  const int last = todo.back();
-  size_t next = 0;  // todo[next]: the next frame to render (the start is at or before todo[0])
-  for (;;) {
-    const int k = sim->frame();
-    const double t = seq->time_of(k);
-    sim_t0 = Clock::now();
-    const std::shared_ptr<const LevelSet<3>> ls = sim->level_set();
+    auto sim_t0 = Clock::now();
+    if (!sim) sim = std::make_unique<SequenceSimulation>(seq);
+    // Level sets that are not simulated are built at the first frame rendered
+    // and kept for the others.
     report.simulation_seconds += seconds_since(sim_t0);
-    if (k != report.resumed_from) write_point_cache(frame_file(options.out, name, k, "ply").string(), *ls, k, t, key);
-    if (next < todo.size() && todo[next] == k) {
-      ++next;
-      FrameOutcome& o = outcome(k);
+    const int last = todo.back();
+    size_t next = 0;  // todo[next]: the next frame to render (the start is at or before todo[0])
+    for (;;) {
+      const int k = sim->frame();
+      const double t = seq->time_of(k);
+      sim_t0 = Clock::now();
+      const std::shared_ptr<const LevelSet<3>> ls = sim->level_set();
+      report.simulation_seconds += seconds_since(sim_t0);
+      if (k != report.resumed_from) write_point_cache(frame_file(options.out, name, k, "ply").string(), *ls, k, t, *key);
+      if (next < todo.size() && todo[next] == k) {
+        ++next;
+        if (options.simulate_only) {
+          log("frame " + std::to_string(k) + " (t = " + std::to_string(t) + " s): wrote the cache " + outcome(k).ply);
+        } else {
+          const bool mine = claimed_render(k, [&](FrameOutcome& o) {
+            LoadOptions lo;
+            lo.time = t;
+            lo.simulated = ls;
+            lo.reuse = reuse;
+            const auto t0 = Clock::now();
+            const RenderJob job = load_scene(scene_path, options.overrides, lo);
+            o.build_seconds = seconds_since(t0);
+            render_frame(job, std::nullopt, k, t, options, o);
+          });
+          if (!mine) rest.push_back(k);
+        }
+      }
+      if (k >= last) break;
+      sim_t0 = Clock::now();
+      sim->advance();
+      report.simulation_seconds += seconds_since(sim_t0);
+      ++report.simulated_steps;
+    }
+  } else {
+    // This worker's share first, then the others' (claims spread the work).
+    const size_t n = todo.size();
+    const size_t start = options.workers > 1 ? n * size_t(options.worker) / size_t(options.workers) : 0;
+    for (size_t i = 0; i < n; ++i) rest.push_back(todo[(start + i) % n]);
+  }
+
+  // Camera-only sequences build the geometry once, at the first frame this
+  // worker renders; a simulated one builds each frame from its cache.
+  std::optional<RenderJob> still_job;
+  double still_build = 0.0;
+  auto render_rest = [&](int k) {
+    return claimed_render(k, [&](FrameOutcome& o) {
+      if (!seq->simulation) {
+        if (!still_job) {
+          LoadOptions lo;
+          lo.time = o.time;
+          const auto t0 = Clock::now();
+          still_job.emplace(load_scene(scene_path, options.overrides, lo));
+          still_build = seconds_since(t0);
+          o.build_seconds = still_build;
+        }
+        render_frame(*still_job, seq->camera_at(o.time), k, o.time, options, o);
+        return;
+      }
+      PointCache cache = read_point_cache(o.ply);
+      if (cache.key != *key)
+        throw Error("frame " + std::to_string(k) + ": the point cache " + o.ply +
+                    " was made by another version of the simulation (its pbls_sequence fingerprint differs); "
+                    "run --simulate-only again");
+      if (cache.frame != k)
+        throw Error("frame " + std::to_string(k) + ": the point cache " + o.ply + " holds frame " +
+                    std::to_string(cache.frame));
       LoadOptions lo;
-      lo.time = t;
-      lo.simulated = ls;
+      lo.time = o.time;
+      lo.simulated = std::make_shared<const LevelSet<3>>(std::move(cache.level_set));
       lo.reuse = reuse;
       const auto t0 = Clock::now();
       const RenderJob job = load_scene(scene_path, options.overrides, lo);
       o.build_seconds = seconds_since(t0);
-      render_frame(job, std::nullopt, k, t, options, o);
-      log_frame(o);
+      render_frame(job, std::nullopt, k, o.time, options, o);
+    });
+  };
+  // Poll period for frames other workers hold: a fraction of the timeout,
+  // at most a second (the cost is one directory listing per frame).
+  const auto poll = std::chrono::duration<double>(std::min(1.0, options.claim_timeout / 8.0));
+  bool told = false;
+  while (!rest.empty()) {
+    std::vector<int> held;
+    for (const int k : rest) {
+      if (options.claim && !options.force && frame_done(k)) {
+        outcome(k).by_other = true;
+        continue;
+      }
+      if (!render_rest(k)) held.push_back(k);
     }
-    if (k >= last) break;
-    sim_t0 = Clock::now();
-    sim->advance();
-    report.simulation_seconds += seconds_since(sim_t0);
-    ++report.simulated_steps;
+    rest.swap(held);
+    if (rest.empty()) break;
+    if (!told) {
+      const ClaimState s = claims.state(frame_key(name, rest.front()));
+      log("waiting for " + std::to_string(rest.size()) + " frame" + (rest.size() == 1 ? "" : "s") +
+          " claimed by other workers (frame " + std::to_string(rest.front()) + ": " + s.holder.text() + ")");
+      told = true;
+    }
+    std::this_thread::sleep_for(poll);
+  }
+  if (options.claim) {
+    // Empty claim and farm folders go; a farm's or another worker's stay.
+    fs::remove(claims.dir(), ec);
+    fs::remove(farm_dir(options.out), ec);
   }
   report.level_sets_reused = reuse->reused;
   return report;

@@ -31,6 +31,30 @@
 /// advection is active across t_c (value flows and CSG carry no state
 /// beyond the level set), and differs by the reconstruction error of one
 /// re-projection otherwise (tests/render/test_sequence.cpp measures it).
+///
+/// Two stages (docs/tracing.md, "Sequences on a farm"): `simulate_only`
+/// runs the simulation alone and writes the point cache of every frame up
+/// to the range's last (resuming as above; frames whose cache exists are
+/// not written again), rendering nothing. `from_caches` renders each frame
+/// of a simulated sequence from its own cache and never simulates: a
+/// missing cache, or one whose pbls_sequence fingerprint or frame differs,
+/// is a pbls::Error naming the frame (checked for every frame before the
+/// first render for a missing file). A frame rendered from its cache is
+/// bit-identical to the same frame rendered straight after the simulation.
+///
+/// Claims (`claim`, pbls/base/claim.h): every frame is claimed in
+/// <out>/.pbls-farm/claims before it is rendered and released once its EXR
+/// and PNG are committed, so any number of processes on any number of hosts
+/// may render the same range into one directory and each frame is rendered
+/// once. A worker renders the frames it can claim, in order from its
+/// `worker`-th share of the range, then waits (polling) for the frames
+/// other workers hold until they are done or their claims go stale, which
+/// it then takes over. Taking over a claim of a dead process on this host
+/// removes that process's temporaries of the frame's outputs. Each render
+/// leaves a record <out>/.pbls-farm/records/<name>.<frame>.<host>.<pid>.g<G>.json
+/// (who, when, seconds); a frame whose render threw leaves
+/// <out>/.pbls-farm/claims/<name>.<frame>.failed with the message (removed
+/// when the frame is rendered).
 #pragma once
 
 #include "render/tracing/scene_file.h"
@@ -121,12 +145,29 @@ struct SequenceOptions {
   std::function<void(int, double)> progress;
   /// One line per event worth telling (resume, skips); null: silent.
   std::function<void(const std::string&)> log;
+  /// Write the point caches only (a simulated sequence; pbls::Error for
+  /// another).
+  bool simulate_only = false;
+  /// Render a simulated sequence's frames from their caches only.
+  bool from_caches = false;
+  /// Claim frames before rendering them (see the file comment).
+  bool claim = true;
+  /// Seconds without a heartbeat after which another host's claim is stale.
+  double claim_timeout = 120.0;
+  /// This worker's index among `workers`: where in the range it starts.
+  int worker = 0, workers = 1;
 };
+
+/// <out>/.pbls-farm: claims, records, and `pbls farm`'s scripts and logs.
+std::filesystem::path farm_dir(const std::filesystem::path& out);
+/// The claim key of a frame: "<name>.<kkkk>".
+std::string frame_key(const std::string& name, int frame);
 
 struct FrameOutcome {
   int frame = 0;
   double time = 0.0;
-  bool rendered = false;  ///< false: skipped, its images existed
+  bool rendered = false;  ///< false: skipped, its images existed or another worker rendered it
+  bool by_other = false;  ///< rendered by another worker while this one ran (claims)
   std::string exr, png, ply;
   double build_seconds = 0.0, render_seconds = 0.0;
   uint64_t rays = 0, nan_samples = 0;
