@@ -35,6 +35,7 @@ add_subdirectory(vdb)
 add_subdirectory(sources)
 add_subdirectory(fluids)
 add_subdirectory(cli)
+add_subdirectory(farm)
 
 # The default build must run on x86-64 CPUs without AVX2 (the kernels are
 # chosen at run time, pbls/core/include/pbls/core/simd.h). The program may

@@ -29,38 +29,32 @@ namespace {
 
 std::atomic<void (*)()> g_race_hook{nullptr};
 
-const std::string kInfix = ".claim.";
-
 std::string host_name() {
   char b[256] = {};
   if (gethostname(b, sizeof b - 1) != 0) return "unknown";
   return b;
 }
 
-// The generation of `file` if it is a claim file of `key`, else -1.
-int generation_of(const std::string& file, const std::string& key) {
-  const std::string prefix = key + kInfix;
-  if (file.size() <= prefix.size() || file.compare(0, prefix.size(), prefix) != 0) return -1;
-  const std::string g = file.substr(prefix.size());
-  if (g.empty() || g.size() > 9 || !std::all_of(g.begin(), g.end(), [](char c) { return c >= '0' && c <= '9'; }))
+// The generation a file name stands for, or -1.
+int generation_of(const std::string& file) {
+  if (file.empty() || file.size() > 9 ||
+      !std::all_of(file.begin(), file.end(), [](char c) { return c >= '0' && c <= '9'; }))
     return -1;
-  return std::atoi(g.c_str());
+  return std::atoi(file.c_str());
 }
 
 std::vector<int> generations(const fs::path& dir, const std::string& key) {
   std::vector<int> g;
   std::error_code ec;
-  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    const int n = generation_of(it->path().filename().string(), key);
+  for (fs::directory_iterator it(dir / key, ec), end; !ec && it != end; it.increment(ec)) {
+    const int n = generation_of(it->path().filename().string());
     if (n >= 0) g.push_back(n);
   }
   std::sort(g.begin(), g.end());
   return g;
 }
 
-fs::path claim_path(const fs::path& dir, const std::string& key, int g) {
-  return dir / (key + kInfix + std::to_string(g));
-}
+fs::path claim_path(const fs::path& dir, const std::string& key, int g) { return dir / key / std::to_string(g); }
 
 ClaimHolder parse_holder(const std::string& text) {
   ClaimHolder h;
@@ -73,6 +67,7 @@ ClaimHolder parse_holder(const std::string& text) {
     else if (k == "pid") h.pid = std::atol(v.c_str());
     else if (k == "start") h.start = std::atoll(v.c_str());
     else if (k == "job") h.job = v;
+    else if (k == "released") h.released = true;
   }
   return h;
 }
@@ -121,7 +116,8 @@ ClaimState ClaimDirectory::state(const std::string& key) const {
   const fs::path p = claim_path(dir_, key, s.generation);
   struct stat st {};
   if (stat(p.c_str(), &st) != 0) {
-    // Released between the listing and now: free.
+    // Generations are never removed while a worker runs; only a user
+    // clearing the folder gets here.
     return ClaimState{};
   }
   {
@@ -129,6 +125,12 @@ ClaimState ClaimDirectory::state(const std::string& key) const {
     std::stringstream ss;
     ss << f.rdbuf();
     s.holder = parse_holder(ss.str());
+  }
+  if (s.holder.released) {
+    // The highest generation is a release: free, and the next claim is
+    // the generation above it.
+    s.claimed = false;
+    return s;
   }
   s.age_seconds = std::max(0.0, now_seconds() - (double(st.st_mtim.tv_sec) + 1e-9 * double(st.st_mtim.tv_nsec)));
   // A process on this host that no longer exists: stale at once. EPERM
@@ -151,24 +153,20 @@ ClaimState ClaimDirectory::state(const std::string& key) const {
 std::vector<std::string> ClaimDirectory::keys() const {
   std::vector<std::string> k;
   std::error_code ec;
-  for (fs::directory_iterator it(dir_, ec), end; !ec && it != end; it.increment(ec)) {
-    const std::string f = it->path().filename().string();
-    const size_t at = f.rfind(kInfix);
-    if (at != std::string::npos && generation_of(f, f.substr(0, at)) >= 0) k.push_back(f.substr(0, at));
-  }
+  for (fs::directory_iterator it(dir_, ec), end; !ec && it != end; it.increment(ec))
+    if (it->is_directory(ec)) k.push_back(it->path().filename().string());
   std::sort(k.begin(), k.end());
-  k.erase(std::unique(k.begin(), k.end()), k.end());
   return k;
 }
 
 std::unique_ptr<Claim> ClaimDirectory::try_claim(const std::string& key, ClaimState* out_state) const {
   std::error_code ec;
-  fs::create_directories(dir_, ec);
-  if (ec) throw Error("cannot create the claim directory " + dir_.string() + ": " + ec.message());
+  fs::create_directories(dir_ / key, ec);
+  if (ec) throw Error("cannot create the claim directory " + (dir_ / key).string() + ": " + ec.message());
   const ClaimState s = state(key);
   if (out_state) *out_state = s;
   if (s.claimed && !s.stale) return nullptr;
-  const int g = s.claimed ? s.generation + 1 : 0;
+  const int g = s.generation + 1;  // 0 for a key never claimed
   if (auto hook = g_race_hook.load()) hook();
   const fs::path p = claim_path(dir_, key, g);
   const int fd = open(p.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
@@ -190,14 +188,6 @@ std::unique_ptr<Claim> ClaimDirectory::try_claim(const std::string& key, ClaimSt
   if (!ok) {
     unlink(p.c_str());
     throw Error("cannot write the claim " + p.string() + ": " + std::strerror(err));
-  }
-  // A higher generation means this one was created after the key had been
-  // released and claimed again (this process judged an older state): lost.
-  const std::vector<int> now = generations(dir_, key);
-  if (!now.empty() && now.back() > g) {
-    unlink(p.c_str());
-    if (out_state) *out_state = state(key);
-    return nullptr;
   }
   return std::unique_ptr<Claim>(new Claim(dir_, key, g, p.string(), timeout_, s));
 }
@@ -224,30 +214,45 @@ Claim::Claim(fs::path dir, std::string key, int generation, std::string path, do
   });
 }
 
-Claim::~Claim() {
-  if (heartbeat_ && heartbeat_->thread.joinable()) {
-    {
-      std::lock_guard<std::mutex> lock(heartbeat_->mutex);
-      heartbeat_->stop = true;
-    }
-    heartbeat_->cv.notify_all();
-    heartbeat_->thread.join();
-  }
-  if (!released_) unlink(path_.c_str());
+namespace {
+
+// Generation g + 1 saying that g's holder let go; a claimant that judged g
+// stale and made g + 1 first has taken over, and then there is nothing to do.
+void write_release(const fs::path& dir, const std::string& key, int g, const char* how) {
+  const fs::path p = claim_path(dir, key, g + 1);
+  const int fd = open(p.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) return;
+  const ClaimHolder me = this_process();
+  const std::string text = "released " + std::string(how) + "\nhost " + me.host + "\npid " +
+                           std::to_string(me.pid) + "\nstart " + std::to_string(me.start) + "\n";
+  const bool ok = write(fd, text.data(), text.size()) == ssize_t(text.size());
+  fsync(fd);
+  close(fd);
+  // A marker without its "released" line would read as a fresh claim.
+  if (!ok) unlink(p.c_str());
 }
 
-void Claim::release() {
-  if (released_) return;
+}  // namespace
+
+void Claim::stop_heartbeat() {
+  if (!heartbeat_ || !heartbeat_->thread.joinable()) return;
   {
     std::lock_guard<std::mutex> lock(heartbeat_->mutex);
     heartbeat_->stop = true;
   }
   heartbeat_->cv.notify_all();
   heartbeat_->thread.join();
-  // Highest generation last: until it goes the key stays held.
-  for (const int g : generations(dir_, key_))
-    if (g != generation_) unlink(claim_path(dir_, key_, g).c_str());
-  unlink(path_.c_str());
+}
+
+Claim::~Claim() {
+  stop_heartbeat();
+  if (!released_) write_release(dir_, key_, generation_, "abandoned");
+}
+
+void Claim::release() {
+  if (released_) return;
+  stop_heartbeat();
+  write_release(dir_, key_, generation_, "done");
   released_ = true;
 }
 

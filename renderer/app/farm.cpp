@@ -47,13 +47,19 @@ std::string quote(const std::string& s) {
                         std::string::npos)
     return s;
   std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  for (const char c : s) {
+    if (c == '\'') q += "'\\''";
+    else q += c;
+  }
   return q + "'";
 }
 
 std::string join(const std::vector<std::string>& words) {
   std::string s;
-  for (const std::string& w : words) s += (s.empty() ? "" : " ") + quote(w);
+  for (const std::string& w : words) {
+    if (!s.empty()) s += ' ';
+    s += quote(w);
+  }
   return s;
 }
 
@@ -418,7 +424,8 @@ std::string frames_text(const std::vector<int>& f) {
   for (size_t i = 0; i < f.size();) {
     size_t j = i;
     while (j + 1 < f.size() && f[j + 1] == f[j] + 1) ++j;
-    s += (s.empty() ? "" : ", ") + range_text(f[i], f[j]);
+    if (!s.empty()) s += ", ";
+    s += range_text(f[i], f[j]);
     i = j + 1;
   }
   return s.empty() ? "none" : s;

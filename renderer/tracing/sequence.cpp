@@ -487,11 +487,6 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
     }
     std::this_thread::sleep_for(poll);
   }
-  if (options.claim) {
-    // Empty claim and farm folders go; a farm's or another worker's stay.
-    fs::remove(claims.dir(), ec);
-    fs::remove(farm_dir(options.out), ec);
-  }
   report.level_sets_reused = reuse->reused;
   return report;
 }

@@ -66,8 +66,12 @@ check_frames() {
   local extra
   extra=$(find "$out" -name '*.pbls-tmp.*' | head -3)
   [ -z "$extra" ] || fail "temporaries left: $extra"
-  extra=$(find "$out/.pbls-farm/claims" -name '*.claim.*' 2>/dev/null | head -3)
-  [ -z "$extra" ] || fail "claims left: $extra"
+  # Every frame's claims end with a release (the highest generation).
+  local d top
+  for d in "$out"/.pbls-farm/claims/*/; do
+    top=$(ls "$d" | sort -n | tail -n 1)
+    grep -q '^released' "$d/$top" || fail "a claim is left: $d$top"
+  done
   local images
   images=$(find "$out" -maxdepth 1 -name "$name.*.png" | wc -l)
   [ "$images" = $(( last - first + 1 )) ] || fail "$images PNGs in $out, expected $(( last - first + 1 ))"
@@ -107,10 +111,11 @@ arr=$(sed -n 's/^submitted render array \([0-9]*\) .*/\1/p' "$tmp/submit2.txt")
 # Wait for task 1 to hold a claim on a frame it has not finished.
 victim="" frame="" pid=""
 for _ in $(seq 240); do
-  for c in "$tmp"/farm2/.pbls-farm/claims/*.claim.0; do
-    [ -f "$c" ] || continue
-    if grep -q "^job ${arr}_1\$" "$c"; then
-      frame=$(basename "$c" | sed 's/\.claim\.0$//')
+  for d in "$tmp"/farm2/.pbls-farm/claims/*/; do
+    [ -d "$d" ] || continue
+    c="$d$(ls "$d" | sort -n | tail -n 1)"
+    if grep -q "^job ${arr}_1\$" "$c" && ! grep -q '^released' "$c"; then
+      frame=$(basename "$d")
       pid=$(sed -n 's/^pid //p' "$c")
       victim="${arr}_1"
       break 2

@@ -2,36 +2,35 @@
 /// @brief Exclusive claims on units of work (a sequence's frames) shared by
 /// any number of processes on any number of hosts through one directory.
 ///
-/// A claim on `key` is a file `<dir>/<key>.claim.<g>`, g = 0, 1, 2, ... its
-/// generation, created with open(O_CREAT | O_EXCL): of all the processes
-/// that try to create the same generation, exactly one succeeds. The file
-/// holds the claimant's host name, process id, start time (Unix seconds),
-/// and the Slurm job (SLURM_JOB_ID / SLURM_ARRAY_JOB_ID_TASK) when there is
-/// one. While the claim is held, a thread refreshes the file's mtime every
+/// The claims on `key` are the files `<dir>/<key>/<g>`, g = 0, 1, 2, ...
+/// their generations, each created with open(O_CREAT | O_EXCL): of all the
+/// processes that try to create the same generation, exactly one succeeds.
+/// Only the highest generation counts. It is either a claim, holding the
+/// claimant's host name, process id, start time (Unix seconds) and Slurm
+/// job (SLURM_ARRAY_JOB_ID_TASK or SLURM_JOB_ID) when there is one, or a
+/// release ("released done" or "released abandoned", then who): the key is
+/// free. While a claim is held, a thread refreshes the file's mtime every
 /// timeout / 4 (the heartbeat).
 ///
-/// The holder of `key` is the process that created its highest
-/// generation. A claim is stale when its process is gone (same host,
-/// kill(pid, 0) fails with ESRCH) or its mtime is older than the timeout
-/// (another host, or a hung process). A stale generation g is taken over by
-/// creating generation g + 1, again with O_EXCL, so the takeover is one
-/// atomic step: two processes that both judge g stale race for g + 1 and
-/// one loses. Nothing is deleted or renamed during a takeover, hence no
-/// process can remove a claim it did not judge. The winner then checks
-/// that no generation above its own exists (a process that judged an older
-/// generation stale and created one after the release removed it loses
-/// that way); it must also check that the work is not already done (the
-/// release came after it), which is the caller's business.
-///
-/// release() removes every generation of the key; the caller commits the
-/// work's outputs before that. Generations below the holder's stay until
-/// then as the key's history (who was interrupted).
+/// A claim is stale when its process is gone (same host name, kill(pid, 0)
+/// fails with ESRCH) or its mtime is older than the timeout (another host
+/// gone quiet, or a hung process). Claiming a free key or taking over a
+/// stale claim is the same one atomic step: creating the generation above
+/// the highest one seen. Processes that looked at the same state race for
+/// the same generation and all but one lose; a process that looked at an
+/// older state races for a generation that already exists and loses.
+/// Nothing is ever deleted or renamed, so there is no window in which a
+/// file a process judged can be swapped for another (no ABA): the
+/// generations only grow, and they stay as the key's history (who claimed,
+/// who was interrupted, who released). Whoever wins a claim must still
+/// check that the work is not done (a release came between its look and
+/// its claim), which is the caller's business.
 ///
 /// On NFS: O_EXCL is atomic on NFSv3 and v4 servers (NFSv2 clients emulate
-/// it, racily); mtimes set by the heartbeat come from the server's clock
-/// (utimensat with UTIME_NOW is sent as "set to server time"), but the age
-/// is judged against the reader's clock, so the timeout must exceed the
-/// hosts' clock skew (README, "Rendering on a cluster").
+/// it, racily); utimensat(UTIME_NOW) is sent as "set to server time", but
+/// the age is judged against the reader's clock, so the timeout must exceed
+/// the hosts' clock skew (README, "Rendering on a cluster"). Host names must
+/// be unique across the hosts that share the folder.
 #pragma once
 
 #include <filesystem>
@@ -48,6 +47,7 @@ struct ClaimHolder {
   long pid = 0;
   long long start = 0;  ///< Unix seconds when the claim was made
   std::string job;      ///< Slurm job ("1234" or "1234_5"); empty outside Slurm
+  bool released = false;  ///< the file is a release marker
   /// "host:pid (job J)".
   std::string text() const;
 };
@@ -57,8 +57,8 @@ ClaimHolder this_process();
 
 /// What a directory says about one key.
 struct ClaimState {
-  bool claimed = false;    ///< some generation exists
-  int generation = -1;     ///< the highest one
+  bool claimed = false;    ///< the highest generation is a claim (not a release)
+  int generation = -1;     ///< the highest one; -1: never claimed
   ClaimHolder holder;      ///< its content (fields empty while it is being written)
   double age_seconds = 0;  ///< now - its mtime (the last heartbeat)
   bool stale = false;
@@ -76,13 +76,14 @@ class ClaimDirectory {
   const std::filesystem::path& dir() const { return dir_; }
   double timeout() const { return timeout_; }
 
-  /// The state of `key` (never throws for a missing directory).
+  /// The state of `key` (never throws for a missing directory). Also the
+  /// state of a released key: claimed = false, generation >= 0.
   ClaimState state(const std::string& key) const;
   /// Claims `key` if it is free or its claim is stale; nullptr when another
   /// process holds it (then `state`, if given, says who). pbls::Error
   /// naming the directory when it cannot be created or written.
   std::unique_ptr<Claim> try_claim(const std::string& key, ClaimState* state = nullptr) const;
-  /// Every key with a claim file, sorted.
+  /// Every key with a generation, sorted.
   std::vector<std::string> keys() const;
 
  private:
@@ -91,9 +92,9 @@ class ClaimDirectory {
 };
 
 /// A held claim: heartbeats until release() or destruction. Destroyed
-/// unreleased (an exception while working) it stops the heartbeat and
-/// removes its own generation only, so the next claimant takes over at
-/// once and the history shows the attempt.
+/// unreleased (an exception while working) it writes an "abandoned"
+/// release, so the next claimant starts at once and the history shows the
+/// attempt.
 class Claim {
  public:
   ~Claim();
@@ -105,7 +106,7 @@ class Claim {
   /// the key was free).
   const ClaimState& replaced() const { return replaced_; }
   const std::string& path() const { return path_; }
-  /// Stops the heartbeat and removes every generation of the key.
+  /// Stops the heartbeat and writes the "done" release.
   void release();
 
  private:
@@ -113,6 +114,7 @@ class Claim {
   Claim(std::filesystem::path dir, std::string key, int generation, std::string path, double timeout,
         ClaimState replaced);
   struct Heartbeat;
+  void stop_heartbeat();
   std::filesystem::path dir_;
   std::string key_;
   int generation_;

@@ -43,8 +43,9 @@
 /// bit-identical to the same frame rendered straight after the simulation.
 ///
 /// Claims (`claim`, pbls/base/claim.h): every frame is claimed in
-/// <out>/.pbls-farm/claims before it is rendered and released once its EXR
-/// and PNG are committed, so any number of processes on any number of hosts
+/// <out>/.pbls-farm/claims/<name>.<frame>/ before it is rendered and
+/// released once its EXR and PNG are committed (the generations stay as the
+/// frame's history), so any number of processes on any number of hosts
 /// may render the same range into one directory and each frame is rendered
 /// once. A worker renders the frames it can claim, in order from its
 /// `worker`-th share of the range, then waits (polling) for the frames
