@@ -352,13 +352,21 @@ int submit(int argc, char** argv) {
     if (id.empty() || id.find_first_not_of("0123456789") != std::string::npos) return std::string();
     return id;
   };
+  // A refused submission leaves no scripts behind.
+  auto remove_scripts = [&] {
+    std::error_code e;
+    fs::remove(sim_path, e);
+    fs::remove(render_path, e);
+  };
   std::string sim_id;
   if (p.simulated) {
     const auto [code, out] = run({sbatch, "--parsable", sim_path.string()});
     sim_id = job_id(out);
-    if (code != 0 || sim_id.empty())
+    if (code != 0 || sim_id.empty()) {
+      remove_scripts();
       throw Error("pbls farm submit: sbatch refused " + sim_path.string() + " (exit " + std::to_string(code) +
                   "): nothing was submitted");
+    }
   }
   std::vector<std::string> r = {sbatch, "--parsable"};
   if (!sim_id.empty()) r.push_back("--dependency=afterok:" + sim_id);
@@ -367,6 +375,7 @@ int submit(int argc, char** argv) {
   const std::string render_id = job_id(out);
   if (code != 0 || render_id.empty()) {
     if (!sim_id.empty()) run({"scancel", sim_id});
+    remove_scripts();
     throw Error("pbls farm submit: sbatch refused " + render_path.string() + " (exit " + std::to_string(code) + ")" +
                 (sim_id.empty() ? "" : "; the simulation job " + sim_id + " was cancelled") +
                 ": nothing is left submitted");
