@@ -11,6 +11,7 @@ int bench_vortex(int argc, char** argv);
 int bench_march(int argc, char** argv);
 int bench_poisson(int argc, char** argv);
 int bench_vs_openvdb(int argc, char** argv);
+int bench_claims(int argc, char** argv);
 
 namespace {
 
@@ -26,6 +27,7 @@ const Benchmark kBenchmarks[] = {
      bench_poisson},
     {"vs-openvdb", "against OpenVDB at matched resolution: rays, silhouettes, Enright, bytes (--markdown FILE)",
      bench_vs_openvdb},
+    {"claims", "frame claims (pbls render, pbls farm): claim + release time per frame on a folder", bench_claims},
 };
 
 }  // namespace

@@ -203,7 +203,11 @@ TEST_CASE("help: every command documents each option it accepts, with a descript
   const std::vector<std::string> commands = listed(program_help(), "commands:");
   REQUIRE(commands.size() >= 5);
   for (const std::string& c : commands)
-    if (c != "bench") check_help(c, c == "diff" ? 2 : 1);
+    // pbls farm is a family of actions, each with its own options.
+    if (c == "farm")
+      for (const char* action : {"submit", "status", "plan"}) check_help(c + " " + action, 1);
+    else if (c != "bench")
+      check_help(c, c == "diff" ? 2 : 1);
 }
 
 TEST_CASE("help: every benchmark documents each option it accepts, with a description and a default") {
