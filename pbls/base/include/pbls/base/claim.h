@@ -30,7 +30,9 @@
 /// it, racily); utimensat(UTIME_NOW) is sent as "set to server time", but
 /// the age is judged against the reader's clock, so the timeout must exceed
 /// the hosts' clock skew (README, "Rendering on a cluster"). Host names must
-/// be unique across the hosts that share the folder.
+/// be unique across the hosts that share the folder, and processes with one
+/// host name must share one pid namespace (containers with their own pid
+/// namespace need their own host names), or a live claim looks dead.
 #pragma once
 
 #include <filesystem>
