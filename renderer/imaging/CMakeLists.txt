@@ -21,6 +21,7 @@ add_library(pbls_imaging STATIC
   statistics.cpp
   image_diff.cpp
   diff_image.cpp
+  plot.cpp
   ${PBLS_OCIO_CONFIG_CPP}
 )
 add_library(pbls::imaging ALIAS pbls_imaging)

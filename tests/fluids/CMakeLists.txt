@@ -2,5 +2,6 @@
 pbls_add_test_suite(test_fluids
   test_poisson.cpp
   test_projection.cpp
+  test_particles.cpp
 )
 target_link_libraries(test_fluids PRIVATE pbls::fluids pbls::evolution)

@@ -6,6 +6,7 @@ pbls_add_test_suite(test_imaging
   test_statistics.cpp
   test_diff.cpp
   test_diff_cli.cpp
+  test_plot.cpp
 )
 # OpenImageIO directly: the tests look at the files themselves (channel
 # names, raw 8-bit values), not only through the library. pkg-config's
