@@ -83,16 +83,21 @@ class CellList {
     return d;
   }
 
-  /// Calls f(i, d) for every point i with |d| < R, d = x_i - x_j.
+  /// Largest radius / cell-size ratio a query may have (see poisson.h).
+  static constexpr int kMaxSpan = 16;
+
+  /// Calls f(i, d) for every point i with |d| < r, d = x_i - x_j. The cells
+  /// within ceil(r / cell) of x_j's cell hold every such point.
   template <class F>
-  void neighbors(size_t j, F&& f) const {
+  void neighbors(size_t j, double r, F&& f) const {
     const auto c = index_of(pts_[j]);
-    // Distinct cell indices per axis among c-1, c, c+1.
-    std::array<std::array<int, 3>, D> axis;
+    // Distinct cell indices per axis among c-span .. c+span.
+    std::array<std::array<int, 2 * kMaxSpan + 1>, D> axis;
     std::array<int, D> count;
     for (int k = 0; k < D; ++k) {
       count[k] = 0;
-      for (int o = -1; o <= 1; ++o) {
+      const int span = std::clamp(int(std::ceil(r / cell_[k] - 1e-12)), 1, kMaxSpan);
+      for (int o = -span; o <= span; ++o) {
         int v = c[k] + o;
         if (p_.periodic) {
           v = (v % dims_[k] + dims_[k]) % dims_[k];
@@ -104,7 +109,7 @@ class CellList {
         if (!seen) axis[k][count[k]++] = v;
       }
     }
-    const double r2 = p_.radius * p_.radius;
+    const double r2 = r * r;
     std::array<int, D> it{};
     for (;;) {
       std::array<int, D> cell;
@@ -142,7 +147,11 @@ class CellList {
   const std::vector<VecD<D>>& pts_;
   const MlsOperatorParams<D>& p_;
   VecD<D> lo_;
+
+ public:
   std::array<double, D> cell_{};
+
+ private:
   std::array<int, D> dims_{};
   std::vector<uint32_t> start_, order_;
   std::vector<size_t> cell_of_;
@@ -171,6 +180,9 @@ template <int D>
 struct Rows {
   std::vector<uint32_t> cols;
   std::vector<double> lap;
+  std::vector<double> smooth;  // Wendland weights / their sum
+  double radius = 0.0;
+  bool widened = false;
   std::array<std::vector<double>, D> grad;
 };
 
@@ -197,6 +209,8 @@ void check_params(const MlsOperatorParams<D>& p) {
   if (!(p.radius > 0.0) || !std::isfinite(p.radius))
     throw Error("MLS operators: kernel radius must be positive and finite, got " + fmt(p.radius));
   if (p.min_neighbors < 0) throw Error("MLS operators: min_neighbors must be >= 0");
+  if (!(p.max_widening >= 1.0) || !std::isfinite(p.max_widening))
+    throw Error("MLS operators: max_widening must be >= 1 and finite, got " + fmt(p.max_widening));
   if (p.periodic)
     for (int k = 0; k < D; ++k) {
       if (!(p.box.length[k] > 0.0) || !std::isfinite(p.box.length[k]) || !std::isfinite(p.box.lo[k]))
@@ -219,8 +233,17 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
   if (!fit.empty() && fit.size() != n)
     throw Error("MLS operators: fit mask has " + std::to_string(fit.size()) + " entries for " + std::to_string(n) +
                 " points");
+  if (!params.point_radius.empty() && params.point_radius.size() != n)
+    throw Error("MLS operators: point_radius has " + std::to_string(params.point_radius.size()) + " entries for " +
+                std::to_string(n) + " points");
   for (size_t i = 0; i < n; ++i) {
     if (!points[i].allFinite()) throw Error("MLS operators: point " + std::to_string(i) + " has a non-finite position");
+    if (!params.point_radius.empty()) {
+      const double r = params.point_radius[i];
+      if (!(r > 0.0) || !std::isfinite(r))
+        throw Error("MLS operators: kernel radius of point " + std::to_string(i) + " must be positive and finite, got " +
+                    fmt(r));
+    }
     if (params.periodic)
       for (int k = 0; k < D; ++k)
         if (points[i][k] < params.box.lo[k] || points[i][k] >= params.box.lo[k] + params.box.length[k])
@@ -229,8 +252,11 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
   }
   constexpr int Q = quadratic_size(D);
   const int min_nb = params.min_neighbors > 0 ? params.min_neighbors : 2 * Q;
-  const double R = params.radius;
   const CellList<D> cells(points, params);
+  // Largest radius a query may use: the grid's span limit and, periodic,
+  // half the period (a neighbour must be seen once).
+  double r_cap = CellList<D>::kMaxSpan * *std::min_element(cells.cell_.begin(), cells.cell_.end());
+  if (params.periodic) r_cap = std::min(r_cap, 0.5 * params.box.length.minCoeff() * (1.0 - 1e-12));
 
   std::vector<Rows<D>> rows(n);
   FirstError err;
@@ -240,41 +266,74 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
     std::vector<VecD<D>> u;
     for (size_t j = range.begin(); j != range.end(); ++j) {
       if (!fit.empty() && !fit[j]) continue;
-      idx.clear();
-      w.clear();
-      u.clear();
-      cells.neighbors(j, [&](uint32_t i, const VecD<D>& d) {
-        idx.push_back(i);
-        u.push_back(d / R);
-        w.push_back(wendland_q(u.back().norm()));
-      });
+      const double r0 = params.point_radius.empty() ? params.radius : params.point_radius[j];
+      const double r_max = std::min(r0 * params.max_widening, r_cap);
+      if (r0 > r_cap) {
+        err.report(j, "MLS operators: kernel radius " + fmt(r0) + " of point " + std::to_string(j) +
+                          (params.periodic ? " must be below half the period"
+                                           : " exceeds 16 neighbour-grid cells (raise params.radius)"));
+        continue;
+      }
+      double R = r0;
+      bool widened = false;
+      Eigen::Matrix<double, Q, Q> S;
+      Eigen::Matrix<double, Q, Eigen::Dynamic> T;
+      Eigen::LLT<Eigen::Matrix<double, Q, Q>> llt;
+      std::string failure;
+      for (;;) {
+        idx.clear();
+        w.clear();
+        u.clear();
+        cells.neighbors(j, R, [&](uint32_t i, const VecD<D>& d) {
+          idx.push_back(i);
+          u.push_back(d / R);
+          w.push_back(wendland_q(u.back().norm()));
+        });
+        const int m = int(idx.size());
+        failure.clear();
+        if (m < min_nb) {
+          failure = "MLS operators: point " + std::to_string(j) + " has " + std::to_string(m) +
+                    " neighbours within the kernel radius " + fmt(R) + " (centre included), needs " +
+                    std::to_string(min_nb);
+        } else {
+          // S = sum_i w_i phi_i phi_i^T, T = [w_i phi_i] (eq. 7.14, 7.15).
+          S.setZero();
+          T.resize(Q, m);
+          for (int i = 0; i < m; ++i) {
+            Eigen::Matrix<double, Q, 1> phi;
+            basis<D>(u[i], phi.data());
+            S.noalias() += w[i] * phi * phi.transpose();
+            T.col(i) = w[i] * phi;
+          }
+          llt.compute(S);
+          const double rc = llt.info() == Eigen::Success ? llt.rcond() : 0.0;
+          if (!(rc >= params.min_rcond))
+            failure = "MLS operators: point " + std::to_string(j) + " has a singular quadratic fit (rcond " +
+                      fmt(rc) + " < " + fmt(params.min_rcond) + "): neighbours coincident or collinear";
+        }
+        if (failure.empty()) break;
+        // Widen by 1.25x (sec. 2.3) while the cap allows; a last step lands on it.
+        if (R >= r_max * (1.0 - 1e-12)) break;
+        R = std::min(1.25 * R, r_max);
+        widened = true;
+      }
+      if (!failure.empty()) {
+        if (widened) failure += " (after widening to " + fmt(R) + ")";
+        err.report(j, failure);
+        continue;
+      }
       const int m = int(idx.size());
-      if (m < min_nb) {
-        err.report(j, "MLS operators: point " + std::to_string(j) + " has " + std::to_string(m) +
-                          " neighbours within the kernel radius " + fmt(R) + " (centre included), needs " +
-                          std::to_string(min_nb));
-        continue;
-      }
-      // S = sum_i w_i phi_i phi_i^T, T = [w_i phi_i] (eq. 7.14, 7.15).
-      Eigen::Matrix<double, Q, Q> S = Eigen::Matrix<double, Q, Q>::Zero();
-      Eigen::Matrix<double, Q, Eigen::Dynamic> T(Q, m);
-      for (int i = 0; i < m; ++i) {
-        Eigen::Matrix<double, Q, 1> phi;
-        basis<D>(u[i], phi.data());
-        S.noalias() += w[i] * phi * phi.transpose();
-        T.col(i) = w[i] * phi;
-      }
-      const Eigen::LLT<Eigen::Matrix<double, Q, Q>> llt(S);
-      const double rc = llt.info() == Eigen::Success ? llt.rcond() : 0.0;
-      if (!(rc >= params.min_rcond)) {
-        err.report(j, "MLS operators: point " + std::to_string(j) + " has a singular quadratic fit (rcond " + fmt(rc) +
-                          " < " + fmt(params.min_rcond) + "): neighbours coincident or collinear");
-        continue;
-      }
       // Rows of S^-1 T (eq. 7.16): coefficient a of the fit = row a . p.
       const Eigen::Matrix<double, Q, Eigen::Dynamic> X = llt.solve(T);
       Rows<D>& r = rows[j];
       r.cols = idx;
+      r.radius = R;
+      r.widened = widened;
+      // Sec. 7.7.3: the filter row, w_i / sum w (the centre has w = 1 > 0).
+      double wsum = 0.0;
+      for (double wi : w) wsum += wi;
+      r.smooth.resize(size_t(m));
+      for (int i = 0; i < m; ++i) r.smooth[size_t(i)] = w[size_t(i)] / wsum;
       r.lap.assign(size_t(m), 0.0);
       for (int k = 0; k < D; ++k) {
         r.grad[k].resize(size_t(m));
@@ -290,7 +349,7 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
 
   MlsOperators<D> ops;
   using Trip = Eigen::Triplet<double>;
-  std::vector<Trip> tl;
+  std::vector<Trip> tl, ts;
   std::array<std::vector<Trip>, D> tg;
   size_t total = 0;
   for (const auto& r : rows) {
@@ -298,15 +357,24 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
     ops.max_neighbors = std::max(ops.max_neighbors, r.cols.size());
   }
   tl.reserve(total);
+  ts.reserve(total + n);
   for (auto& t : tg) t.reserve(total);
-  for (size_t j = 0; j < n; ++j)
+  ops.radius_used.assign(n, 0.0);
+  for (size_t j = 0; j < n; ++j) {
+    ops.radius_used[j] = rows[j].radius;
+    ops.widened_points += rows[j].widened ? 1 : 0;
+    if (rows[j].cols.empty()) ts.emplace_back(int(j), int(j), 1.0);  // unfitted: the filter keeps the value
     for (size_t a = 0; a < rows[j].cols.size(); ++a) {
       const int c = int(rows[j].cols[a]);
       tl.emplace_back(int(j), c, rows[j].lap[a]);
+      ts.emplace_back(int(j), c, rows[j].smooth[a]);
       for (int k = 0; k < D; ++k) tg[k].emplace_back(int(j), c, rows[j].grad[k][a]);
     }
+  }
   ops.laplacian.resize(Eigen::Index(n), Eigen::Index(n));
   ops.laplacian.setFromTriplets(tl.begin(), tl.end());
+  ops.smoothing.resize(Eigen::Index(n), Eigen::Index(n));
+  ops.smoothing.setFromTriplets(ts.begin(), ts.end());
   for (int k = 0; k < D; ++k) {
     ops.gradient[k].resize(Eigen::Index(n), Eigen::Index(n));
     ops.gradient[k].setFromTriplets(tg[k].begin(), tg[k].end());

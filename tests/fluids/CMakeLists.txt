@@ -3,5 +3,7 @@ pbls_add_test_suite(test_fluids
   test_poisson.cpp
   test_projection.cpp
   test_particles.cpp
+  test_stepper.cpp
+  test_standing_column.cpp
 )
 target_link_libraries(test_fluids PRIVATE pbls::fluids pbls::evolution)

@@ -3,6 +3,7 @@
 // the gradient and leave the divergence-free vortex.
 #include "pbls/base/error.h"
 #include "pbls/fluids/poisson.h"
+#include "pbls/fluids/stepper.h"
 
 #include <doctest/doctest.h>
 
@@ -105,54 +106,53 @@ struct Decay {
   double rate = 0.0, exact_rate = 0.0, worst_div = 0.0;
 };
 Decay taylor_green_decay(int n, double dt, int steps, double radius) {
-  // Lagrangian steps on the periodic unit box (velocity carried by the
-  // points, so advection adds no dissipation):
+  // The library's stepper (stepper.h) on the periodic unit box, velocity
+  // carried by the points, so advection adds no dissipation:
   //   u* = u + dt nu L u          viscosity, explicit (dt nu |L| ~ 0.01 * 0.01 * 1e4: stable)
-  //   u  = project(u*)            sec. 7.7.1, eq. 7.11 to 7.13
-  //   x  = x + dt u, wrapped into the box
+  //   u  = project(u*)            sec. 7.7.1, eq. 7.11 to 7.13 (periodic_projection_step)
+  //   x  = x + dt u, wrapped into the box (PeriodicBoundary)
   // u_tg = (sin kx cos ky, -cos kx sin ky), k = 2 pi, solves Navier-Stokes
   // with lap u = -2 k^2 u, so |u| decays as exp(-2 nu k^2 t) and the kinetic
   // energy as exp(-4 nu k^2 t). The mean of |u|^2 over the points stands
   // for the energy integral: the flow is incompressible, so the points stay
   // evenly spread.
   const double h = 1.0 / n, nu = 0.01, k = 2 * kPi;
-  std::vector<V2> pts = jittered_lattice<2>(V2::Zero(), h, I2(n, n), 0.3, 5, true, true);
-  std::array<std::vector<double>, 2> u;
-  for (const V2& x : pts) {
-    u[0].push_back(std::sin(k * x[0]) * std::cos(k * x[1]));
-    u[1].push_back(-std::cos(k * x[0]) * std::sin(k * x[1]));
+  FluidParticles<2> f =
+      make_fluid_particles<2>(jittered_lattice<2>(V2::Zero(), h, I2(n, n), 0.3, 5, true, true), 1.0, radius * h);
+  for (size_t i = 0; i < f.size(); ++i) {
+    const V2& x = f.position[i];
+    f.set_velocity(i, V2(std::sin(k * x[0]) * std::cos(k * x[1]), -std::cos(k * x[0]) * std::sin(k * x[1])));
   }
   auto energy = [&] {
     double e = 0.0;
-    for (size_t i = 0; i < pts.size(); ++i) e += 0.5 * (u[0][i] * u[0][i] + u[1][i] * u[1][i]);
-    return e / double(pts.size());
+    for (size_t i = 0; i < f.size(); ++i) e += 0.5 * f.velocity_of(i).squaredNorm();
+    return e / double(f.size());
   };
-  MlsOperatorParams<2> mp;
-  mp.radius = radius * h;
-  mp.periodic = true;
+  FluidStepParams<2> sp;
+  sp.dt = dt;
+  sp.viscosity = nu;
+  sp.mls.radius = radius * h;
+  sp.mls.periodic = true;
   // BiCGSTAB: the bordered periodic system's dense row and column make
   // SparseLU fill in (0.4 s at n = 64 against 0.2 s).
   SolverParams solver;
   solver.method = SolverParams::Method::BiCGSTAB;
   solver.tolerance = 1e-10;
-  const double e0 = energy();
+  const PeriodicBoundary<2> box(sp.mls.box);
+  const PressureStep<2> project = periodic_projection_step<2>(sp.mls, solver);
   double worst_div = 0.0;
+  const double e0 = energy();
   for (int s = 0; s < steps; ++s) {
-    const MlsOperators<2> ops = build_mls_operators<2>(pts, mp);
-    for (int c = 0; c < 2; ++c) {
-      const Eigen::Map<const Eigen::VectorXd> uc(u[c].data(), Eigen::Index(pts.size()));
-      const Eigen::VectorXd lu = ops.laplacian * uc;
-      for (size_t i = 0; i < pts.size(); ++i) u[c][i] += dt * nu * lu[Eigen::Index(i)];
-    }
-    ProjectionStats st;
-    u = project_velocity<2>(pts, u, mp, solver, &st);
-    worst_div = std::max(worst_div, st.divergence_rms_after);
-    for (size_t i = 0; i < pts.size(); ++i)
-      for (int c = 0; c < 2; ++c) {
-        double x = pts[i][c] + dt * u[c][i];
-        x -= std::floor(x);
-        pts[i][c] = x >= 1.0 ? 0.0 : x;
-      }
+    // The divergence left by the projection, measured on the projected
+    // velocity at the positions it was projected at (before the move).
+    const PressureStep<2> measured = [&](FluidParticles<2>& g, const StepContext<2>& ctx) {
+      project(g, ctx);
+      const MlsOperators<2> ops = build_mls_operators<2>(g.position, sp.mls);
+      double d2 = 0.0;
+      for (double d : mls_divergence<2>(ops, g.velocity)) d2 += d * d;
+      worst_div = std::max(worst_div, std::sqrt(d2 / double(g.size())));
+    };
+    fluid_step<2>(f, sp, measured, &box);
   }
   const double t = steps * dt, e1 = energy();
   return {-std::log(e1 / e0) / t, 4 * nu * k * k, worst_div};

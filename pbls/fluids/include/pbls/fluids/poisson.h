@@ -31,8 +31,11 @@
 ///    seen once. L then has constants in its null space; the solve fixes the
 ///    mean of the solution through a bordered system (see solve_poisson).
 ///
-/// What this does not do (docs/method.md sec. 5): Neumann / solid walls, density
-/// jumps, and the post-solve smoothing filter of sec. 7.7.3.
+/// The post-solve filter of sec. 7.7.3 is MlsOperators::smoothing (see
+/// docs/chapter7.md for what it does to the fig. 7.1 solve).
+///
+/// What this does not do (docs/method.md sec. 5): Neumann / solid walls and
+/// density jumps.
 #pragma once
 
 #include "pbls/core/types.h"
@@ -60,6 +63,18 @@ struct MlsOperatorParams {
   /// Reciprocal condition number of S (in the scaled basis) below which a
   /// fit is rejected: collinear or coincident neighbourhoods.
   double min_rcond = 1e-8;
+  /// Per-point kernel radii R_j (one per point, > 0), used for point j's
+  /// own fit and smoothing row instead of `radius` when non-empty (e.g.
+  /// FluidParticles::radius). `radius` still sizes the neighbour grid: keep
+  /// it near the typical R_j (a query visits ceil(R_j / radius) cells each
+  /// way, at most 16).
+  std::vector<double> point_radius;
+  /// Adaptive widening (thesis sec. 2.3, and sec. 7.7.3's "a kernel size so
+  /// that each particle had at least 5 valid neighbours"): a fitted point
+  /// with fewer than min_neighbors neighbours, or a singular fit, retries
+  /// with its radius times 1.25 until it has them or the radius reaches
+  /// max_widening times its start. 1 (default): no widening.
+  double max_widening = 1.0;
 };
 
 using SparseRowMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor>;
@@ -68,6 +83,15 @@ template <int D>
 struct MlsOperators {
   SparseRowMatrix laplacian;              ///< n x n, rows of unfitted points empty
   std::array<SparseRowMatrix, D> gradient;  ///< n x n each
+  /// The Wendland-weighted average of sec. 7.7.3 (the post-solve filter,
+  /// and the smoothing of u* in sec. 7.7.5): row j holds
+  ///     w(|x_i - x_j| / R_j) / sum_i' w(|x_i' - x_j| / R_j)
+  /// over the same neighbours as the fit (j included), so each row sums to
+  /// one and constants pass unchanged. Rows of unfitted (boundary) points
+  /// are identity rows: the filter keeps boundary values.
+  SparseRowMatrix smoothing;
+  std::vector<double> radius_used;        ///< R_j after widening (0 for unfitted points)
+  int widened_points = 0;                 ///< points whose radius was widened
   size_t max_neighbors = 0;               ///< largest neighbourhood used
   size_t nonzeros = 0;                    ///< nonzeros of the Laplacian
 };
