@@ -1,7 +1,7 @@
 # pbls::fluids: the particle-fluid chapter (thesis ch. 7): the MLS Poisson
 # solve with Dirichlet and periodic boundaries, the approximate projection and
 # the particle state (particles.h).
-add_library(pbls_fluids STATIC poisson.cpp particles.cpp stepper.cpp weakly_compressible.cpp)
+add_library(pbls_fluids STATIC poisson.cpp particles.cpp stepper.cpp weakly_compressible.cpp filter.cpp)
 add_library(pbls::fluids ALIAS pbls_fluids)
 target_include_directories(pbls_fluids PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_fluids PUBLIC pbls::core PRIVATE pbls_options)

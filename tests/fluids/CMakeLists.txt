@@ -5,5 +5,6 @@ pbls_add_test_suite(test_fluids
   test_particles.cpp
   test_stepper.cpp
   test_standing_column.cpp
+  test_filter.cpp
 )
 target_link_libraries(test_fluids PRIVATE pbls::fluids pbls::evolution)
