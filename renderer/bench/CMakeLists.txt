@@ -7,6 +7,8 @@ add_library(pbls_bench STATIC
   bench_core.cpp
   bench_evolution.cpp
   bench_poisson.cpp
+  bench_chapter7_wcsph.cpp
+  bench_chapter7_filter.cpp
   bench_render.cpp
   bench_vs_openvdb.cpp
   openvdb_reference.cpp

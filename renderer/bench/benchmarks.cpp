@@ -11,6 +11,8 @@ int bench_vortex(int argc, char** argv);
 int bench_march(int argc, char** argv);
 int bench_poisson(int argc, char** argv);
 int bench_vs_openvdb(int argc, char** argv);
+int bench_chapter7_wcsph(int argc, char** argv);
+int bench_chapter7_filter(int argc, char** argv);
 
 namespace {
 
@@ -24,6 +26,10 @@ const Benchmark kBenchmarks[] = {
     {"march", "signed distance marching time over three sizes growing by 10x", bench_march},
     {"poisson", "2D MLS Poisson solve: orders (Dirichlet, periodic), timings, projection divergence cut",
      bench_poisson},
+    {"chapter7-wcsph", "thesis sec. 7.6: weakly compressible standing column over c, walls, EOS (--plots DIR)",
+     bench_chapter7_wcsph},
+    {"chapter7-filter", "thesis sec. 7.7.3 / fig. 7.1: raw and filtered error at a discontinuous Laplacian (--plots DIR)",
+     bench_chapter7_filter},
     {"vs-openvdb", "against OpenVDB at matched resolution: rays, silhouettes, Enright, bytes (--markdown FILE)",
      bench_vs_openvdb},
 };
