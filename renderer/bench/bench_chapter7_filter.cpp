@@ -45,7 +45,7 @@ Json result_json(const DiscontinuousPoissonResult& r, uint64_t seed) {
 Json med(std::vector<double> v) { return v.empty() ? Json(nullptr) : Json(median(std::move(v))); }
 
 void plots(const std::string& dir, const DiscontinuousPoissonResult& r) {
-  std::filesystem::create_directories(dir);
+  render::create_plot_directory(dir);
   // The thesis' colours: exact blue, raw ("original solution") green,
   // filtered red. The exact curve on a fine grid.
   std::vector<double> ex, ey;

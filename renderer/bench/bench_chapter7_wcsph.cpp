@@ -155,7 +155,7 @@ int bench_chapter7_wcsph(int argc, char** argv) {
   }
 
   if (const auto dir = args.get("plots")) {
-    std::filesystem::create_directories(*dir);
+    render::create_plot_directory(*dir);
     std::vector<PlotSeries> rms, top;
     for (size_t i = 0; i < headline.size(); ++i) {
       std::vector<double> t, v, h;

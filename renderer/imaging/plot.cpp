@@ -11,6 +11,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
+#include <filesystem>
+#include <system_error>
 
 namespace pbls::render {
 
@@ -65,6 +67,16 @@ class Canvas {
     }
   }
   void box(int x0, int y0, int x1, int y1, const Rgb& c, bool fill) {
+    // Marks outside the image (data beyond the axes' range) are skipped:
+    // OpenImageIO asserts on boxes that miss the image entirely.
+    const int w = buf_.spec().width, h = buf_.spec().height;
+    if (x1 < 0 || y1 < 0 || x0 >= w || y0 >= h) return;
+    if (fill) {
+      x0 = std::max(x0, 0);
+      y0 = std::max(y0, 0);
+      x1 = std::min(x1, w - 1);
+      y1 = std::min(y1, h - 1);
+    }
     IBA::render_box(buf_, x0, y0, x1, y1, {c[0], c[1], c[2]}, fill);
   }
   // Text with its left edge at x (align 0), centred (1) or right edge (2);
@@ -279,6 +291,15 @@ bool write_plot_png(const std::string& path, const PlotAxes& a, const std::vecto
   }
   c.write(path);
   return c.text_ok();
+}
+
+void create_plot_directory(const std::string& dir) {
+  if (dir.empty()) throw Error("plot: empty plot directory");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    throw Error("plot: cannot create the plot directory '" + dir + "': " +
+                (ec ? ec.message() : std::string("a file of that name exists")));
 }
 
 Rgb colormap(double t) {

@@ -188,7 +188,8 @@ TEST_CASE("help: pbls --help lists the commands and the benchmarks on stdout and
   const std::vector<std::string> commands = listed(r.out, "commands:"), benches = listed(r.out, "benchmarks");
   for (const char* c : {"render", "bench", "import", "export", "diff", "convert"})
     CHECK_MESSAGE(std::find(commands.begin(), commands.end(), c) != commands.end(), c);
-  for (const char* b : {"core", "convert", "render", "enright", "zalesak", "vortex", "march", "poisson", "vs-openvdb"})
+  for (const char* b : {"core", "convert", "render", "enright", "zalesak", "vortex", "march", "poisson", "chapter7-wcsph",
+                        "chapter7-filter", "vs-openvdb"})
     CHECK_MESSAGE(std::find(benches.begin(), benches.end(), b) != benches.end(), b);
   const Run b = run_pbls("bench --help");
   CHECK(b.code == 0);

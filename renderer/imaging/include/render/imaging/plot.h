@@ -60,6 +60,10 @@ PlotFrame plot_frame(const PlotAxes& axes, const std::vector<PlotSeries>& series
 /// then. Returns whether the text (title, labels, ticks, legend) was drawn.
 bool write_plot_png(const std::string& path, const PlotAxes& axes, const std::vector<PlotSeries>& series);
 
+/// Creates `dir` (and its parents) for a benchmark's --plots; throws
+/// pbls::Error naming the directory and the reason if it cannot.
+void create_plot_directory(const std::string& dir);
+
 /// Colour of a value t in [0, 1] (clamped) on a perceptually ordered map
 /// from dark blue through green to yellow (viridis' five anchor colours,
 /// linearly interpolated).
