@@ -125,14 +125,17 @@ TEST_CASE("plot: log axis, scalar and vector fields map values to colours") {
   CHECK(colormap(0.0)[0] == doctest::Approx(0.267f));
   CHECK(colormap(1.0)[1] == doctest::Approx(0.906f));
   CHECK(colormap(2.0) == colormap(1.0));
-  // Points beyond explicit axis ranges are clipped, not drawn (and do not
+  // Points beyond explicit axis ranges (one axis or both) are clipped, not drawn (and do not
   // trip OpenImageIO's assertion on boxes outside the image).
   PlotAxes c = b;
   c.x_min = 0.0;
   c.x_max = 0.5;
   c.y_min = 0.0;
   c.y_max = 0.5;
-  CHECK_NOTHROW(write_scalar_field_png(tmp("clipped.png"), c, {{0.25, 0.25}, {5.0, -3.0}, {-40.0, 90.0}}, {0.0, 1.0, 2.0}, 9));
+  // (-0.0627, 0.25) lands about 1 pixel from the image's left edge (frame
+  // from x = 80 to 630 px for 0 .. 0.5): its 9-pixel dot overlaps the edge.
+  CHECK_NOTHROW(write_scalar_field_png(tmp("clipped.png"), c, {{0.25, 0.25}, {5.0, -3.0}, {-40.0, 90.0}, {-0.0627, 0.25}, {0.25, 5.0}},
+                                       {0.0, 1.0, 2.0, 3.0, 4.0}, 9));
   const std::string vp = tmp("vector.png");
   CHECK_NOTHROW(write_vector_field_png(vp, b, pts, {{1, 0}, {0, 1}, {0, 0}, {-1, -1}}));
   CHECK(std::filesystem::exists(vp));
