@@ -5,6 +5,7 @@
 #include "pbls/base/timing.h"
 
 #include <cmath>
+#include <numbers>
 #include <sstream>
 
 namespace pbls {
@@ -155,6 +156,50 @@ StandingColumnResult run_standing_column(const StandingColumnParams& p) {
   r.seconds = seconds_since(t0);
   r.seconds_per_step = r.steps > 0 ? r.seconds / r.steps : 0.0;
   r.final_state = std::move(f);
+  return r;
+}
+
+AcousticWaveResult run_acoustic_wave(const AcousticWaveParams& p) {
+  if (p.n < 8 || !(p.sound_speed > 0.0) || !(p.amplitude > 0.0) || !(p.end_time > 0.0))
+    throw Error("acoustic wave: needs n >= 8, positive sound speed, amplitude and end time");
+  const double h = 1.0 / p.n, c = p.sound_speed, A = p.amplitude, k = 2.0 * std::numbers::pi, rho0 = 1000.0;
+  FluidParticles<2> f = make_fluid_particles<2>(
+      jittered_lattice<2>(VecD<2>::Zero(), h, Eigen::Vector2i(p.n, p.n), p.jitter, p.seed, true, true), rho0, 2.5 * h);
+  for (size_t i = 0; i < f.size(); ++i) f.density[i] = rho0 * (1.0 + A * std::sin(k * f.position[i][0]));
+  FluidStepParams<2> sp;
+  sp.dt = 0.25 * h / c;
+  sp.mls.radius = 2.5 * h;
+  sp.mls.periodic = true;
+  const PeriodicBoundary<2> box(sp.mls.box);
+  EquationOfState eos;
+  eos.rest_density = rho0;
+  eos.sound_speed = c;
+  const PressureStep<2> step = weakly_compressible_step<2>(eos);
+  AcousticWaveResult r;
+  const auto t0 = Clock::now();
+  const int steps = int(std::lround(p.end_time / sp.dt));
+  const double half_period = 0.5 / c;  // wavelength 1
+  int next = 1;
+  for (int s = 1; s <= steps; ++s) {
+    try {
+      fluid_step<2>(f, sp, step, &box);
+    } catch (const Error& e) {
+      r.failed = true;
+      r.failure = e.what();
+      break;
+    }
+    r.steps = s;
+    const double t = s * sp.dt;
+    for (size_t i = 0; i < f.size(); ++i)
+      r.max_amplitude = std::max(r.max_amplitude, std::abs(f.density[i] / rho0 - 1.0) / A);
+    if (s == int(std::lround(next * half_period / sp.dt))) {
+      ++next;
+      for (size_t i = 0; i < f.size(); ++i)
+        r.phase_error = std::max(r.phase_error, std::abs((f.density[i] / rho0 - 1.0) / A -
+                                                         std::sin(k * f.position[i][0]) * std::cos(c * k * t)));
+    }
+  }
+  r.seconds = seconds_since(t0);
   return r;
 }
 

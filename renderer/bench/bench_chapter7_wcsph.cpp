@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <utility>
 
 namespace pbls::app {
 
@@ -154,6 +155,31 @@ int bench_chapter7_wcsph(int argc, char** argv) {
     dt_check.push_back({{"cfl", cfl}, {"dt", r.dt}, {"failed", r.failed}, {"failure_time", r.failure_time}});
   }
 
+  // The control: a periodic acoustic wave (no walls, no free surface).
+  // With dt = h / 4c the discrete problem is the same for every c in the
+  // time c t (measured: identical figures for c = 10 to 80), so c = 10:
+  // n = 16 to c t = 10, n = 32 to c t = 1 (one period; n = 32 to c t = 10
+  // takes 25 s and gave amplitude 1.023).
+  Json control = Json::array();
+  for (const auto& [n, ct] : {std::pair{16, 10.0}, std::pair{32, 1.0}}) {
+    AcousticWaveParams ap;
+    ap.n = n;
+    ap.sound_speed = 10.0;
+    ap.end_time = ct / ap.sound_speed;
+    const AcousticWaveResult r = run_acoustic_wave(ap);
+    AcousticWaveParams one = ap;
+    one.end_time = 1.0 / ap.sound_speed;  // one period: the phase error before it accumulates
+    const AcousticWaveResult o = ct > 1.0 ? run_acoustic_wave(one) : r;
+    control.push_back({{"sound_speed", ap.sound_speed},
+                       {"n", n},
+                       {"c_times_end_time", ct},
+                       {"failed", r.failed},
+                       {"max_amplitude_over_initial", r.max_amplitude},
+                       {"phase_error_one_period", o.phase_error},
+                       {"phase_error_to_end", r.phase_error},
+                       {"seconds", r.seconds}});
+  }
+
   if (const auto dir = args.get("plots")) {
     render::create_plot_directory(*dir);
     std::vector<PlotSeries> rms, top;
@@ -226,6 +252,10 @@ int bench_chapter7_wcsph(int argc, char** argv) {
       {"runs", runs},
       {"runs_settled", settled},
       {"failure_time_vs_dt", dt_check},
+      {"periodic_acoustic_control",
+       {{"problem", "standing acoustic wave rho0 (1 + 1e-3 sin(2 pi x) cos(2 pi c t)), periodic unit box, jitter "
+                    "0.25 h, R = 2.5 h, dt = h / 4c"},
+        {"runs", control}}},
       {"wall_seconds_total", total_seconds},
       {"mean_seconds_per_step", sps_n ? sps_sum / sps_n : 0.0}};
   if (args.flag("json")) {

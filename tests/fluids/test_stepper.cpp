@@ -216,67 +216,28 @@ TEST_CASE("weakly compressible: the linear and Tait equations of state") {
   CHECK_THROWS_WITH_AS(bad.check(), doctest::Contains("sound speed"), Error);
 }
 
-namespace {
-
-struct Acoustic {
-  double phase_error = 0.0;  // max |rho'/(rho0 A) - sin(kx) cos(wt)| at t = 0.05, 0.1 (half and one period)
-  double max_amplitude = 0.0;  // max |rho / rho0 - 1| / A over the whole run
-  bool failed = false;
-};
-
-// rho = rho0 (1 + A sin(kx) cos(wt)), u = -A c cos(kx) sin(wt), w = c k: the
-// linearised eq. 7.8 to 7.10 on a periodic box (no walls, no free surface),
-// k = 2 pi, c = 10, A = 1e-3 (nonlinear terms ~A^2).
-Acoustic acoustic_wave(int n, double end_time) {
-  const double h = 1.0 / n, c = 10.0, A = 1e-3, k = 2 * std::numbers::pi;
-  FluidParticles<2> f = make_fluid_particles<2>(
-      jittered_lattice<2>(V2::Zero(), h, Eigen::Vector2i(n, n), 0.25, 3, true, true), 1000.0, 2.5 * h);
-  for (size_t i = 0; i < f.size(); ++i) f.density[i] = 1000.0 * (1.0 + A * std::sin(k * f.position[i][0]));
-  FluidStepParams<2> sp = params<2>(0.25 * h / c, h, 2.5);
-  sp.mls.periodic = true;
-  sp.mls.max_widening = 1.0;
-  const PeriodicBoundary<2> box(sp.mls.box);
-  EquationOfState eos;
-  eos.sound_speed = c;
-  const PressureStep<2> step = weakly_compressible_step<2>(eos);
-  Acoustic a;
-  const int steps = int(std::lround(end_time / sp.dt));
-  for (int s = 1; s <= steps; ++s) {
-    try {
-      fluid_step<2>(f, sp, step, &box);
-    } catch (const Error&) {
-      a.failed = true;
-      return a;
-    }
-    const double t = s * sp.dt;
-    for (size_t i = 0; i < f.size(); ++i) a.max_amplitude = std::max(a.max_amplitude, std::abs(f.density[i] / 1000.0 - 1.0) / A);
-    if (s == int(std::lround(0.05 / sp.dt)) || s == int(std::lround(0.1 / sp.dt)))
-      for (size_t i = 0; i < f.size(); ++i)
-        a.phase_error = std::max(a.phase_error, std::abs((f.density[i] / 1000.0 - 1.0) / A -
-                                                         std::sin(k * f.position[i][0]) * std::cos(c * k * t)));
-  }
-  return a;
-}
-
-}  // namespace
-
 TEST_CASE("weakly compressible: a periodic acoustic wave travels at c and does not grow (no walls, no free surface)") {
   // The control for the standing column (test_standing_column.cpp): away
   // from walls and free surfaces the same discretisation is stable. Run to
   // c t = 5 at n = 16, three times past the column's failure at c t ~ 1.5;
-  // the phase at half and one period at n = 16 and 32.
+  // the phase after half and one period at n = 16 and 32 (the phase error
+  // accumulates: 0.55 after five periods at n = 16).
   // Measured (jitter 0.25 h, R = 2.5 h, dt = h / 4c): phase error 0.049
   // (n = 16) and 0.0056 (n = 32) of the amplitude, order 3.1: the MLS
   // gradient's dispersion shifts the wave's phase by a few % at 16 points
   // per wavelength; max amplitude 1.004 over the n = 16 run. Bounds: order
   // > 1.5, error < 0.015 at n = 32 (2.7x), amplitude < 1.1. A sound speed
   // 10% off (phase error ~0.19 at one period) or a growing mode fails them.
-  const Acoustic a = acoustic_wave(16, 0.5), b = acoustic_wave(32, 0.1);
+  AcousticWaveParams pa, pb, plong;
+  pa.end_time = pb.end_time = 0.1;  // one period
+  pb.n = 32;
+  const AcousticWaveResult a = run_acoustic_wave(pa), b = run_acoustic_wave(pb), l = run_acoustic_wave(plong);
   MESSAGE("acoustic wave: phase error ", a.phase_error, " (n = 16), ", b.phase_error, " (n = 32), max amplitude ",
-          a.max_amplitude);
+          l.max_amplitude, " to t = ", plong.end_time, " (phase error ", l.phase_error, ")");
   REQUIRE_FALSE(a.failed);
   REQUIRE_FALSE(b.failed);
+  REQUIRE_FALSE(l.failed);
   CHECK(std::log2(a.phase_error / b.phase_error) > 1.5);
   CHECK(b.phase_error < 0.015);
-  CHECK(a.max_amplitude < 1.1);
+  CHECK(l.max_amplitude < 1.1);
 }

@@ -97,4 +97,32 @@ struct StandingColumnResult {
 /// parameters throw).
 StandingColumnResult run_standing_column(const StandingColumnParams& params);
 
+/// The control experiment: a standing acoustic wave on a periodic box (no
+/// walls, no free surface), the linearised solution of eq. 7.8 to 7.10
+///     rho = rho0 (1 + A sin(k x) cos(w t)),  u = -A c cos(k x) sin(w t),  w = c k,
+/// k = 2 pi on the unit box, particles on an n x n lattice jittered by
+/// `jitter` h, R = 2.5 h, dt = h / 4c. Reports the largest deviation of
+/// rho' / (rho0 A) from sin(k x) cos(w t) at every whole and half period
+/// up to end_time, and the largest |rho / rho0 - 1| / A over the run (1:
+/// no growth).
+struct AcousticWaveParams {
+  int n = 16;
+  double jitter = 0.25;
+  double sound_speed = 10.0;
+  double amplitude = 1e-3;
+  double end_time = 0.5;
+  uint64_t seed = 3;
+};
+
+struct AcousticWaveResult {
+  double phase_error = 0.0;
+  double max_amplitude = 0.0;
+  bool failed = false;
+  std::string failure;
+  int steps = 0;
+  double seconds = 0.0;
+};
+
+AcousticWaveResult run_acoustic_wave(const AcousticWaveParams& params);
+
 }  // namespace pbls
