@@ -8,6 +8,7 @@
 #include "pbls/fluids/weakly_compressible.h"
 
 #include <doctest/doctest.h>
+#include <tbb/global_control.h>
 
 #include <cctype>
 #include <cmath>
@@ -101,5 +102,29 @@ TEST_CASE("standing column: without gravity the column at rest stays exactly at 
   for (const ColumnSample& s : r.samples) {
     CHECK(s.rms_velocity == 0.0);
     CHECK(s.density_error_max == 0.0);
+  }
+}
+
+TEST_CASE("standing column: the run is bit-identical on 1 and 2 threads") {
+  // The MLS rows are computed in parallel but each by one thread, and the
+  // sums over rows run in a fixed order: the thread count cannot change a bit.
+  StandingColumnResult one, two;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    one = column(20.0, 0.25, BoxWalls<2>::Mode::Reflection);
+  }
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    two = column(20.0, 0.25, BoxWalls<2>::Mode::Reflection);
+  }
+  REQUIRE(one.steps == two.steps);
+  CHECK(one.failure == two.failure);
+  const FluidParticles<2>& a = one.final_state;
+  const FluidParticles<2>& b = two.final_state;
+  REQUIRE(a.size() == b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    CHECK(a.position[i] == b.position[i]);
+    CHECK(a.density[i] == b.density[i]);
+    CHECK(a.velocity_of(i) == b.velocity_of(i));
   }
 }

@@ -8,8 +8,10 @@
 ///      walls' ghost points (each particle's own radius, rows for
 ///      particles only: ghosts are unfitted, Dirichlet-like points);
 ///   2. u += dt g                       body force, eq. 7.4;
-///   3. u += dt nu L u                  viscosity, explicit (stable for
-///                                      dt nu / h^2 below about 0.1);
+///   3. u += dt nu L u                  viscosity, explicit: stable only
+///                                      while dt nu times L's spectral
+///                                      radius (~ 1/h^2) stays small; dt
+///                                      is the caller's to choose;
 ///   4. the pressure step               eq. 7.6: a projection (sec. 7.7)
 ///                                      or the weakly compressible update
 ///                                      of eq. 7.8 to 7.10 (sec. 7.6);

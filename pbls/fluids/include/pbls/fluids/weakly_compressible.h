@@ -24,6 +24,7 @@
 
 #include "pbls/fluids/stepper.h"
 
+#include <cstdint>
 #include <string>
 
 namespace pbls {
