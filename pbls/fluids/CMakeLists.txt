@@ -1,6 +1,7 @@
 # pbls::fluids: the particle-fluid chapter (thesis ch. 7): the MLS Poisson
-# solve with Dirichlet and periodic boundaries and the approximate projection.
-add_library(pbls_fluids STATIC poisson.cpp)
+# solve with Dirichlet, periodic and wall (ghost point) boundaries, the
+# two-phase density blend and the smoothed approximate projection.
+add_library(pbls_fluids STATIC poisson.cpp boundaries.cpp projection.cpp)
 add_library(pbls::fluids ALIAS pbls_fluids)
 target_include_directories(pbls_fluids PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_fluids PUBLIC pbls::core PRIVATE pbls_options)

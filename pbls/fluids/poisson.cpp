@@ -172,6 +172,7 @@ struct Rows {
   std::vector<uint32_t> cols;
   std::vector<double> lap;
   std::array<std::vector<double>, D> grad;
+  std::vector<double> smooth;  // w_i / sum w: the Wendland average (sec. 7.7.3, 7.7.5)
 };
 
 // Failure with the smallest point index wins, so the message does not
@@ -276,6 +277,10 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
       Rows<D>& r = rows[j];
       r.cols = idx;
       r.lap.assign(size_t(m), 0.0);
+      double wsum = 0.0;
+      for (int i = 0; i < m; ++i) wsum += w[i];
+      r.smooth.resize(size_t(m));
+      for (int i = 0; i < m; ++i) r.smooth[size_t(i)] = w[i] / wsum;  // wsum >= w(0) = 1: the centre is included
       for (int k = 0; k < D; ++k) {
         r.grad[k].resize(size_t(m));
         for (int i = 0; i < m; ++i) {
@@ -290,7 +295,7 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
 
   MlsOperators<D> ops;
   using Trip = Eigen::Triplet<double>;
-  std::vector<Trip> tl;
+  std::vector<Trip> tl, ts;
   std::array<std::vector<Trip>, D> tg;
   size_t total = 0;
   for (const auto& r : rows) {
@@ -298,15 +303,19 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
     ops.max_neighbors = std::max(ops.max_neighbors, r.cols.size());
   }
   tl.reserve(total);
+  ts.reserve(total);
   for (auto& t : tg) t.reserve(total);
   for (size_t j = 0; j < n; ++j)
     for (size_t a = 0; a < rows[j].cols.size(); ++a) {
       const int c = int(rows[j].cols[a]);
       tl.emplace_back(int(j), c, rows[j].lap[a]);
+      ts.emplace_back(int(j), c, rows[j].smooth[a]);
       for (int k = 0; k < D; ++k) tg[k].emplace_back(int(j), c, rows[j].grad[k][a]);
     }
   ops.laplacian.resize(Eigen::Index(n), Eigen::Index(n));
   ops.laplacian.setFromTriplets(tl.begin(), tl.end());
+  ops.smoothing.resize(Eigen::Index(n), Eigen::Index(n));
+  ops.smoothing.setFromTriplets(ts.begin(), ts.end());
   for (int k = 0; k < D; ++k) {
     ops.gradient[k].resize(Eigen::Index(n), Eigen::Index(n));
     ops.gradient[k].setFromTriplets(tg[k].begin(), tg[k].end());

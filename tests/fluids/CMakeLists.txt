@@ -1,6 +1,8 @@
-# Particle fluids (thesis ch. 7): MLS Poisson solve, approximate projection.
+# Particle fluids (thesis ch. 7): MLS Poisson solve, walls and two phases,
+# approximate projection and its spectrum.
 pbls_add_test_suite(test_fluids
   test_poisson.cpp
   test_projection.cpp
+  test_boundaries.cpp
 )
 target_link_libraries(test_fluids PRIVATE pbls::fluids pbls::evolution)

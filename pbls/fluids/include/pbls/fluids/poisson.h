@@ -31,8 +31,9 @@
 ///    seen once. L then has constants in its null space; the solve fixes the
 ///    mean of the solution through a bordered system (see solve_poisson).
 ///
-/// What this does not do (docs/method.md sec. 5): Neumann / solid walls, density
-/// jumps, and the post-solve smoothing filter of sec. 7.7.3.
+/// Neumann walls by ghost points, the two-phase density blend and the
+/// smoothed projection for walls and two phases are in boundaries.h and
+/// projection.h.
 #pragma once
 
 #include "pbls/core/types.h"
@@ -68,6 +69,9 @@ template <int D>
 struct MlsOperators {
   SparseRowMatrix laplacian;              ///< n x n, rows of unfitted points empty
   std::array<SparseRowMatrix, D> gradient;  ///< n x n each
+  /// n x n Wendland average: row j holds w_ij / sum_i w_ij over the same
+  /// neighbours (the smoothing of u* in the projection, sec. 7.7.5).
+  SparseRowMatrix smoothing;
   size_t max_neighbors = 0;               ///< largest neighbourhood used
   size_t nonzeros = 0;                    ///< nonzeros of the Laplacian
 };
