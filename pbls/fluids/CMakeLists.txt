@@ -1,7 +1,8 @@
 # pbls::fluids: the particle-fluid chapter (thesis ch. 7): the MLS Poisson
 # solve with Dirichlet, periodic and wall (ghost point) boundaries, the
-# two-phase density blend and the smoothed approximate projection.
-add_library(pbls_fluids STATIC poisson.cpp boundaries.cpp projection.cpp)
+# two-phase density blend, the smoothed approximate projection and the
+# particle state (particles.h).
+add_library(pbls_fluids STATIC poisson.cpp particles.cpp boundaries.cpp projection.cpp)
 add_library(pbls::fluids ALIAS pbls_fluids)
 target_include_directories(pbls_fluids PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_fluids PUBLIC pbls::core PRIVATE pbls_options)
