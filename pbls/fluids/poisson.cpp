@@ -338,6 +338,17 @@ std::vector<double> solve_sparse(const SparseRowMatrix& a, const std::vector<dou
     lu.factorize(ac);
     if (lu.info() != Eigen::Success) throw Error("sparse solve: LU factorisation failed: " + lu.lastErrorMessage());
     x = lu.solve(bv);
+  } else if (solver.method == SolverParams::Method::BiCGSTABJacobi) {
+    if (!(solver.tolerance > 0.0) || solver.max_iterations < 1) throw Error("sparse solve: bad BiCGSTAB settings");
+    Eigen::BiCGSTAB<SparseRowMatrix, Eigen::DiagonalPreconditioner<double>> it;
+    it.setTolerance(solver.tolerance);
+    it.setMaxIterations(solver.max_iterations);
+    it.compute(a);
+    x = it.solve(bv);
+    iterations = int(it.iterations());
+    if (it.info() != Eigen::Success)
+      throw Error("sparse solve: BiCGSTAB (Jacobi) did not reach tolerance " + fmt(solver.tolerance) + " in " +
+                  std::to_string(iterations) + " iterations (error " + fmt(it.error()) + ")");
   } else {
     if (!(solver.tolerance > 0.0) || solver.max_iterations < 1) throw Error("sparse solve: bad BiCGSTAB settings");
     Eigen::BiCGSTAB<SparseRowMatrix, Eigen::IncompleteLUT<double>> it;

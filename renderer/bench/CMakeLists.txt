@@ -3,6 +3,7 @@
 # (openvdb_reference.cpp is the only file here that includes OpenVDB).
 add_library(pbls_bench STATIC
   benchmarks.cpp
+  bench_chapter7.cpp
   bench_convert.cpp
   bench_core.cpp
   bench_evolution.cpp

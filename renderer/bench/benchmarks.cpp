@@ -11,6 +11,9 @@ int bench_vortex(int argc, char** argv);
 int bench_march(int argc, char** argv);
 int bench_poisson(int argc, char** argv);
 int bench_vs_openvdb(int argc, char** argv);
+int bench_chapter7_walls(int argc, char** argv);
+int bench_chapter7_eigen(int argc, char** argv);
+int bench_chapter7_poisson(int argc, char** argv);
 
 namespace {
 
@@ -24,6 +27,12 @@ const Benchmark kBenchmarks[] = {
     {"march", "signed distance marching time over three sizes growing by 10x", bench_march},
     {"poisson", "2D MLS Poisson solve: orders (Dirichlet, periodic), timings, projection divergence cut",
      bench_poisson},
+    {"chapter7-walls", "fig. 7.2: one gravity step in a tank with ghost-point walls, hydrostatic error, |u| growth",
+     bench_chapter7_walls},
+    {"chapter7-eigen", "figs. 7.3, 7.4: eigenvalues of the projection map, periodic, walls, two phases",
+     bench_chapter7_eigen},
+    {"chapter7-poisson", "MLS Poisson orders 1D/2D/3D (Dirichlet points outside), time per particle per solver",
+     bench_chapter7_poisson},
     {"vs-openvdb", "against OpenVDB at matched resolution: rays, silhouettes, Enright, bytes (--markdown FILE)",
      bench_vs_openvdb},
 };

@@ -219,23 +219,28 @@ TEST_CASE("poisson: bad input gives errors naming the point") {
   }
 }
 
-TEST_CASE("poisson: BiCGSTAB agrees with SparseLU to its stated tolerance") {
+TEST_CASE("poisson: BiCGSTAB (ILUT and Jacobi preconditioners) agrees with SparseLU to its stated tolerance") {
   auto u = [](const V2& x) { return std::sin(kPi * x[0]) * std::sin(kPi * x[1]); };
   const PoissonProblem<2> p = dirichlet_problem(32, u, [&](const V2& x) { return -2.0 * kPi * kPi * u(x); });
-  PoissonStats lu_stats, it_stats;
+  PoissonStats lu_stats;
   const std::vector<double> a = solve_poisson(p, {}, &lu_stats);
-  SolverParams it;
-  it.method = SolverParams::Method::BiCGSTAB;
-  it.tolerance = 1e-10;
-  const std::vector<double> b = solve_poisson(p, it, &it_stats);
-  double d = 0.0;
-  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
-  MESSAGE("BiCGSTAB: ", it_stats.iterations, " iterations, residual ", it_stats.residual, ", max difference ", d);
-  CHECK(it_stats.iterations > 0);
-  CHECK(it_stats.residual <= 1e-10);
   CHECK(lu_stats.residual < 1e-12);
-  // |x - x_lu| <= cond * tolerance |x|; measured far below 1e-6 (|u| <= 1).
-  CHECK(d < 1e-6);
+  for (const auto method : {SolverParams::Method::BiCGSTAB, SolverParams::Method::BiCGSTABJacobi}) {
+    CAPTURE(int(method));
+    PoissonStats it_stats;
+    SolverParams it;
+    it.method = method;
+    it.tolerance = 1e-10;
+    const std::vector<double> b = solve_poisson(p, it, &it_stats);
+    double d = 0.0;
+    for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+    MESSAGE("BiCGSTAB (method ", int(method), "): ", it_stats.iterations, " iterations, residual ",
+            it_stats.residual, ", max difference ", d);
+    CHECK(it_stats.iterations > 0);
+    CHECK(it_stats.residual <= 1e-10);
+    // |x - x_lu| <= cond * tolerance |x|; measured far below 1e-6 (|u| <= 1).
+    CHECK(d < 1e-6);
+  }
 }
 
 TEST_CASE("poisson: the 3D operator rows are exact on a quadratic") {

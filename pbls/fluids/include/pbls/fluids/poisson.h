@@ -86,9 +86,11 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
                                     const std::vector<bool>& fit = {});
 
 /// Linear solver settings. SparseLU (direct) is the default; BiCGSTAB with
-/// an incomplete-LU preconditioner stops at |r| <= tolerance * |b|.
+/// an incomplete-LU (ILUT) or a diagonal (Jacobi) preconditioner stops at
+/// |r| <= tolerance * |b|. The MLS Laplacian is not symmetric (row j is
+/// fitted around x_j), so conjugate gradients do not apply.
 struct SolverParams {
-  enum class Method { SparseLU, BiCGSTAB } method = Method::SparseLU;
+  enum class Method { SparseLU, BiCGSTAB, BiCGSTABJacobi } method = Method::SparseLU;
   double tolerance = 1e-10;
   int max_iterations = 2000;
 };
