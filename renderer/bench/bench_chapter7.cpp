@@ -110,7 +110,7 @@ int bench_chapter7_walls(int argc, char** argv) {
             "eq. 7.19-7.21; free surface held by Dirichlet points above it), one gravity step and the approximate "
             "projection: pressure against rho g (H - y) and the velocity left; then many steps and the growth of "
             "max |u|. Both ghost velocity rules, with and without the smoothing of u*.");
-  args.add_option("--n", "N", "particles per side of the unit tank").integer(8, 64).default_value(24);
+  args.add_option("--n", "N", "particles per side of the unit tank (chapter7-eigen uses the same tank)").integer(8, 64).default_value(20);
   args.add_option("--radius", "F", "kernel radius in spacings h").number(2.5, 5.0).default_value(3.0);
   args.add_option("--dt", "S", "time step, seconds").number(1e-5, 0.1).default_value(1e-3);
   args.add_option("--steps", "K", "steps of the growth experiment").integer(1, 100000).default_value(300);
@@ -552,7 +552,11 @@ Json orders(const std::vector<int>& ns, double radius_h, const SolverParams& sol
   std::vector<double> e(ns.size());
   for (size_t i = 0; i < ns.size(); ++i) levels.push_back(dirichlet_outside<D>(ns[i], radius_h, solver, &e[i]));
   for (size_t i = 0; i + 1 < ns.size(); ++i) ord.push_back(std::log(e[i] / e[i + 1]) / std::log(double(ns[i + 1]) / ns[i]));
-  return {{"dimension", D}, {"solver", solver_name(solver.method)}, {"levels", levels}, {"order_max", ord}};
+  return {{"dimension", D},
+          {"solver", solver_name(solver.method)},
+          {"kernel_radius_over_h", radius_h},
+          {"levels", levels},
+          {"order_max", ord}};
 }
 
 template <int D>
@@ -615,7 +619,9 @@ int bench_chapter7_poisson(int argc, char** argv) {
   jac.method = SolverParams::Method::BiCGSTABJacobi;
   jac.tolerance = 1e-12;
   jac.max_iterations = 20000;
-  const Json o1 = orders<1>({32, 64, 128, 256}, rh, lu);
+  // 1D: 3 h holds 6 or 7 jittered points, at the quadratic's minimum of 6
+  // (2 Q); 4 h gives a margin.
+  const Json o1 = orders<1>({32, 64, 128, 256}, std::max(rh, 4.0), lu);
   const Json o2 = orders<2>({16, 32, 64}, rh, lu);
   const Json o3 = orders<3>({8, 12, 16, 24}, rh, jac);
 
