@@ -1,8 +1,9 @@
 # pbls::fluids: the particle-fluid chapter (thesis ch. 7): the MLS Poisson
 # solve with Dirichlet, periodic and wall (ghost point) boundaries, the
-# two-phase density blend, the smoothed approximate projection and the
-# particle state (particles.h).
-add_library(pbls_fluids STATIC poisson.cpp particles.cpp boundaries.cpp projection.cpp)
+# two-phase density blend, the smoothed approximate projection, the particle
+# state (particles.h), the time stepper and the weakly compressible fluid.
+add_library(pbls_fluids STATIC poisson.cpp particles.cpp stepper.cpp weakly_compressible.cpp boundaries.cpp
+            projection.cpp)
 add_library(pbls::fluids ALIAS pbls_fluids)
 target_include_directories(pbls_fluids PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_fluids PUBLIC pbls::core PRIVATE pbls_options)

@@ -5,5 +5,7 @@ pbls_add_test_suite(test_fluids
   test_projection.cpp
   test_boundaries.cpp
   test_particles.cpp
+  test_stepper.cpp
+  test_standing_column.cpp
 )
 target_link_libraries(test_fluids PRIVATE pbls::fluids pbls::evolution)
