@@ -137,6 +137,7 @@ TEST_CASE("walls: Neumann ghosts reproduce a manufactured solution with dp/dn gi
   const double e16 = neumann_error(16), e32 = neumann_error(32), e64 = neumann_error(64);
   const double o1 = std::log2(e16 / e32), o2 = std::log2(e32 / e64);
   MESSAGE("Neumann max errors ", e16, " ", e32, " ", e64, " orders ", o1, " ", o2);
+  // Measured: 4.0e-3, 1.1e-3, 2.1e-4, orders 1.84 and 2.42.
   // p = cos(2x + 1/2) e^y + x y^2 on the unit tank, walls at x = 0, 1 and
   // y = 0 (dp/dn at the foot points), Dirichlet points above y = 1. The
   // interior rows are second order (test_poisson); a wrong ghost value is an
@@ -163,7 +164,7 @@ TEST_CASE("walls: a point-based level set wall gives the analytic box's errors")
   const LevelSetShape<2> wall(ls);
   const double analytic = neumann_error(32), pbls = neumann_error(32, &wall);
   MESSAGE("max error, analytic box ", analytic, ", point-based level set ", pbls);
-  // Measured ratio ~1 (the corner points' normals differ slightly); 2x
+  // Measured 1.106e-3 against 1.127e-3 (ratio 0.98); 2x
   // bounds a wall whose distance or normal is wrong (a sign error in the
   // normal puts the ghosts inside the fluid: errors of order 1).
   CHECK(pbls < 2.0 * analytic);
@@ -247,6 +248,9 @@ TEST_CASE("projection: the thesis' reflected ghost velocity leaves a wall-layer 
     umax = std::max({umax, std::abs(u[0][i]), std::abs(u[1][i])});
   }
   MESSAGE("reflected: max pressure error ", ep, " of ", kGravity, ", max |u| ", umax, " of ", kGravity * dt);
+  // Measured: pressure error 7.0 of rho g H = 9.81, max |u| 0.0072 of
+  // g dt = 0.0098. The bounds pin "order one, not rounding and not worse
+  // than doing nothing"; Copied passes the 1e-9 test above on the same tank.
   CHECK(ep > 1e-3 * kGravity);
   CHECK(umax > 1e-3 * kGravity * dt);
   CHECK(umax < kGravity * dt);
@@ -266,6 +270,11 @@ TEST_CASE("projection: the periodic smoothed projection has spectral radius <= 1
   // to rounding); the eigenvalue iteration returns them to ~1e-13.
   CHECK(s.spectral_radius() <= 1.0 + 1e-9);
   CHECK(s.spectral_radius() >= 1.0 - 1e-9);
+  // Without the smoothing of u* (sec. 7.7.5: "our strategy requires the
+  // same smoothing") some high-frequency modes grow, slowly.
+  const Spectrum raw = spectrum(Projection<2>(x, d, 1.0, false).matrix());
+  MESSAGE("periodic unsmoothed spectral radius ", raw.spectral_radius(), ", growing modes ", raw.growing());
+  CHECK(raw.spectral_radius() > 1.0 + 1e-6);
 }
 
 TEST_CASE("projection and walls: bad input names the particle") {
