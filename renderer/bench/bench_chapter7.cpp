@@ -420,8 +420,8 @@ int bench_chapter7_eigen(int argc, char** argv) {
                                                   c.name + (smooth ? ", smoothed" : ", unsmoothed")));
         PlotAxes a;
         a.width = a.height = 520;
-        a.title = "worst mode (|lambda| = " + std::to_string(sp.spectral_radius()).substr(0, 6) + "), " + c.name +
-                  (smooth ? ", smoothed" : ", unsmoothed");
+        // Short: the caption at the top right holds the largest arrow.
+        a.title = "worst mode, |lambda| " + std::to_string(sp.spectral_radius()).substr(0, 5);
         a.x_label = "x";
         a.y_label = "y";
         render::write_vector_field_png(plots + "/mode_" + c.name + (smooth ? "_smoothed" : "_unsmoothed") + ".png", a,
