@@ -171,7 +171,9 @@ int bench_chapter7_walls(int argc, char** argv) {
           a.width = a.height = 520;
           a.x_label = "x (m)";
           a.y_label = "y (m)";
-          a.title = "u* = u + g dt before the projection";
+          // Vector plots carry no title (their caption line holds the
+          // largest arrow); docs/chapter7.md names each figure.
+          a.title.clear();
           if (rule == GhostVelocity::Reflected) render::write_vector_field_png(plots + "/walls_ustar.png", a, pts, as_vectors(us));
           a.title = std::string("pressure (Pa), ghost velocity ") + tag;
           render::write_scalar_field_png(plots + "/walls_pressure_" + tag + ".png", a, pts, p, 5);
@@ -183,9 +185,9 @@ int bench_chapter7_walls(int argc, char** argv) {
           const Eigen::VectorXd ust = proj.operators().smooth * stacked;
           for (int k = 0; k < 2; ++k)
             for (size_t i = 0; i < np; ++i) gp[size_t(k)].push_back(ust[Eigen::Index(size_t(k) * np + i)] - u[size_t(k)][i]);
-          a.title = std::string("dt grad p / rho, ghost velocity ") + tag;
+          a.title.clear();
           render::write_vector_field_png(plots + "/walls_gradp_" + tag + ".png", a, pts, as_vectors(gp));
-          a.title = std::string("u after the projection, ghost velocity ") + tag;
+          a.title.clear();
           render::write_vector_field_png(plots + "/walls_u_" + tag + ".png", a, pts, as_vectors(u));
         }
       }
@@ -420,8 +422,8 @@ int bench_chapter7_eigen(int argc, char** argv) {
                                                   c.name + (smooth ? ", smoothed" : ", unsmoothed")));
         PlotAxes a;
         a.width = a.height = 520;
-        // Short: the caption at the top right holds the largest arrow.
-        a.title = "worst mode, |lambda| " + std::to_string(sp.spectral_radius()).substr(0, 5);
+        // No title: the caption at the top right (the largest arrow) takes
+        // that line; docs/chapter7.md names each figure.
         a.x_label = "x";
         a.y_label = "y";
         render::write_vector_field_png(plots + "/mode_" + c.name + (smooth ? "_smoothed" : "_unsmoothed") + ".png", a,
