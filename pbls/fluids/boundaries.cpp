@@ -212,7 +212,17 @@ BoundedOperators<D> build_bounded_operators(const std::vector<VecD<D>>& particle
   ops.phi.assign(phi.begin(), phi.begin() + Eigen::Index(n));
 
   // Pressure side: all nodes, density-weighted rows, folded.
-  const MlsOperators<D> pm = build_mls_operators<D>(nodes, dom.mls, fit);
+  // Only particles are fitted and they come first, so a fit error's "point
+  // i" is particle i; say so in the message.
+  auto build = [&](const std::vector<VecD<D>>& pts, const std::vector<bool>& f) {
+    try {
+      return build_mls_operators<D>(pts, dom.mls, f);
+    } catch (const Error& e) {
+      throw Error(std::string(e.what()) + " (point i is particle i; ghosts and Dirichlet points follow the " +
+                  std::to_string(n) + " particles)");
+    }
+  };
+  const MlsOperators<D> pm = build(nodes, fit);
   ops.max_neighbors = pm.max_neighbors;
   fold<D>(blend_rows(pm.laplacian, phi, rho), n, ops.ghosts, nd, ops.lap, ops.lap_ghost, ops.lap_dirichlet);
   for (int k = 0; k < D; ++k)
@@ -222,7 +232,7 @@ BoundedOperators<D> build_bounded_operators(const std::vector<VecD<D>>& particle
   // Velocity side: particles and ghosts only.
   const std::vector<VecD<D>> vnodes(nodes.begin(), nodes.begin() + Eigen::Index(nv));
   const std::vector<bool> vfit(fit.begin(), fit.begin() + Eigen::Index(nv));
-  const MlsOperators<D> vm = nd == 0 ? pm : build_mls_operators<D>(vnodes, dom.mls, vfit);
+  const MlsOperators<D> vm = nd == 0 ? pm : build(vnodes, vfit);
   std::vector<Trip> td, ts;
   for (Eigen::Index j = 0; j < Eigen::Index(n); ++j) {
     for (int k = 0; k < D; ++k)

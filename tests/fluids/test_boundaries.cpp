@@ -6,6 +6,7 @@
 #include "pbls/fluids/projection.h"
 
 #include <doctest/doctest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 #include <limits>
@@ -294,6 +295,7 @@ TEST_CASE("projection and walls: bad input names the particle") {
     BoundaryDomain<2> d = tank_domain(t);
     d.mls.radius = 1.1 / 8;
     CHECK_THROWS_WITH_AS(build_bounded_operators<2>(t.particles, d), doctest::Contains("point 0 has "), Error);
+    CHECK_THROWS_WITH_AS(build_bounded_operators<2>(t.particles, d), doctest::Contains("point i is particle i"), Error);
   }
   {
     const Projection<2> proj(t.particles, tank_domain(t), 1e-3, true);
@@ -318,4 +320,45 @@ TEST_CASE("projection and walls: bad input names the particle") {
     CHECK_THROWS_WITH_AS(Projection<2>(t.particles, tank_domain(t), 0.0, true),
                          doctest::Contains("time step must be positive"), Error);
   }
+}
+
+TEST_CASE("projection: the dense map is the projection applied, and the result does not depend on the thread count") {
+  // matrix() builds the map column by column through the same code as
+  // apply(); checking M u* = apply(u*) on a random u* (zero Dirichlet
+  // values) guards the eigen-analysis against studying a different map.
+  const int n = 10;
+  const Tank t = make_tank(n, n, 1.0 / n, kJitter, 3, kRadius / n);
+  const BoxShape<2> water(V2(0.5, 0.0), V2(10.0, 0.5));
+  BoundaryDomain<2> d = tank_domain(t, GhostVelocity::Reflected);
+  d.phase = &water;
+  d.density_inside = 1000.0;
+  const size_t np = t.particles.size();
+  std::array<std::vector<double>, 2> us;
+  Eigen::VectorXd stacked(Eigen::Index(2 * np));
+  for (int k = 0; k < 2; ++k)
+    for (size_t i = 0; i < np; ++i) {
+      us[size_t(k)].push_back(std::sin(3.0 * double(i) + k));  // deterministic, not smooth
+      stacked[Eigen::Index(size_t(k) * np + i)] = us[size_t(k)].back();
+    }
+  std::array<std::vector<double>, 2> u1, u2;
+  Eigen::MatrixXd m;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    const Projection<2> proj(t.particles, d, 1e-3, true);
+    u1 = proj.apply(us);
+    m = proj.matrix();
+  }
+  u2 = Projection<2>(t.particles, d, 1e-3, true).apply(us);
+  const Eigen::VectorXd mu = m * stacked;
+  double diff = 0.0, scale = 0.0;
+  for (int k = 0; k < 2; ++k)
+    for (size_t i = 0; i < np; ++i) {
+      diff = std::max(diff, std::abs(mu[Eigen::Index(size_t(k) * np + i)] - u1[size_t(k)][i]));
+      scale = std::max(scale, std::abs(u1[size_t(k)][i]));
+      // Same operators and the same LU whatever the thread count: bit-identical.
+      CHECK(u1[size_t(k)][i] == u2[size_t(k)][i]);
+    }
+  // Superposition of 2N solves against one: rounding of order 1e-15 times
+  // the map's norm (|lambda| up to ~30 here); 1e-9 relative is a margin.
+  CHECK(diff < 1e-9 * scale);
 }
