@@ -173,7 +173,7 @@ int bench_chapter7_walls(int argc, char** argv) {
           a.y_label = "y (m)";
           // Vector plots carry no title (their caption line holds the
           // largest arrow); docs/chapter7.md names each figure.
-          a.title.clear();
+          a.title = " ";  // keeps the title line for the caption
           if (rule == GhostVelocity::Reflected) render::write_vector_field_png(plots + "/walls_ustar.png", a, pts, as_vectors(us));
           a.title = std::string("pressure (Pa), ghost velocity ") + tag;
           render::write_scalar_field_png(plots + "/walls_pressure_" + tag + ".png", a, pts, p, 5);
@@ -185,9 +185,9 @@ int bench_chapter7_walls(int argc, char** argv) {
           const Eigen::VectorXd ust = proj.operators().smooth * stacked;
           for (int k = 0; k < 2; ++k)
             for (size_t i = 0; i < np; ++i) gp[size_t(k)].push_back(ust[Eigen::Index(size_t(k) * np + i)] - u[size_t(k)][i]);
-          a.title.clear();
+          a.title = " ";  // keeps the title line for the caption
           render::write_vector_field_png(plots + "/walls_gradp_" + tag + ".png", a, pts, as_vectors(gp));
-          a.title.clear();
+          a.title = " ";  // keeps the title line for the caption
           render::write_vector_field_png(plots + "/walls_u_" + tag + ".png", a, pts, as_vectors(u));
         }
       }
@@ -422,8 +422,9 @@ int bench_chapter7_eigen(int argc, char** argv) {
                                                   c.name + (smooth ? ", smoothed" : ", unsmoothed")));
         PlotAxes a;
         a.width = a.height = 520;
-        // No title: the caption at the top right (the largest arrow) takes
-        // that line; docs/chapter7.md names each figure.
+        // A blank title: the caption at the top right (the largest arrow)
+        // takes that line; docs/chapter7.md names each figure.
+        a.title = " ";
         a.x_label = "x";
         a.y_label = "y";
         render::write_vector_field_png(plots + "/mode_" + c.name + (smooth ? "_smoothed" : "_unsmoothed") + ".png", a,
