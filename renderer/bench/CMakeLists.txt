@@ -4,6 +4,7 @@
 add_library(pbls_bench STATIC
   benchmarks.cpp
   bench_claims.cpp
+  bench_chapter7.cpp
   bench_convert.cpp
   bench_core.cpp
   bench_evolution.cpp

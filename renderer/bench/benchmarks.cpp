@@ -14,6 +14,9 @@ int bench_vs_openvdb(int argc, char** argv);
 int bench_claims(int argc, char** argv);
 int bench_chapter7_wcsph(int argc, char** argv);
 int bench_chapter7_filter(int argc, char** argv);
+int bench_chapter7_walls(int argc, char** argv);
+int bench_chapter7_eigen(int argc, char** argv);
+int bench_chapter7_poisson(int argc, char** argv);
 
 namespace {
 
@@ -31,6 +34,12 @@ const Benchmark kBenchmarks[] = {
      bench_chapter7_wcsph},
     {"chapter7-filter", "thesis sec. 7.7.3 / fig. 7.1: raw and filtered error at a discontinuous Laplacian (--plots DIR)",
      bench_chapter7_filter},
+    {"chapter7-walls", "fig. 7.2: one gravity step in a tank with ghost-point walls, hydrostatic error, |u| growth",
+     bench_chapter7_walls},
+    {"chapter7-eigen", "figs. 7.3, 7.4: eigenvalues of the projection map, periodic, walls, two phases",
+     bench_chapter7_eigen},
+    {"chapter7-poisson", "MLS Poisson orders 1D/2D/3D (Dirichlet points outside), time per particle per solver",
+     bench_chapter7_poisson},
     {"vs-openvdb", "against OpenVDB at matched resolution: rays, silhouettes, Enright, bytes (--markdown FILE)",
      bench_vs_openvdb},
     {"claims", "frame claims (pbls render, pbls farm): claim + release time per frame on a folder", bench_claims},

@@ -1,7 +1,9 @@
-# Particle fluids (thesis ch. 7): MLS Poisson solve, approximate projection.
+# Particle fluids (thesis ch. 7): MLS Poisson solve, walls and two phases,
+# approximate projection and its spectrum.
 pbls_add_test_suite(test_fluids
   test_poisson.cpp
   test_projection.cpp
+  test_boundaries.cpp
   test_particles.cpp
   test_stepper.cpp
   test_standing_column.cpp

@@ -34,8 +34,9 @@
 /// The post-solve filter of sec. 7.7.3 is MlsOperators::smoothing (see
 /// docs/chapter7.md for what it does to the fig. 7.1 solve).
 ///
-/// What this does not do (docs/method.md sec. 5): Neumann / solid walls and
-/// density jumps.
+/// Neumann walls by ghost points, the two-phase density blend and the
+/// smoothed projection for walls and two phases are in boundaries.h and
+/// projection.h.
 #pragma once
 
 #include "pbls/core/types.h"
@@ -106,9 +107,11 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
                                     const std::vector<bool>& fit = {});
 
 /// Linear solver settings. SparseLU (direct) is the default; BiCGSTAB with
-/// an incomplete-LU preconditioner stops at |r| <= tolerance * |b|.
+/// an incomplete-LU (ILUT) or a diagonal (Jacobi) preconditioner stops at
+/// |r| <= tolerance * |b|. The MLS Laplacian is not symmetric (row j is
+/// fitted around x_j), so conjugate gradients do not apply.
 struct SolverParams {
-  enum class Method { SparseLU, BiCGSTAB } method = Method::SparseLU;
+  enum class Method { SparseLU, BiCGSTAB, BiCGSTABJacobi } method = Method::SparseLU;
   double tolerance = 1e-10;
   int max_iterations = 2000;
 };
