@@ -11,6 +11,7 @@ add_library(pbls_evolution STATIC
   resampling.cpp
   simulation.cpp
   surface_samples.cpp
+  topology.cpp
   velocity_field.cpp
   volume.cpp
 )

@@ -35,17 +35,6 @@ std::vector<float> curvature_speeds(const LevelSet<D>& ls) {
   return out;
 }
 
-// |grad phi| at every point from the Dolbow blend of the fitted gradients.
-template <int D>
-std::vector<float> gradient_norms(const LevelSet<D>& ls) {
-  std::vector<float> out(ls.size());
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, ls.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t i = r.begin(); i != r.end(); ++i)
-      out[i] = ls.template dolbow<kGradient>(ls.points().position(i)).gradient.norm();
-  });
-  return out;
-}
-
 template <int D>
 NormalFlowReport run(LevelSet<D>& ls, double duration, double dt_max, const NormalFlowParams& params,
                      auto&& step) {
@@ -92,22 +81,15 @@ void curvature_step(LevelSet<D>& ls, double dt) {
 }
 
 template <int D>
-void normal_step(LevelSet<D>& ls, double speed, double dt) {
+RedistanceReport normal_step(LevelSet<D>& ls, double speed, double dt) {
   check_time("normal motion: time step", dt, false);
   if (!std::isfinite(speed)) throw Error("normal motion: speed must be finite");
-  // SSP-RK3 (Shu-Osher form) on v' = -c |g(v)|, refitting between stages.
-  const std::vector<float> v0 = ls.mutable_values();
-  const float c = float(speed), h = float(dt);
-  auto g = gradient_norms(ls);
-  std::vector<float> v1(v0.size()), v2(v0.size()), v3(v0.size());
-  for (size_t i = 0; i < v0.size(); ++i) v1[i] = v0[i] - h * c * g[i];
-  ls.set_values(v1);
-  g = gradient_norms(ls);
-  for (size_t i = 0; i < v0.size(); ++i) v2[i] = 0.75f * v0[i] + 0.25f * (v1[i] - h * c * g[i]);
-  ls.set_values(v2);
-  g = gradient_norms(ls);
-  for (size_t i = 0; i < v0.size(); ++i) v3[i] = (1.0f / 3.0f) * v0[i] + (2.0f / 3.0f) * (v2[i] - h * c * g[i]);
-  ls.set_values(v3);
+  // Redistance, then the Hopf-Lax step of a distance (normal_flow.h).
+  const RedistanceReport rep = redistance(ls);
+  std::vector<float> v = ls.points().value;
+  for (float& x : v) x -= float(speed * dt);
+  ls.set_values(v);
+  return rep;
 }
 
 template <int D>
@@ -131,7 +113,6 @@ NormalFlowReport normal_motion(LevelSet<D>& ls, double speed, double duration, c
   check_time("normal motion: duration", duration, true);
   check_time("normal motion: time step", params.dt, true);
   if (!std::isfinite(speed)) throw Error("normal motion: speed must be finite");
-  if (params.remarch_interval < 0) throw Error("normal motion: remarch_interval must be >= 0");
   if (speed == 0.0) return {};
   const double stable = kNormalCfl * double(min_point_radius(ls)) / std::abs(speed);
   if (params.dt > stable) {
@@ -141,7 +122,18 @@ NormalFlowReport normal_motion(LevelSet<D>& ls, double speed, double duration, c
     throw Error(os.str());
   }
   const double dt = params.dt > 0.0 ? params.dt : stable;
-  return run(ls, duration, dt, params, [&](double h) { normal_step(ls, speed, h); });
+  NormalFlowParams every_step = params;
+  every_step.remarch_interval = 0;  // each step redistances
+  size_t unconnected = 0, isolated = 0;
+  NormalFlowReport rep = run(ls, duration, dt, every_step, [&](double h) {
+    const RedistanceReport r = normal_step(ls, speed, h);
+    unconnected += r.march.unconnected;
+    isolated = std::max(isolated, r.march.isolated);
+  });
+  rep.remarches = rep.steps;
+  rep.unconnected_total = unconnected;
+  rep.isolated_max = isolated;
+  return rep;
 }
 
 template float min_point_radius(const LevelSet<2>&);
@@ -150,8 +142,8 @@ template double stable_curvature_step(const LevelSet<2>&);
 template double stable_curvature_step(const LevelSet<3>&);
 template void curvature_step(LevelSet<2>&, double);
 template void curvature_step(LevelSet<3>&, double);
-template void normal_step(LevelSet<2>&, double, double);
-template void normal_step(LevelSet<3>&, double, double);
+template RedistanceReport normal_step(LevelSet<2>&, double, double);
+template RedistanceReport normal_step(LevelSet<3>&, double, double);
 template NormalFlowReport mean_curvature_flow(LevelSet<2>&, double, const NormalFlowParams&);
 template NormalFlowReport mean_curvature_flow(LevelSet<3>&, double, const NormalFlowParams&);
 template NormalFlowReport normal_motion(LevelSet<2>&, double, double, const NormalFlowParams&);

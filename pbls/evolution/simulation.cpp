@@ -140,7 +140,7 @@ template <int D>
 void read_flow(ParamReader& rd, Op<D>& op, bool curvature) {
   op.kind = curvature ? Op<D>::Kind::MeanCurvature : Op<D>::Kind::NormalMotion;
   op.flow.dt = rd.number("dt", 0.0, 0.0, kHuge);
-  op.flow.remarch_interval = rd.integer("remarch_interval", op.flow.remarch_interval, 0, 1 << 30);
+  if (curvature) op.flow.remarch_interval = rd.integer("remarch_interval", op.flow.remarch_interval, 0, 1 << 30);
   if (!curvature) op.speed = rd.number("speed", 0.0, -kHuge, kHuge, true);
 }
 

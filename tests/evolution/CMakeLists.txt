@@ -7,6 +7,7 @@ pbls_add_test_suite(test_evolution
   test_normal_flow.cpp
   test_resampling.cpp
   test_simulation.cpp
+  test_topology.cpp
   test_velocity_field.cpp
   test_volume.cpp
 )

@@ -81,16 +81,15 @@ TEST_CASE("flow: normal motion moves a circle outwards at its speed") {
   lp.radius = 0.02f;
   LevelSet<2> ls(sample_shape<2>(s, sp), lp);
   const double c = 0.5, T = 0.06;
-  NormalFlowParams fp;
-  fp.remarch_interval = 2;
-  const NormalFlowReport rep = normal_motion(ls, c, T, fp);
-  CHECK(rep.remarches > 0);
+  const NormalFlowReport rep = normal_motion(ls, c, T, {});
+  CHECK(rep.steps > 0);
+  CHECK(rep.remarches == rep.steps);  // every step redistances (normal_flow.h)
   const SurfaceSamples<2> P = project_near_interface(ls);
   double worst = 0.0;
   for (size_t i = 0; i < P.size(); ++i)
     worst = std::max(worst, std::abs((P.position(i).cast<double>() - VecD<2>(0.5, 0.5)).norm() - (0.2 + c * T)));
-  // |grad phi| = 1 makes this a uniform shift; the error is the fit's on a
-  // circle (~1e-5) plus the drift of |grad| between remarches.
+  // Redistance-and-shift is exact for the zero set of a distance; the error
+  // is the fit's and the march's on a circle (~1e-5 each step).
   CHECK(worst < 1e-4);
 }
 

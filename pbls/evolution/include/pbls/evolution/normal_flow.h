@@ -27,15 +27,33 @@
 ///    factor of 2; remarch_interval = 0 (never) is allowed but not safe.
 ///
 /// Motion in the normal direction (eq. 4.2): phi_t + c |grad phi| = 0, c the
-/// speed (c > 0 moves the surface outwards). Linearised it transports
-/// perturbations along the normal with a centred (MLS) gradient, whose
-/// eigenvalues are imaginary: forward Euler would amplify them every step.
-/// We use SSP-RK3 (three refits per step), stable for |lambda dt| <= sqrt 3,
-/// with dt <= kNormalCfl * r_min / |c| (the fitted gradient's eigenvalues
-/// are at most about 1 / R).
+/// speed (c > 0 moves the surface outwards). Each step redistances the field
+/// by marching from the projected zero set (marching.h) and then subtracts
+/// c dt from every value. Why this is the solution and not an approximation
+/// of it: for a signed distance d the viscosity solution is the Hopf-Lax
+/// formula phi(x, dt) = min over |y - x| <= c dt of d(y) (c > 0; max for
+/// c < 0), and since d is 1-Lipschitz its zero set {phi <= 0} is exactly
+/// {d <= c dt}, the zero set of d - c dt, whatever the topology: two fronts
+/// that meet merge, a neck that erodes splits. The values differ from the
+/// Hopf-Lax ones only far from the zero set, which the next redistancing
+/// replaces. The time step is bounded, dt <= kNormalCfl * r_min / |c|
+/// (the front moves at most R / 2 per step), so that the new zero set stays
+/// within the points whose marched distances were looked up exactly.
 ///
-/// Both flows keep phi close to a distance only for a while; every
-/// remarch_interval steps the field is redistanced by marching (marching.h).
+/// What it replaced (measured, tests/evolution/test_topology.cpp): stepping
+/// the values by SSP-RK3 with the MLS gradient, redistancing every 10 steps.
+/// A centred (fitted) gradient averages the two slopes of a kink, so where
+/// two fronts meet |grad phi| was well below 1 and the ridge between them
+/// sank too slowly; two spheres r = 0.3, centres 0.7 apart, h = 0.02, speed
+/// 1, left 27 closed surfaces at t = 0.075 and 70 at t = 0.1 where one is
+/// right (islands and bubbles on the old ridge, and specks where the
+/// jittered one-sided fits at the band's outer edge drifted). Now: one.
+///
+/// The points do not move, so the surface can travel at most about
+/// band - R from where it was sampled before it leaves its points.
+///
+/// Mean curvature flow keeps phi close to a distance only for a while;
+/// every remarch_interval steps the field is redistanced by marching.
 #pragma once
 
 #include "pbls/evolution/marching.h"
@@ -47,7 +65,7 @@ constexpr double kNormalCfl = 0.5;
 
 struct NormalFlowParams {
   double dt = 0.0;           ///< time step; 0: the largest stable step (see above)
-  int remarch_interval = 10; ///< steps between redistancing; 0: never (see above)
+  int remarch_interval = 10; ///< mean curvature flow: steps between redistancing; 0: never (see above)
   ProjectionParams projection;
 };
 
@@ -71,9 +89,9 @@ double stable_curvature_step(const LevelSet<D>& ls);
 template <int D>
 void curvature_step(LevelSet<D>& ls, double dt);
 
-/// One SSP-RK3 step of motion with normal speed c.
+/// One step of motion with normal speed c: redistance, then subtract c dt.
 template <int D>
-void normal_step(LevelSet<D>& ls, double speed, double dt);
+RedistanceReport normal_step(LevelSet<D>& ls, double speed, double dt);
 
 /// Runs mean curvature flow for `duration` (>= 0) in equal steps no longer
 /// than params.dt (or the stable step). pbls::Error for a negative or
@@ -91,8 +109,8 @@ extern template double stable_curvature_step(const LevelSet<2>&);
 extern template double stable_curvature_step(const LevelSet<3>&);
 extern template void curvature_step(LevelSet<2>&, double);
 extern template void curvature_step(LevelSet<3>&, double);
-extern template void normal_step(LevelSet<2>&, double, double);
-extern template void normal_step(LevelSet<3>&, double, double);
+extern template RedistanceReport normal_step(LevelSet<2>&, double, double);
+extern template RedistanceReport normal_step(LevelSet<3>&, double, double);
 extern template NormalFlowReport mean_curvature_flow(LevelSet<2>&, double, const NormalFlowParams&);
 extern template NormalFlowReport mean_curvature_flow(LevelSet<3>&, double, const NormalFlowParams&);
 extern template NormalFlowReport normal_motion(LevelSet<2>&, double, double, const NormalFlowParams&);

@@ -12,7 +12,7 @@
 ///   mean_curvature  phi_t = kappa |grad phi| (normal_flow.h)
 ///     dt (0: stable), remarch_interval
 ///   normal_motion   phi_t + c |grad phi| = 0
-///     speed (required), dt, remarch_interval
+///     speed (required), dt (every step redistances, normal_flow.h)
 /// Several operations active at once are applied one after the other within
 /// a step (first-order operator splitting), in list order.
 ///
