@@ -37,17 +37,25 @@
 /// that meet merge, a neck that erodes splits. The values differ from the
 /// Hopf-Lax ones only far from the zero set, which the next redistancing
 /// replaces. The time step is bounded, dt <= kNormalCfl * r_min / |c|
-/// (the front moves at most R / 2 per step), so that the new zero set stays
-/// within the points whose marched distances were looked up exactly.
+/// (the front moves at most R per step), so that the new zero set stays
+/// within the points whose marched distances were looked up exactly (4 R,
+/// marching.h). Each step re-projects the surface and so re-applies the
+/// fits' error, which is largest at a crease (where two fronts meet): fewer,
+/// longer steps leave a smoother neck (measured on the merging spheres
+/// below at t = 0.1: RMS out-of-plane normal angle in the neck 0.040 rad
+/// with c dt <= R / 2, 0.030 with c dt <= R, against 0.023 for the exact
+/// union sampled directly at the same spacing).
 ///
 /// What it replaced (measured, tests/evolution/test_topology.cpp): stepping
 /// the values by SSP-RK3 with the MLS gradient, redistancing every 10 steps.
 /// A centred (fitted) gradient averages the two slopes of a kink, so where
 /// two fronts meet |grad phi| was well below 1 and the ridge between them
 /// sank too slowly; two spheres r = 0.3, centres 0.7 apart, h = 0.02, speed
-/// 1, left 27 closed surfaces at t = 0.075 and 70 at t = 0.1 where one is
+/// 1, left 28 closed surfaces at t = 0.075 and 70 at t = 0.1 where one is
 /// right (islands and bubbles on the old ridge, and specks where the
-/// jittered one-sided fits at the band's outer edge drifted). Now: one.
+/// jittered one-sided fits at the band's outer edge drifted), and a neck
+/// whose normals scattered by 0.33 rad RMS out of their plane. Now: one
+/// surface, 0.030 rad.
 ///
 /// The points do not move, so the surface can travel at most about
 /// band - R from where it was sampled before it leaves its points.
@@ -61,7 +69,7 @@
 namespace pbls {
 
 constexpr double kCurvatureCfl = 0.1;
-constexpr double kNormalCfl = 0.5;
+constexpr double kNormalCfl = 1.0;
 
 struct NormalFlowParams {
   double dt = 0.0;           ///< time step; 0: the largest stable step (see above)
