@@ -22,7 +22,7 @@ enum : uint8_t { kUnknown = 0, kInside = 1, kOutside = 2 };
 // from the lattice boundary are reported through *touches_boundary.
 template <int D>
 std::vector<size_t> components(const std::vector<uint8_t>& label, uint8_t want, const std::array<int64_t, D>& n,
-                               bool full, std::vector<bool>* touches_boundary) {
+                               bool full, std::vector<bool>* touches_boundary, std::vector<size_t>& first) {
   std::array<int64_t, D> stride;
   stride[0] = 1;
   for (int a = 1; a < D; ++a) stride[a] = stride[a - 1] * n[a - 1];
@@ -77,6 +77,7 @@ std::vector<size_t> components(const std::vector<uint8_t>& label, uint8_t want, 
       }
     }
     sizes.push_back(count);
+    first.push_back(s);
     if (touches_boundary) touches_boundary->push_back(boundary);
   }
   return sizes;
@@ -170,13 +171,32 @@ ComponentCount count_components(const LevelSet<D>& ls, const ComponentParams& pa
       if (label[i] == kUnknown) label[i] = value_or_extrapolate(ls, node(i)) < 0.0f ? kInside : kOutside;
   });
 
-  out.bodies = components<D>(label, kInside, n, false, nullptr);
+  auto where = [&](size_t id) {
+    const Vec<D> x = node(id);
+    std::array<float, 3> p{0.0f, 0.0f, 0.0f};
+    for (int a = 0; a < D; ++a) p[size_t(a)] = x[a];
+    return p;
+  };
+  // Largest first, each with one of its nodes.
+  auto sorted = [&](const std::vector<size_t>& sizes, const std::vector<size_t>& first, const std::vector<bool>* keep,
+                    std::vector<size_t>& out_sizes, std::vector<std::array<float, 3>>& out_nodes) {
+    std::vector<size_t> order;
+    for (size_t k = 0; k < sizes.size(); ++k)
+      if (!keep || (*keep)[k]) order.push_back(k);
+    std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return sizes[x] > sizes[y]; });
+    for (size_t k : order) {
+      out_sizes.push_back(sizes[k]);
+      out_nodes.push_back(where(first[k]));
+    }
+  };
+  std::vector<size_t> first_in, first_out;
+  const std::vector<size_t> inside = components<D>(label, kInside, n, false, nullptr, first_in);
+  sorted(inside, first_in, nullptr, out.bodies, out.body_nodes);
   std::vector<bool> touches;
-  const std::vector<size_t> outside = components<D>(label, kOutside, n, true, &touches);
-  for (size_t k = 0; k < outside.size(); ++k)
-    if (!touches[k]) out.cavities.push_back(outside[k]);
-  std::sort(out.bodies.rbegin(), out.bodies.rend());
-  std::sort(out.cavities.rbegin(), out.cavities.rend());
+  const std::vector<size_t> outside = components<D>(label, kOutside, n, true, &touches, first_out);
+  std::vector<bool> enclosed(touches.size());
+  for (size_t k = 0; k < touches.size(); ++k) enclosed[k] = !touches[k];
+  sorted(outside, first_out, &enclosed, out.cavities, out.cavity_nodes);
   return out;
 }
 

@@ -22,10 +22,13 @@ using namespace pbls;
 namespace {
 
 std::string counts(const ComponentCount& c) {
+  auto at = [](const std::array<float, 3>& p) {
+    return "@(" + std::to_string(p[0]) + "," + std::to_string(p[1]) + "," + std::to_string(p[2]) + ") ";
+  };
   std::string s = std::to_string(c.bodies.size()) + " bodies (";
-  for (size_t b : c.bodies) s += std::to_string(b) + " ";
+  for (size_t k = 0; k < c.bodies.size(); ++k) s += std::to_string(c.bodies[k]) + (k ? at(c.body_nodes[k]) : " ");
   s += "), " + std::to_string(c.cavities.size()) + " cavities (";
-  for (size_t b : c.cavities) s += std::to_string(b) + " ";
+  for (size_t k = 0; k < c.cavities.size(); ++k) s += std::to_string(c.cavities[k]) + at(c.cavity_nodes[k]);
   return s + ")";
 }
 
@@ -185,4 +188,70 @@ TEST_CASE("topology: two spheres merge under normal motion into one smooth body"
   const VolumeEstimate v = measure_volume(sim.level_set(), {});
   MESSAGE("volume " << v.volume << ", exact union " << union_volume(r, d));
   CHECK(std::abs(v.volume / union_volume(r, d) - 1) < 1e-3);
+}
+
+TEST_CASE("topology: a dumbbell pinches into two bodies under mean curvature flow") {
+  // Two balls r0 = 0.25 at x = -+0.45 joined by a bar of radius rho = 0.07
+  // (exposed over |x| < 0.2, about 6 rho: a short neck between big balls is
+  // a saddle of small mean curvature and need not pinch at all).
+  // A cylinder of radius rho under mean curvature flow (kappa = 1 / rho)
+  // follows rho^2 - 2t and pinches at t = rho^2 / 2 = 0.00245; the balls
+  // shrink as r0^2 - 4t. h = 0.0175 (R = 0.035, rho = 4 h): the bar is
+  // resolved by two kernel radii and the flow runs ~60 steps of 0.1 R^2.
+  const float h = 0.0175f;
+  const double r0 = 0.25, c = 0.45, rho = 0.07, T = 0.006;
+  auto a = std::make_shared<Sphere<3>>(Vec3d(-c, 0, 0), r0);
+  auto b = std::make_shared<Sphere<3>>(Vec3d(c, 0, 0), r0);
+  auto bar = std::make_shared<Capsule<3>>(Vec3d(-c, 0, 0), Vec3d(c, 0, 0), rho);
+  const Csg<3> dumbbell(CsgOp::Union, std::make_shared<Csg<3>>(CsgOp::Union, a, b), bar);
+  SampleParams<3> sp;
+  sp.spacing = h;
+  sp.band = 6.0f * h;
+  LevelSetParams lp;
+  lp.radius = 2.0f * h;
+  LevelSet<3> ls(sample_shape<3>(dumbbell, sp), lp);
+  REQUIRE(count_components(ls).bodies.size() == 1);
+  // The bar pinches between t = 0.002 and 0.004 (measured; the cylinder
+  // estimate, 0.00245, ignores the junctions).
+  Simulation<3> sim(std::move(ls), {OperationSpec{"mean_curvature", 0.0, INFINITY, {}}});
+  for (int f = 1; f <= 3; ++f) {
+    sim.step(T / 3);
+    const ComponentCount cc = count_components(sim.level_set());
+    MESSAGE("t = " << sim.time() << ": " << counts(cc));
+    if (f >= 2) {
+      // Two balls, equal (symmetric about x = 0) to a few lattice nodes.
+      REQUIRE(cc.bodies.size() >= 2);
+      CHECK(cc.bodies[1] > 6000);
+      CHECK(std::abs(double(cc.bodies[0]) - double(cc.bodies[1])) < 0.02 * double(cc.bodies[0]));
+      CHECK(cc.cavities.empty());
+      // Known defect, not fixed (issue 16 notes): one speck of a single
+      // lattice node appears 3R off the bar's junction, at the band's outer
+      // edge, where the one-sided fits give garbage curvature speeds between
+      // redistancings (a narrow-band cutoff of the speed removed it but broke
+      // the sphere convergence test). Bounded here so that it cannot grow.
+      CHECK(cc.bodies.size() <= 3);
+      for (size_t k = 2; k < cc.bodies.size(); ++k) CHECK(cc.bodies[k] <= 2);
+    }
+  }
+  // The far caps (x beyond the ball centres, away from the bar's stump)
+  // against the shrinking sphere r^2 = r0^2 - 4t, and smooth: the normal
+  // within a few degrees of the exact radial one. Tolerances: the sphere
+  // test of test_normal_flow.cpp measures ~1e-3 at this spacing; 3e-3 and
+  // 0.05 rad leave room for the bar's influence.
+  const SurfaceSamples<3> P = project_near_interface(sim.level_set());
+  const double r = std::sqrt(r0 * r0 - 4.0 * sim.time());
+  double worst = 0, worst_angle = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < P.size(); ++i) {
+    const Vec3d x = P.position(i).cast<double>();
+    if (std::abs(x.x()) < c + 0.05) continue;
+    const Vec3d ctr(x.x() < 0 ? -c : c, 0, 0);
+    ++n;
+    worst = std::max(worst, std::abs((x - ctr).norm() - r));
+    worst_angle = std::max(worst_angle, std::acos(std::clamp((x - ctr).normalized().dot(P.normal_of(i).cast<double>()), -1.0, 1.0)));
+  }
+  MESSAGE("far caps: " << n << " samples, radius error " << worst << ", normal " << worst_angle << " rad");
+  CHECK(n > 1000);
+  CHECK(worst < 3e-3);
+  CHECK(worst_angle < 0.05);
 }

@@ -31,6 +31,7 @@
 
 #include "pbls/core/level_set.h"
 
+#include <array>
 #include <vector>
 
 namespace pbls {
@@ -42,6 +43,8 @@ struct ComponentParams {
 struct ComponentCount {
   std::vector<size_t> bodies;    ///< node count of each body, largest first
   std::vector<size_t> cavities;  ///< node count of each enclosed outside region, largest first
+  /// A node of each body and cavity (same order), x y z (z = 0 in 2D): where to look.
+  std::vector<std::array<float, 3>> body_nodes, cavity_nodes;
   size_t nodes = 0;              ///< lattice nodes
   size_t unsupported = 0;        ///< nodes no support reaches
   float cell = 0.0f;
