@@ -4,6 +4,7 @@
 #include "pbls/base/error.h"
 #include "pbls/core/sampling.h"
 #include "pbls/core/shapes.h"
+#include "pbls/evolution/advection.h"
 #include "pbls/evolution/simulation.h"
 #include "pbls/evolution/surface_samples.h"
 #include "pbls/evolution/topology.h"
@@ -254,4 +255,112 @@ TEST_CASE("topology: a dumbbell pinches into two bodies under mean curvature flo
   CHECK(n > 1000);
   CHECK(worst < 3e-3);
   CHECK(worst_angle < 0.05);
+}
+
+namespace {
+
+// Pushes the two half-spaces x < 0 and x > 0 towards each other and back:
+// u = (-V tanh(x / eps) cos(pi t / T), 0, 0). Far from x = 0 it translates
+// (each ball moves V T / pi by t = T / 2); near x = 0 it compresses, so two
+// facing caps approach exponentially and never touch (the exact flow is a
+// diffeomorphism), and at t = T everything is back where it started.
+class SqueezeField : public VelocityField<3> {
+ public:
+  SqueezeField(double speed, double width, double period) : V_(speed), eps_(width), T_(period) {}
+  Vec3d velocity(const Vec3d& x, double t) const override {
+    return Vec3d(-V_ * std::tanh(x.x() / eps_) * std::cos(M_PI * t / T_), 0, 0);
+  }
+  MatD<3> jacobian(const Vec3d& x, double t) const override {
+    MatD<3> J = MatD<3>::Zero();
+    const double ch = std::cosh(x.x() / eps_);
+    J(0, 0) = -V_ / (eps_ * ch * ch) * std::cos(M_PI * t / T_);
+    return J;
+  }
+  std::string name() const override { return "squeeze"; }
+
+ private:
+  double V_, eps_, T_;
+};
+
+}  // namespace
+
+TEST_CASE("topology: two balls advected into contact and apart separate again") {
+  // Balls r = 0.3 at x = -+0.35 (caps 0.1 apart), h = 0.02. V = 2,
+  // eps = 0.05, T = 0.3: the caps come within h / 8 of each other at
+  // t = T / 2, below what kernels of radius R = 2h resolve, so the level
+  // set merges them; the flow then pulls them apart and at t = T the exact
+  // solution is the two balls again.
+  const double r0 = 0.3, d = 0.7, T = 0.3;
+  auto field = std::make_shared<SqueezeField>(2.0, 0.05, T);
+  // The exact gap at T / 2, by RK4 on the cap point x = d / 2 - r0.
+  double cap = d / 2 - r0;
+  for (int k = 0; k < 1500; ++k) cap = advance_point<3>(*field, Integrator::Rk4, Vec3d(cap, 0, 0), k * T / 3000, T / 3000).x();
+  AdvectionParams ap;
+  ap.spacing = 0.02f;
+  Advector<3> adv(two_spheres(0.02f, r0, d), field, ap);
+  adv.advance_to(T / 2, 0.01);
+  const ComponentCount mid = count_components(adv.level_set(), {0.01f});
+  MESSAGE("t = T/2: exact gap " << 2 * cap << ", " << counts(mid));
+  // A gap of h / 8 is under-resolved: one body, and no speck or bubble.
+  CHECK(cap < 0.0025);
+  CHECK(mid.bodies.size() == 1);
+  CHECK(mid.cavities.empty());
+  adv.advance_to(T, 0.01);
+  const LevelSet<3> end = adv.level_set();
+  const ComponentCount c = count_components(end, {0.01f});
+  MESSAGE("t = T: " << counts(c));
+  CHECK(c.bodies.size() == 2);
+  CHECK(c.cavities.empty());
+  // Back to the balls: the carried surface samples P are the exactly
+  // transported interface (advection.h); the rebuilt zero set should lie
+  // within a small fraction of h of the balls, also at the caps that
+  // touched (the reconstruction there lost the gap and regained it from P).
+  // Measured 3.2e-5 (0.0016 h) and 0.0014 rad; volume 4e-6 relative.
+  // Bounds 3e-4 (h / 70) and 1e-4.
+  const UnionError e = union_error(end, r0, d / 2, 0.0, 0.0);
+  MESSAGE("t = T: largest distance from the balls " << e.far_dist << ", normal " << e.far_angle << " rad");
+  CHECK(e.far > 10000);
+  CHECK(e.far_dist < 3e-4);
+  const VolumeEstimate v = measure_volume(end, {});
+  MESSAGE("volume " << v.volume << " exact " << union_volume(r0, d));
+  CHECK(std::abs(v.volume / union_volume(r0, d) - 1) < 1e-4);
+}
+
+TEST_CASE("topology: Enright's sheet tears at t = 1.5 and closes again by t = 3") {
+  // Enright's test (docs/reference-tests.md): the ball r = 0.15 is drawn
+  // into a sheet thinner than the spacing near t = T / 2 = 1.5, where the
+  // level set tears it into pieces; the carried surface samples keep the
+  // whole interface, so the ball comes back whole at t = 3. h = 0.02 (a
+  // coarse run: seconds; the benchmark runs h = 0.01).
+  auto ball = std::make_shared<Sphere<3>>(Vec3d(0.35, 0.35, 0.35), 0.15);
+  SampleParams<3> sp;
+  sp.spacing = 0.02f;
+  sp.band = 6.0f * sp.spacing;
+  LevelSetParams lp;
+  lp.radius = 2.0f * sp.spacing;
+  AdvectionParams ap;
+  ap.spacing = sp.spacing;
+  Advector<3> adv(LevelSet<3>(sample_shape<3>(*ball, sp), lp), std::make_shared<EnrightField>(3.0), ap);
+  adv.advance_to(1.5, 0.02);
+  const ComponentCount torn = count_components(adv.level_set());
+  size_t specks = 0;
+  for (size_t b : torn.bodies) specks += b <= 2;
+  // Reported, not asserted: how the sheet tears depends on h (measured at
+  // h = 0.02: 74 bodies, the two largest 820 and 778 nodes, 44 of at most 2
+  // nodes, no cavity).
+  MESSAGE("t = 1.5, h = 0.02: " << torn.bodies.size() << " bodies (largest " << torn.bodies[0] << " nodes, " << specks
+                                << " of at most 2 nodes), " << torn.cavities.size() << " cavities");
+  CHECK(torn.bodies.size() >= 1);
+  adv.advance_to(3.0, 0.02);
+  const LevelSet<3> end = adv.level_set();
+  const ComponentCount c = count_components(end);
+  MESSAGE("t = 3: " << counts(c));
+  CHECK(c.bodies.size() == 1);
+  CHECK(c.cavities.empty());
+  const VolumeEstimate v = measure_volume(end, {});
+  const double exact = 4.0 / 3.0 * M_PI * 0.15 * 0.15 * 0.15;
+  MESSAGE("t = 3: volume " << v.volume << " exact " << exact);
+  // Measured 4e-5 relative (the carried samples return the ball; the fits
+  // at R / r = 0.27 and the quadrature); bound 1e-3.
+  CHECK(std::abs(v.volume / exact - 1) < 1e-3);
 }
