@@ -147,7 +147,7 @@ void write_ply(const std::string& path, const PointCloud<D>& cloud, const PlyInf
 }
 
 template <int D>
-PointCloud<D> read_ply(const std::string& path, PlyInfo* info) {
+PointCloud<D> read_ply(const std::string& path, PlyInfo* info, bool require_value) {
   static_assert(D == 2 || D == 3);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
@@ -234,7 +234,7 @@ PointCloud<D> read_ply(const std::string& path, PlyInfo* info) {
   const int ivx = find({"vx"}), ivy = find({"vy"}), ivz = find({"vz"});
   if (ix < 0 || iy < 0 || (D == 3 && iz < 0))
     throw Error(path + ": vertex element lacks x, y" + std::string(D == 3 ? ", z" : "") + " properties");
-  if (iv < 0)
+  if (iv < 0 && require_value)
     throw Error(path + ": vertex element has no signed distance property (value, phi, sdf, distance or scalar_value)");
 
   Reader rd(in, fmt, path);
@@ -273,7 +273,7 @@ PointCloud<D> read_ply(const std::string& path, PlyInfo* info) {
       if constexpr (D == 3) velocity[2].push_back(float(row[size_t(ivz)]));
     }
     if (ir >= 0) radius.push_back(float(row[size_t(ir)]));
-    cloud.push_back(pos, float(row[size_t(iv)]));
+    cloud.push_back(pos, iv >= 0 ? float(row[size_t(iv)]) : 0.0f);
   }
   if (ir >= 0) cloud.radius = std::move(radius);
   if (vel) cloud.velocity = std::move(velocity);
@@ -284,7 +284,7 @@ PointCloud<D> read_ply(const std::string& path, PlyInfo* info) {
 
 template void write_ply(const std::string&, const PointCloud<2>&, const PlyInfo&);
 template void write_ply(const std::string&, const PointCloud<3>&, const PlyInfo&);
-template PointCloud<2> read_ply(const std::string&, PlyInfo*);
-template PointCloud<3> read_ply(const std::string&, PlyInfo*);
+template PointCloud<2> read_ply(const std::string&, PlyInfo*, bool);
+template PointCloud<3> read_ply(const std::string&, PlyInfo*, bool);
 
 }  // namespace pbls

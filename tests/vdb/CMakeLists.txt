@@ -1,5 +1,5 @@
-pbls_add_test_suite(test_vdb test_vdb.cpp)
-target_link_libraries(test_vdb PRIVATE pbls::io pbls::core pbls::testing OpenVDB::openvdb assimp::assimp)
+pbls_add_test_suite(test_vdb test_vdb.cpp test_vdb_velocity.cpp)
+target_link_libraries(test_vdb PRIVATE pbls::io pbls::evolution pbls::core pbls::testing OpenVDB::openvdb assimp::assimp)
 # OpenVDB's own command-line tools (Debian's libopenvdb-tools), when present,
 # make and read files independently of our code.
 find_program(PBLS_VDB_TOOL vdb_tool)

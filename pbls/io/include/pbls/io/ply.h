@@ -30,13 +30,14 @@ template <int D>
 void write_ply(const std::string& path, const PointCloud<D>& cloud, const PlyInfo& info = {});
 
 /// Reads a cloud; validates it (non-finite input names the vertex index).
-/// For D = 2 the z coordinate is ignored.
+/// For D = 2 the z coordinate is ignored. Without require_value a file with
+/// no distance property reads with values 0 (velocity point files).
 template <int D>
-PointCloud<D> read_ply(const std::string& path, PlyInfo* info = nullptr);
+PointCloud<D> read_ply(const std::string& path, PlyInfo* info = nullptr, bool require_value = true);
 
 extern template void write_ply(const std::string&, const PointCloud<2>&, const PlyInfo&);
 extern template void write_ply(const std::string&, const PointCloud<3>&, const PlyInfo&);
-extern template PointCloud<2> read_ply(const std::string&, PlyInfo*);
-extern template PointCloud<3> read_ply(const std::string&, PlyInfo*);
+extern template PointCloud<2> read_ply(const std::string&, PlyInfo*, bool);
+extern template PointCloud<3> read_ply(const std::string&, PlyInfo*, bool);
 
 }  // namespace pbls
