@@ -113,6 +113,11 @@ void read_advect(ParamReader& rd, Op<D>& op) {
   fs.period = rd.number("period", 0.0, 0.0, kHuge);
   fs.center = rd.numbers("center");
   fs.axis = rd.numbers("axis");
+  if (const std::string* f = rd.text("file")) fs.file = *f;
+  if (const std::string* g = rd.text("grid")) fs.grid = *g;
+  fs.fps = rd.number("fps", 0.0, 0.0, kHuge);
+  fs.first_frame = rd.integer("first_frame", 0, 0, 1 << 30);
+  fs.points_radius = rd.number("points_radius", 0.0, 0.0, kHuge);
   AdvectionParams& ap = op.advection;
   try {
     op.field = make_velocity_field<D>(fs);

@@ -5,6 +5,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <atomic>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -189,8 +190,36 @@ void no_rotation_keys(const VelocityFieldSpec& spec) {
       throw Error("velocity field '" + spec.name + "': parameter '" + key + "' does not apply to this field");
 }
 
+// File parameters are errors for the analytic fields, and the reverse.
+void no_file_keys(const VelocityFieldSpec& spec) {
+  const bool any = !spec.file.empty() || !spec.grid.empty() || spec.fps != 0.0 || spec.first_frame != 0 ||
+                   spec.points_radius != 0.0;
+  if (any)
+    throw Error("velocity field '" + spec.name +
+                "': parameters 'file', 'grid', 'fps', 'first_frame' and 'points_radius' apply to the vdb and points "
+                "fields only");
+}
+
+std::atomic<VelocityFileReader> g_file_reader{nullptr};
+
+VelocityFieldPtr<3> make_from_file(const VelocityFieldSpec& spec) {
+  no_rotation_keys(spec);
+  if (spec.period != 0.0)
+    throw Error("velocity field '" + spec.name + "': parameter 'period' does not apply to this field");
+  if (spec.file.empty()) throw Error("velocity field '" + spec.name + "': parameter 'file' is required");
+  if (spec.name == "points" && (!spec.grid.empty() || spec.fps != 0.0 || spec.first_frame != 0))
+    throw Error("velocity field 'points': parameters 'grid', 'fps' and 'first_frame' apply to vdb only");
+  if (spec.name == "vdb" && spec.points_radius != 0.0)
+    throw Error("velocity field 'vdb': parameter 'points_radius' applies to points only");
+  const VelocityFileReader reader = g_file_reader.load();
+  if (!reader)
+    throw Error("velocity field '" + spec.name + "': no file reader installed (pbls::io's install_velocity_readers)");
+  return reader(spec);
+}
+
 template <int D>
 VelocityFieldPtr<D> make_rotation(const VelocityFieldSpec& spec) {
+  no_file_keys(spec);
   check_period("rotation", spec.period);
   VecD<D> c = VecD<D>::Zero();
   if (!spec.center.empty()) {
@@ -211,12 +240,14 @@ VelocityFieldPtr<D> make_rotation(const VelocityFieldSpec& spec) {
 
 VelocityFieldPtr<3> make_enright(const VelocityFieldSpec& spec) {
   no_rotation_keys(spec);
+  no_file_keys(spec);
   if (spec.period != 0.0) check_period(spec.name, spec.period);
   return std::make_shared<EnrightField>(spec.period > 0.0 ? spec.period : 3.0);
 }
 
 VelocityFieldPtr<2> make_vortex(const VelocityFieldSpec& spec) {
   no_rotation_keys(spec);
+  no_file_keys(spec);
   if (spec.period != 0.0) check_period(spec.name, spec.period);
   return std::make_shared<VortexField>(spec.period > 0.0 ? spec.period : 8.0);
 }
@@ -236,9 +267,15 @@ const TypeTable<VelocityFieldMakers>& velocity_field_types() {
         {make_rotation<2>, make_rotation<3>}},
        {"enright", "Enright's 3D deformation test, reversing at period / 2 (default period 3)",
         {nullptr, make_enright}},
-       {"vortex", "the 2D single vortex, reversing at period / 2 (default period 8)", {make_vortex, nullptr}}});
+       {"vortex", "the 2D single vortex, reversing at period / 2 (default period 8)", {make_vortex, nullptr}},
+       {"vdb", "an OpenVDB vector grid: file (one .vdb, or a pattern with #### per frame), grid, fps, first_frame",
+        {nullptr, make_from_file}},
+       {"points", "velocities at PLY points (vx vy vz), MLS-interpolated: file, points_radius",
+        {nullptr, make_from_file}}});
   return table;
 }
+
+void set_velocity_file_reader(VelocityFileReader reader) { g_file_reader.store(reader); }
 
 template <int D>
 std::string velocity_field_names() {

@@ -188,4 +188,15 @@ VelocityFieldPtr<3> read_ply_velocity(const std::string& path, float radius) {
   return std::make_shared<SampledField<3>>(std::move(cloud), radius);
 }
 
+void install_velocity_readers() {
+  set_velocity_file_reader([](const VelocityFieldSpec& spec) -> VelocityFieldPtr<3> {
+    if (spec.name == "points") return read_ply_velocity(spec.file, float(spec.points_radius));
+    VdbVelocityParams vp;
+    vp.grid = spec.grid;
+    if (spec.fps != 0.0) vp.fps = spec.fps;
+    vp.first_frame = spec.first_frame;
+    return read_vdb_velocity(spec.file, vp);
+  });
+}
+
 }  // namespace pbls

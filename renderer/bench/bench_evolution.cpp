@@ -238,6 +238,8 @@ int bench_enright(int argc, char** argv) {
             "field (T = 3); volume loss at t = 1.5 and 3, shape error at t = 3, beside OpenVDB's figures at "
             "100^3 (WENO5, TVD-RK3).");
   add_run_options(args, 0.01, 0.01);
+  args.add_flag("--both", "run both surface modes, carry (the top-level figures) and regenerate (under "
+                "\"regenerate\"), in one JSON");
   args.parse(argc, argv);
   const RunOptions o = read_run_options(args);
   EnrightOptions eo;
@@ -245,7 +247,20 @@ int bench_enright(int argc, char** argv) {
   eo.dt = o.dt;
   eo.advection = o.advection;
   eo.threads = o.threads;
+  const bool both = args.flag("both");
+  if (both) eo.advection.surface = SurfaceMode::Carry;
   Json j = run_enright(eo);
+  j["surface_modes"] =
+      "regenerate is the thesis' scheme (sec. 4.1: copy the near-interface points, project them onto the zero set "
+      "and march, at every rebuild); carry is a marker method the thesis mentions as an option: the surface "
+      "samples are Lagrangian markers moved with the flow and resampled, and the field is rebuilt from them";
+  if (both) {
+    eo.advection.surface = SurfaceMode::Regenerate;
+    const Json r = run_enright(eo);
+    j["regenerate"] = {{"volume_loss_t1_5", r["volume_loss_t1_5"]}, {"volume_loss_t3", r["volume_loss_t3"]},
+                       {"shape_error_t3", r["shape_error_t3"]}, {"points_t3", r["points_t3"]},
+                       {"seconds", r["seconds"]}, {"stats", r["stats"]}};
+  }
   j["openvdb_100cubed_weno5_tvdrk3"] = {{"volume_loss_t1_5", 0.23}, {"volume_loss_t3", 0.35}};
   print(args, j);
   return 0;

@@ -8,11 +8,13 @@
 
 #include "pbls/base/error.h"
 #include "pbls/core/sampling.h"
+#include "pbls/io/velocity.h"
 
 #include <algorithm>
 #include <climits>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 namespace pbls::render {
 
@@ -179,14 +181,24 @@ std::string fingerprint(const std::string& text) {
 
 // A continuous operation goes to pbls::Simulation as text, which reads and
 // checks its parameters (read_simulation validates each at its place).
-void read_continuous(const JsonValue& op, SceneBuilder&, SimulationPlan& plan, std::vector<JsonValue>& continuous) {
+void read_continuous(const JsonValue& op, SceneBuilder& b, SimulationPlan& plan, std::vector<JsonValue>& continuous) {
   OperationSpec spec;
   spec.kind = op.at("type").string();
   for (const auto& [key, value] : op.members()) {
     if (key == "type") continue;
     if (key == "start") spec.start = value.number();
     else if (key == "end") spec.end = value.number();
-    else spec.params[key] = parameter_text(value);
+    else if (key == "file" && value.is_string()) {
+      // A velocity file: found as other data files are; a frame pattern
+      // ('#'), which names no one file, relative to the scene's folder.
+      const std::string f = value.string();
+      if (pbls::is_frame_pattern(f)) {
+        const std::filesystem::path p(f);
+        spec.params[key] = p.is_relative() ? (b.dir / p).string() : f;
+      } else {
+        spec.params[key] = b.resolve_file(value);
+      }
+    } else spec.params[key] = parameter_text(value);
   }
   plan.operations.push_back(spec);
   continuous.push_back(op);
@@ -203,6 +215,7 @@ void read_csg_event(const JsonValue& op, SceneBuilder& b, SimulationPlan& plan, 
 
 std::shared_ptr<const SimulationPlan> read_simulation(const JsonValue& v, SceneBuilder& b, const Sequence& seq,
                                                       std::shared_ptr<const JsonDocument> doc) {
+  pbls::install_velocity_readers();  // advect's vdb and points fields
   auto plan = std::make_shared<SimulationPlan>();
   plan->doc = std::move(doc);
   // The simulated shape: its index in /shapes, or its name.

@@ -154,7 +154,7 @@ TEST_CASE("velocity: bad input is rejected with a message") {
   VelocityFieldSpec spec;
   spec.name = "enrigth";
   CHECK(msg([&] { make_velocity_field<3>(spec); }) ==
-        "unknown velocity field 'enrigth'; valid: rotation, enright");
+        "unknown velocity field 'enrigth'; valid: rotation, enright, vdb, points");
   spec.name = "vortex";
   CHECK(msg([&] { make_velocity_field<3>(spec); }).find("two-dimensional") != std::string::npos);
   spec.name = "enright";

@@ -6,6 +6,7 @@
 #include "pbls/core/sampling.h"
 #include "pbls/core/shapes.h"
 #include "pbls/evolution/advection.h"
+#include "pbls/evolution/simulation.h"
 #include "pbls/io/ply.h"
 #include "pbls/io/velocity.h"
 
@@ -255,5 +256,44 @@ TEST_CASE("ply velocity: points with velocities are interpolated by MLS fits") {
   write_ply<3>(no_vel, cloud);
   CHECK_THROWS_WITH_AS(read_ply_velocity(no_vel),
                        (no_vel + ": no kernel radius: give one, or a 'comment kernel_radius R' in the header").c_str(), Error);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("vdb velocity: a simulation's advect operation reads field vdb") {
+  const fs::path dir = temp_dir("simulation");
+  const std::string path = (dir / "rot.vdb").string();
+  write_grids(path, {rotation_grid(0.05, false)});
+  install_velocity_readers();
+  SampleParams<3> sp;
+  sp.spacing = 0.04f;
+  sp.band = 0.24f;
+  LevelSetParams lp;
+  lp.radius = 0.08f;
+  const Sphere<3> ball(Vec3d(0.35, 0, 0), 0.2);
+  // Through the operation's text parameters, as a scene file passes them.
+  Simulation<3> sim(LevelSet<3>(sample_shape<3>(ball, sp), lp),
+                    {OperationSpec{"advect", 0.0, INFINITY, {{"field", "vdb"}, {"file", path}, {"spacing", "0.04"}, {"max_dt", "0.05"}}}});
+  sim.step(kPeriod / 4);
+  // A quarter turn about kCenter: the ball's centre goes to c + R90 (c0 - c).
+  const Vec3d d = Vec3d(0.35, 0, 0) - kCenter;
+  const Vec3d c1 = kCenter + Vec3d(-d.y(), d.x(), d.z());
+  // The zero set of the resulting level set against the rotated ball.
+  // Bound: a tenth of the spacing (the field is exact; the carried samples
+  // are 1.5e-4 off, above).
+  const SurfaceSamples<3> P = project_near_interface(sim.level_set());
+  REQUIRE(P.size() > 100);
+  double worst = 0.0;
+  for (size_t i = 0; i < P.size(); ++i) worst = std::max(worst, std::abs((P.position(i).cast<double>() - c1).norm() - 0.2));
+  MESSAGE("simulation: zero set within " << worst << " of the rotated ball");
+  CHECK(worst < 0.004);
+  // Parameters of the file fields are errors on the analytic ones.
+  CHECK_THROWS_WITH_AS(Simulation<3>(LevelSet<3>(sample_shape<3>(ball, sp), lp),
+                                     {OperationSpec{"advect", 0.0, INFINITY, {{"field", "enright"}, {"file", path}, {"spacing", "0.04"}, {"max_dt", "0.05"}}}}),
+                       "simulation: operation 0 (advect): velocity field 'enright': parameters 'file', 'grid', 'fps', "
+                       "'first_frame' and 'points_radius' apply to the vdb and points fields only",
+                       Error);
+  CHECK_THROWS_WITH_AS(Simulation<3>(LevelSet<3>(sample_shape<3>(ball, sp), lp),
+                                     {OperationSpec{"advect", 0.0, INFINITY, {{"field", "vdb"}, {"file", (dir / "nope.vdb").string()}, {"spacing", "0.04"}, {"max_dt", "0.05"}}}}),
+                       ("simulation: operation 0 (advect): " + (dir / "nope.vdb").string() + ": no such file").c_str(), Error);
   fs::remove_all(dir);
 }

@@ -121,11 +121,24 @@ class SampledField : public VelocityField<D> {
 /// field does not use must stay at their defaults (checked), so a misspelt
 /// scene parameter cannot pass silently.
 struct VelocityFieldSpec {
-  std::string name;             ///< rotation, enright (3D), vortex (2D)
+  std::string name;             ///< rotation, enright (3D), vortex (2D), vdb, points (3D, from files)
   double period = 0.0;          ///< 0: the field's default (enright 3, vortex 8; rotation needs one)
   std::vector<double> center;   ///< rotation centre, D numbers (default: the origin)
   std::vector<double> axis;     ///< 3D rotation axis, 3 numbers (default +z)
+  // Fields from files (vdb, points; pbls/io/velocity.h):
+  std::string file;             ///< a .vdb file or '#' frame pattern (vdb), a PLY file (points)
+  std::string grid;             ///< vdb: the grid's name; empty: the first float vector grid
+  double fps = 0.0;             ///< vdb pattern: frames per second; 0: 24
+  int first_frame = 0;          ///< vdb pattern: the frame at time 0
+  double points_radius = 0.0;   ///< points: MLS kernel radius; 0: the file's kernel_radius comment
 };
+
+/// Makes the fields read from files (vdb, points). The evolution library
+/// does not read files; pbls::io installs its reader
+/// (install_velocity_readers(), pbls/io/velocity.h). Without one, asking for
+/// such a field is an error saying so.
+using VelocityFileReader = VelocityFieldPtr<3> (*)(const VelocityFieldSpec&);
+void set_velocity_file_reader(VelocityFileReader reader);
 
 /// How an analytic field is built in each dimension; null where the field
 /// does not exist (enright is 3D only, vortex 2D only).

@@ -62,4 +62,8 @@ std::string frame_path(const std::string& pattern, int frame);
 /// kernel_radius comment.
 VelocityFieldPtr<3> read_ply_velocity(const std::string& path, float radius = 0.0f);
 
+/// Installs the readers above for make_velocity_field's `vdb` and `points`
+/// fields (set_velocity_file_reader, velocity_field.h). Idempotent.
+void install_velocity_readers();
+
 }  // namespace pbls
