@@ -266,7 +266,14 @@ std::string markdown(const Json& j) {
        << "| shape error at t = 3 (h) | " << fmt("%.2f", o["shape_error_t3_in_h"].get<double>()) << " | "
        << fmt("%.2f", p["shape_error_t3_in_h"].get<double>()) << " |\n"
        << "| wall time of the advection (s) | " << fmt("%.1f", o["seconds"].get<double>()) << " | "
-       << fmt("%.1f", p["seconds"].get<double>()) << " |\n\n";
+       << fmt("%.1f", p["seconds"].get<double>()) << " |\n\n"
+       << "The pbls column is the `carry` surface mode, a marker method that the thesis mentions as an option "
+          "(sec. 4.1): the surface samples are Lagrangian markers moved with the flow and resampled, and the "
+          "field is rebuilt from them. The thesis' own scheme, `regenerate` (copy, project and march at every "
+          "rebuild), gains volume instead: +27% at t = 1.5 and +45% at t = 3, shape error 46 h, at h = 0.01; "
+          "+90% and +146% at h = 0.02 (`pbls bench enright --both` runs the two side by side). That gain is a "
+          "defect still open (the fits of a distance across sheets thinner than h are biased, and regenerating "
+          "makes the bias permanent at every step; pbls/evolution/advection.h).\n\n";
   }
   md << "Total wall time of the benchmark: " << fmt("%.1f", j["seconds"].get<double>()) << " s.\n";
   return md.str();
