@@ -35,6 +35,11 @@ add_subdirectory(vdb)
 add_subdirectory(sources)
 add_subdirectory(fluids)
 add_subdirectory(cli)
+# libFuzzer targets (tests/fuzz/CMakeLists.txt), in the clang sanitizer build.
+option(PBLS_FUZZ "Build the libFuzzer targets (clang; the debug-asan preset)" OFF)
+if(PBLS_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # The default build must run on x86-64 CPUs without AVX2 (the kernels are
 # chosen at run time, pbls/core/include/pbls/core/simd.h). The program may

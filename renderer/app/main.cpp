@@ -6,6 +6,7 @@
 #include "render/bench/benchmarks.h"
 
 #include "pbls/base/error.h"
+#include "pbls/base/interrupt.h"
 
 #include <cstdio>
 #include <cstring>
@@ -53,6 +54,8 @@ int main(int argc, char** argv) {
     usage(argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;
   }
+  // SIGINT and SIGTERM stop a render between tiles (pbls/base/interrupt.h).
+  pbls::install_interrupt_handler();
   try {
     const std::string cmd = argv[1];
     if (cmd == "bench") {
@@ -66,6 +69,11 @@ int main(int argc, char** argv) {
   } catch (const pbls::app::HelpRequested& e) {
     std::printf("%s\n", e.what());
     return 0;
+  } catch (const pbls::Interrupted& e) {
+    // Outputs are written atomically: what was finished is kept, the image
+    // in progress was not written. 128 + the signal, as a shell reports it.
+    std::fprintf(stderr, "pbls: %s: stopped; finished outputs are kept and nothing partial was written\n", e.what());
+    return 128 + e.signal();
   } catch (const pbls::app::CommandError& e) {
     std::fprintf(stderr, "pbls: error: %s\n", e.what());
     return e.exit_code();

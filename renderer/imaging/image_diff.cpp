@@ -105,6 +105,10 @@ DiffResult compare_images(const RenderLayers& render, const RenderLayers& refere
   r.method =
       params.method == DiffMethod::Auto ? (have_variance ? DiffMethod::ZTest : DiffMethod::Tolerance) : params.method;
   const bool ztest = r.method == DiffMethod::ZTest;
+  if (params.method == DiffMethod::Auto && !ztest)
+    r.fallback = "fell back to a fixed tolerance: neither image has a variance layer (EXR channels variance.R, "
+                 "variance.G, variance.B), which the Z-test needs; render with the film's \"variance\" layer "
+                 "(on unless \"layers\" leaves it out)";
   if (ztest && !have_variance)
     throw Error("image diff: the Z-test needs a variance layer in the render or the reference; neither has one");
   if (ztest) {
@@ -253,6 +257,7 @@ std::string diff_verdict(const DiffResult& r) {
     line += buf;
   }
   if (r.nonfinite_pixels > 0) line += ", " + std::to_string(r.nonfinite_pixels) + " non-finite";
+  if (!r.fallback.empty()) line += "; " + r.fallback;
   return line;
 }
 

@@ -7,6 +7,7 @@
 
 #include "pbls/base/atomic_file.h"
 #include "pbls/base/error.h"
+#include "pbls/base/interrupt.h"
 
 #include <tbb/task_arena.h>
 
@@ -79,6 +80,9 @@ RenderOutputs render_job(const RenderJob& job, const RenderOptions& options) {
   if (!options.exr.empty()) write_exr(options.exr, out.layers, &batch);
   if (!options.png.empty())
     write_png_8bit(options.png, out.layers.color.width(), out.layers.color.height(), 3, png_pixels, &batch);
+  // A SIGINT during the writes leaves the old files: the batch is dropped
+  // uncommitted and its temporaries removed.
+  check_interrupt();
   batch.commit();
   out.exr = options.exr;
   out.png = options.png;

@@ -2,6 +2,7 @@
 #include "pbls/base/timing.h"
 
 #include "pbls/base/error.h"
+#include "pbls/base/interrupt.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -43,6 +44,9 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
   std::atomic<int> done{0};
   tbb::enumerable_thread_specific<ThreadTally> tallies;
   tbb::parallel_for(0, tiles, 1, [&](int tile) {
+    // SIGINT (interrupt.h): the remaining tiles are skipped and the render
+    // throws below, before anything is written.
+    if (interrupt_requested()) return;
     ThreadTally& tally = tallies.local();
     Sampler sampler(s.seed, s.spp);
     const int x0 = (tile % tx) * s.tile_size, y0 = (tile / tx) * s.tile_size;
@@ -93,6 +97,7 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
     const int d = done.fetch_add(1) + 1;
     if (progress) progress(double(d) / double(tiles));
   });
+  check_interrupt();
   if (stats) {
     *stats = RenderStats{};
     for (const auto& t : tallies) {

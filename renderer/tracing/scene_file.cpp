@@ -15,6 +15,7 @@
 
 #include "pbls/base/data_path.h"
 #include "pbls/base/error.h"
+#include "pbls/base/memory.h"
 
 #include "pbls/evolution/velocity_field.h"
 
@@ -137,6 +138,10 @@ void read_film(const JsonValue& v, RenderJob& job) {
   }
   if (const auto f = v.find("filter")) read_type(*f, filter_types()).read(*f, job.filter);
   if (const auto layers = v.find("layers")) {
+    // The list is the film's layers beside RGB; without one a film has the
+    // variance layer (load_scene), which `pbls diff` needs for its Z-test.
+    // "layers": [] turns it off.
+    job.settings.variance = false;
     for (const JsonValue& l : layers->elements()) {
       const std::string name = l.string();
       if (name == "variance") job.settings.variance = true;
@@ -381,6 +386,37 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, d
   return load_scene(path, overrides, options);
 }
 
+namespace {
+
+// The film must fit in memory before anything is built: a render that fails
+// to allocate it would end in std::bad_alloc after the (possibly long) level
+// set build, naming nothing. The estimate per pixel is the layers in
+// floats (RGB 3, variance 3, albedo 3, normal 3, depth 1) twice over (the
+// render's layers and the EXR writer's interleaved copy) plus the display
+// image (3 floats) and the PNG's bytes (3).
+void check_film_memory(const JsonValue& root, const RenderSettings& s, const SceneOverrides& overrides) {
+  const uint64_t floats = 3 + 3 * s.variance + 3 * s.albedo + 3 * s.normal + 1 * s.depth;
+  const uint64_t per_pixel = 2 * 4 * floats + 4 * 3 + 3;
+  const uint64_t bytes = uint64_t(s.width) * uint64_t(s.height) * per_pixel;
+  const std::string size = std::to_string(s.width) + "x" + std::to_string(s.height);
+  const std::string detail = std::to_string(per_pixel) + " bytes per pixel for " + std::to_string(floats) +
+                             " channels of layers, the EXR's copy and the display image";
+  if (overrides.width || overrides.height) {
+    check_memory("--resolution " + size + ": the film", bytes, detail);
+    return;
+  }
+  try {
+    check_memory("the film of " + size + " pixels", bytes, detail);
+  } catch (const Error& e) {
+    const auto film = root.find("film");
+    const auto r = film ? film->find("resolution") : std::nullopt;
+    if (r) r->fail(e.what());
+    throw;
+  }
+}
+
+}  // namespace
+
 RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, const LoadOptions& options) {
   const auto t0 = Clock::now();
   // Shared: a simulated sequence keeps the document (its closures hold
@@ -400,6 +436,8 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, c
     version->fail("this renderer reads scene format version 1");
   CameraAnimation animation;
   detail::read_camera(root.at("camera"), job.camera, animation);
+  // A render carries its variance layer unless the film's "layers" leave it out.
+  job.settings.variance = true;
   if (const auto f = root.find("film")) detail::read_film(*f, job);
   if (const auto i = root.find("integrator")) detail::read_integrator(*i, job);
   if (const auto ms = root.find("materials")) {
@@ -427,6 +465,7 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, c
   if (overrides.height) job.settings.height = *overrides.height;
   if (overrides.seed) job.settings.seed = *overrides.seed;
   if (overrides.integrator) job.integrator.type = *overrides.integrator;
+  check_film_memory(root, job.settings, overrides);
   // The camera validates itself; report its complaints at the camera, for
   // every frame of a sequence (an orbit may pass through a degenerate view).
   auto check_camera = [&](const CameraParams& params, const std::string& when) {

@@ -5,6 +5,7 @@
 #include "pbls/base/timing.h"
 
 #include "pbls/base/error.h"
+#include "pbls/base/memory.h"
 #include "pbls/mesh/convert.h"
 #include "pbls/mesh/mesh.h"
 #include "pbls/io/ply.h"
@@ -170,7 +171,18 @@ std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuil
     const auto spacing = v.find("spacing");
     if (spacing && points) v.fail("give 'spacing' or 'points' (a point budget), not both");
     if (spacing) mp.spacing = spacing->number(1e-9, 1e9);
-    if (points) mp.points = size_t(points->integer(1000, 2000000000));
+    if (points) {
+      mp.points = size_t(points->integer(1000, 2000000000));
+      // 128 bytes a point: `pbls convert` measured 57 (max RSS at 2e5 and
+      // 1e6 points), the level set's fits add 40 (10 float coefficients)
+      // and its grid and the scene's copy of the bricks the rest.
+      try {
+        check_memory("a point budget of " + std::to_string(mp.points), uint64_t(mp.points) * 128,
+                     "128 bytes a point for the conversion, the fits and the grid");
+      } catch (const Error& e) {
+        points->fail(e.what());
+      }
+    }
     // In spacings, as `pbls convert --band`: with a point budget the
     // spacing is only known once the converter has chosen it.
     mp.sampling.band = v.real_or("band", float(mp.sampling.band), 0.5, 1e4);

@@ -11,6 +11,7 @@
 
 #include "pbls/evolution/csg.h"
 #include "pbls/base/error.h"
+#include "pbls/base/interrupt.h"
 #include "pbls/io/ply.h"
 #include "pbls/evolution/simulation.h"
 
@@ -143,6 +144,9 @@ void SequenceSimulation::advance() {
   for (int j = 1; j <= n; ++j) {
     // Boundaries from the frame times, so that frame k ends at t_k exactly.
     const double next = j == n ? t1 : t0 + (t1 - t0) * double(j) / double(n);
+    // SIGINT between steps: the frames and caches already written stay,
+    // and the next run resumes from the last cache (interrupt.h).
+    check_interrupt();
     sim_->step(next - t);
     t = next;
     apply_events(t);
@@ -280,6 +284,7 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
   const int last = todo.back();
   size_t next = 0;  // todo[next]: the next frame to render (the start is at or before todo[0])
   for (;;) {
+    check_interrupt();
     const int k = sim->frame();
     const double t = seq->time_of(k);
     sim_t0 = Clock::now();

@@ -113,6 +113,9 @@ struct DiffResult {
   double mean_abs_error = 0.0;                      ///< mean over finite pixels and channels
   double max_abs_error = 0.0;
   int max_error_x = -1, max_error_y = -1;
+  /// Set when DiffMethod::Auto fell back to the tolerance: why (which
+  /// image lacks which layer). diff_verdict() prints it.
+  std::string fallback;
   double max_z = 0.0;  ///< largest |z| (Z-test)
   int max_z_x = -1, max_z_y = -1;
   Image difference;  ///< RGB, render - reference (NaN where either is)

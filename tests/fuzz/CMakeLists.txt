@@ -1,0 +1,48 @@
+# libFuzzer targets for the readers of hostile input: scene files, PLY point
+# caches, meshes (assimp and our repair), .vdb files. Built only by a clang
+# build with PBLS_FUZZ (the debug-asan preset, which also builds everything
+# with ASan and UBSan and libFuzzer's coverage instrumentation,
+# -fsanitize=fuzzer-no-link), so one sanitizer build serves the suite and
+# the fuzzers.
+#
+# ctest runs each target twice: over the regression inputs in
+# regressions/<target>/ (every crash a fuzzer ever found, run once each,
+# must not crash again), and a short fuzzing run from the seed corpus in
+# corpus/<target>/ (a fixed seed and 20000 executions, a few seconds; new
+# inputs go to the build tree, never into the sources). A long run:
+#   tests/fuzz/run_long.sh build/debug-asan EXECUTIONS
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "PBLS_FUZZ needs clang (libFuzzer); use the debug-asan preset")
+endif()
+
+set(fuzz_runs 20000 CACHE STRING "Executions of each fuzz target's short run in ctest")
+
+function(pbls_add_fuzzer name)
+  cmake_parse_arguments(F "" "DICT" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${F_SOURCES})
+  target_link_libraries(${name} PRIVATE ${F_LIBS} pbls_options)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  string(REPLACE "fuzz_" "" short ${name})
+  set(dict_arg "")
+  if(F_DICT)
+    set(dict_arg "-dict=${CMAKE_CURRENT_SOURCE_DIR}/${F_DICT}")
+  endif()
+  set(work "${CMAKE_CURRENT_BINARY_DIR}/work/${short}")
+  file(MAKE_DIRECTORY "${work}/corpus")
+  # Every regression input, run once (libFuzzer runs the files it is given).
+  file(GLOB regressions CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/regressions/${short}/*")
+  if(regressions)
+    add_test(NAME "${name}: the regression inputs" COMMAND ${name} ${regressions})
+    set_tests_properties("${name}: the regression inputs" PROPERTIES ENVIRONMENT "TMPDIR=${work}")
+  endif()
+  add_test(NAME "${name}: ${fuzz_runs} executions from the seed corpus"
+           COMMAND ${name} -runs=${fuzz_runs} -seed=1 -max_len=65536 -rss_limit_mb=3072 -timeout=20
+                   ${dict_arg} "${work}/corpus" "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${short}")
+  set_tests_properties("${name}: ${fuzz_runs} executions from the seed corpus" PROPERTIES
+                       ENVIRONMENT "TMPDIR=${work}" TIMEOUT 600)
+endfunction()
+
+pbls_add_fuzzer(fuzz_scene SOURCES fuzz_scene.cpp LIBS pbls::render DICT scene.dict)
+pbls_add_fuzzer(fuzz_ply SOURCES fuzz_ply.cpp LIBS pbls::io)
+pbls_add_fuzzer(fuzz_mesh SOURCES fuzz_mesh.cpp LIBS pbls::mesh)
+pbls_add_fuzzer(fuzz_vdb SOURCES fuzz_vdb.cpp LIBS pbls::io)

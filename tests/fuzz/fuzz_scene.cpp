@@ -1,0 +1,15 @@
+// libFuzzer target: the scene-file reader (render/tracing/scene_file.h),
+// read and validated without building (no level-set fits, meshes or maps),
+// as `pbls render` validates a file before anything else. Paths that a
+// fuzzed scene names are resolved relative to the scratch file's folder.
+#include "fuzz_util.h"
+
+#include "render/tracing/scene_file.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  return fuzz::run(data, size, ".json", [](const std::string& path) {
+    pbls::render::LoadOptions options;
+    options.build = false;
+    pbls::render::load_scene(path, {}, options);
+  });
+}
