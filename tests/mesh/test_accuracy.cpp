@@ -15,6 +15,7 @@
 // out (mesh_accuracy.h); the rest must meet the same bounds as closed meshes
 // except near the rims' blending zone, where 0.4 H is allowed.
 #include "mesh_test_util.h"
+#include "test_skip.h"
 
 #include "pbls/mesh/accuracy.h"
 #include "pbls/mesh/convert.h"
@@ -55,14 +56,12 @@ void check_accuracy(const std::string& name, TriangleMesh mesh, double diag_frac
   CHECK(r.mesh_max < bound.mesh_to_zero);
 }
 
-// A CGAL mesh, or (not fetched) the generated stand-in, named in the output.
-void check_cgal(const std::string& file, double fraction, const Expect& bound, TriangleMesh (*fallback)()) {
-  if (const auto path = mesh_test::cgal_mesh(file)) {
-    check_accuracy(file, read_mesh(*path), fraction, bound);
-  } else {
-    MESSAGE("CGAL meshes not fetched: a generated mesh stands in for " << file);
-    check_accuracy("generated stand-in for " + file, fallback(), fraction, bound);
-  }
+// A CGAL mesh; skipped when it was not fetched (a failure under CI). The
+// generated cases above cover the same kinds of surface on every machine.
+void check_cgal(const std::string& file, double fraction, const Expect& bound) {
+  const auto path = mesh_test::cgal_mesh(file);
+  PBLS_REQUIRE_INPUT(path, mesh_test::missing_cgal_mesh(file));
+  check_accuracy(file, read_mesh(*path), fraction, bound);
 }
 
 TriangleMesh torus() { return make_torus_mesh(Vec3d(0.1, 0.2, 0.3), 1.0, 0.35, 64, 32); }
@@ -85,18 +84,18 @@ TEST_CASE("accuracy: generated box with a hole (open)") {
   check_accuracy("box with a hole", holed_box(), 1.0 / 60, {0.15, 0.4});
 }
 
-TEST_CASE("accuracy: fandisk.off (CAD part, sharp edges)") { check_cgal("fandisk.off", 1.0 / 60, {0.15, 0.15}, box); }
+TEST_CASE("accuracy: fandisk.off (CAD part, sharp edges)") { check_cgal("fandisk.off", 1.0 / 60, {0.15, 0.15}); }
 
-TEST_CASE("accuracy: knot1.off (smooth, closed)") { check_cgal("knot1.off", 1.0 / 60, {0.15, 0.15}, torus); }
+TEST_CASE("accuracy: knot1.off (smooth, closed)") { check_cgal("knot1.off", 1.0 / 60, {0.15, 0.15}); }
 
 TEST_CASE("accuracy: elephant.off (closed, thin trunk and tail)") {
-  check_cgal("elephant.off", 1.0 / 60, {0.2, 0.2}, torus);
+  check_cgal("elephant.off", 1.0 / 60, {0.2, 0.2});
 }
 
 TEST_CASE("accuracy: elephant-with-holes.off (open: 1353 boundary edges)") {
-  check_cgal("elephant-with-holes.off", 1.0 / 60, {0.25, 0.4}, holed_box);
+  check_cgal("elephant-with-holes.off", 1.0 / 60, {0.25, 0.4});
 }
 
 TEST_CASE("accuracy: mech-holes-shark.off (open CAD part)") {
-  check_cgal("mech-holes-shark.off", 1.0 / 60, {0.15, 0.4}, holed_box);
+  check_cgal("mech-holes-shark.off", 1.0 / 60, {0.15, 0.4});
 }

@@ -1,6 +1,7 @@
 // The triangle BVH's closest point against brute force, and the Voronoi
 // regions of the point-triangle test.
 #include "mesh_test_util.h"
+#include "test_skip.h"
 
 #include "pbls/mesh/bvh.h"
 #include "pbls/mesh/generate.h"
@@ -53,15 +54,12 @@ void check_against_brute_force(const TriangleMesh& m, int queries, uint64_t seed
 TEST_CASE("BVH: closest point equals brute force on random queries (generated meshes)") {
   check_against_brute_force(make_torus_mesh(Vec3d(0.2, -0.1, 0.3), 1.0, 0.3, 40, 16), 1000, 1);
   check_against_brute_force(make_box_mesh(Vec3d(-1, -2, -3), Vec3d(1, 2, 3), 5), 1000, 2);
+  check_against_brute_force(make_sphere_mesh(Vec3d::Zero(), 1.0, 20), 500, 3);
 }
 
 TEST_CASE("BVH: closest point equals brute force on a CGAL mesh") {
   const auto path = mesh_test::cgal_mesh("elephant.off");
-  if (!path) {
-    MESSAGE("CGAL meshes not fetched: using a generated sphere instead of elephant.off");
-    check_against_brute_force(make_sphere_mesh(Vec3d::Zero(), 1.0, 20), 500, 3);
-    return;
-  }
+  PBLS_REQUIRE_INPUT(path, mesh_test::missing_cgal_mesh("elephant.off"));
   check_against_brute_force(load_mesh(*path), 500, 3);
 }
 

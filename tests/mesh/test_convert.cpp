@@ -1,6 +1,7 @@
 // Mesh conversion (thesis ch. 5): the samples, their values and signs (the
 // sharp-edge problem of sec. 5.1), adaptivity, determinism, budgets, caching.
 #include "mesh_test_util.h"
+#include "test_skip.h"
 
 #include "pbls/base/error.h"
 #include "pbls/mesh/accuracy.h"
@@ -17,19 +18,15 @@ using namespace pbls;
 
 namespace {
 
-// fandisk.off when fetched, else a box: both closed, with sharp edges.
-TriangleMesh sharp_mesh(std::string* name) {
-  if (const auto path = mesh_test::cgal_mesh("fandisk.off")) {
-    *name = "fandisk.off";
-    return load_mesh(*path);
-  }
-  MESSAGE("CGAL meshes not fetched: using a generated box instead of fandisk.off");
-  *name = "generated box";
+// A generated box, closed with sharp edges, as fandisk is.
+TriangleMesh sharp_box() {
   TriangleMesh m = make_box_mesh(Vec3d(-0.4, -0.3, -0.2), Vec3d(0.4, 0.3, 0.2), 4);
   MeshReport rep;
   repair_mesh(m, rep);
   return m;
 }
+
+void check_sharp_edges(const std::string& name, const TriangleMesh& m);
 
 }  // namespace
 
@@ -86,8 +83,18 @@ TEST_CASE("convert: thesis ch. 5 samples: vertices and face points at 0, an offs
 }
 
 TEST_CASE("sharp edges: no sample of fandisk has the wrong sign (oracles: pseudo-normals, exact winding)") {
-  std::string name;
-  const TriangleMesh m = sharp_mesh(&name);
+  const auto path = mesh_test::cgal_mesh("fandisk.off");
+  PBLS_REQUIRE_INPUT(path, mesh_test::missing_cgal_mesh("fandisk.off"));
+  check_sharp_edges("fandisk.off", load_mesh(*path));
+}
+
+TEST_CASE("sharp edges: no sample of a generated box has the wrong sign (oracles: pseudo-normals, exact winding)") {
+  check_sharp_edges("generated box", sharp_box());
+}
+
+namespace {
+
+void check_sharp_edges(const std::string& name, const TriangleMesh& m) {
   MeshConvertParams p;
   p.spacing = 0.02;
   const MeshConversion conv = convert_mesh(m, p);
@@ -131,6 +138,8 @@ TEST_CASE("sharp edges: no sample of fandisk has the wrong sign (oracles: pseudo
   CHECK(wrong_pseudo == 0);
   CHECK(wrong_exact == 0);
 }
+
+}  // namespace
 
 TEST_CASE("sharp edges: fig. 5.2's failure (offsets across an acute edge) does not happen") {
   // A prism whose cross-section has a 20 degree apex: a face sample near the

@@ -1,6 +1,7 @@
 // Generalised winding numbers: exact on closed meshes, 1/2 on a hole's plane,
 // and the hierarchical evaluation against the brute-force sum.
 #include "mesh_test_util.h"
+#include "test_skip.h"
 
 #include "pbls/mesh/generate.h"
 #include "pbls/base/rng.h"
@@ -82,15 +83,9 @@ TEST_CASE("winding: the hierarchical sum agrees with brute force, better with ea
   for (size_t i = 0; i < q.size(); i += 10) CHECK(all(q[i]) == doctest::Approx(exact[i]).epsilon(1e-9));
 }
 
-TEST_CASE("winding: fast and brute force agree in sign on an open CGAL mesh") {
-  const auto path = mesh_test::cgal_mesh("elephant-with-holes.off");
-  TriangleMesh m;
-  if (path) {
-    m = load_mesh(*path);
-  } else {
-    MESSAGE("CGAL meshes not fetched: using a generated box with a hole instead of elephant-with-holes.off");
-    m = make_box_with_hole(Vec3d(0, 0, 0), Vec3d(1, 1, 1), 10, 0.2);
-  }
+namespace {
+
+void check_fast_sign(const TriangleMesh& m) {
   const TriangleBvh bvh(m);
   const FastWinding fast(bvh);
   const BoxD box = m.bounds();
@@ -109,4 +104,16 @@ TEST_CASE("winding: fast and brute force agree in sign on an open CGAL mesh") {
   CHECK(compared > 400);
   CHECK(differ == 0);
   CHECK(worst < 0.05);  // default beta = 1.5: 1.4e-2 measured
+}
+
+}  // namespace
+
+TEST_CASE("winding: fast and brute force agree in sign on an open CGAL mesh") {
+  const auto path = mesh_test::cgal_mesh("elephant-with-holes.off");
+  PBLS_REQUIRE_INPUT(path, mesh_test::missing_cgal_mesh("elephant-with-holes.off"));
+  check_fast_sign(load_mesh(*path));
+}
+
+TEST_CASE("winding: fast and brute force agree in sign on a generated box with a hole") {
+  check_fast_sign(make_box_with_hole(Vec3d(0, 0, 0), Vec3d(1, 1, 1), 10, 0.2));
 }

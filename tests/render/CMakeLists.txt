@@ -15,3 +15,23 @@ target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shadi
 # test_data_path runs the mesh fetch script with CMake in its print mode.
 add_dependencies(test_render pbls)
 target_compile_definitions(test_render PRIVATE PBLS_CMAKE_COMMAND="${CMAKE_COMMAND}")
+
+# Every shipped scene (scenes/*.json, found again whenever one is added),
+# rendered small by the program: stills once, sequences for their first two
+# frames and then again to check that they resume (render_shipped.sh). The
+# sanitizer build skips the scenes that convert a CGAL mesh at the scene's
+# spacing (minutes at -O1 with ASan), and says so.
+file(GLOB shipped_scenes CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/scenes/*.json")
+set(mesh_scenes "")
+if(NOT CMAKE_BUILD_TYPE STREQUAL "Release")
+  set(mesh_scenes "MESH_SCENES=skip")
+endif()
+foreach(scene IN LISTS shipped_scenes)
+  get_filename_component(stem "${scene}" NAME_WE)
+  set(name "pbls render: shipped scene ${stem}.json, small")
+  add_test(NAME "${name}"
+           COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/render_shipped.sh" $<TARGET_FILE:pbls> "${scene}"
+                   "${CMAKE_CURRENT_BINARY_DIR}/shipped/${stem}")
+  set_tests_properties("${name}" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
+                       ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache;${mesh_scenes}")
+endforeach()

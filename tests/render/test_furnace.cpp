@@ -58,17 +58,41 @@ struct Furnace {
   double mean_abs = 0.0;  // mean |pixel - 1|
   double max_abs = 0.0;
   uint64_t nan_samples = 0;
+  // An object that is never hit also renders as 1 in the furnace, so the
+  // tests check that it was hit: `coverage` is the mean over pixels of the
+  // fraction of camera samples that hit (the depth layer, 0 for a miss, is
+  // > 0 exactly where a sample hit; its per-pixel mean is not a fraction, so
+  // the fraction comes from the albedo layer of a white material, which is
+  // 1 for a hit and 0 for a miss), `hit_pixels` the pixels any sample hit.
+  double coverage = 0.0;
+  int hit_pixels = 0;
 };
+
+constexpr double kPi = 3.14159265358979323846;
+const Vec3f kEye(0.3f, -0.2f, 3.2f);
+constexpr double kFovDegrees = 40.0;
+
+// The fraction of the square image that a sphere of radius r at the origin
+// covers, seen from kEye looking at its centre: its silhouette is a circle
+// of half-angle asin(r / d), whose tangent-space radius tan(asin(r / d))
+// against the image's half-width tan(fov / 2) gives the area ratio
+// pi tan^2(asin(r / d)) / (2 tan(fov / 2))^2 (0.633 for the unit sphere).
+double sphere_coverage(double r) {
+  const double d = kEye.cast<double>().norm();
+  const double t = std::tan(std::asin(r / d)), half = std::tan(kFovDegrees * kPi / 360.0);
+  return kPi * t * t / (4.0 * half * half);
+}
 
 Furnace render_furnace(Scene& scene, int spp, int max_depth) {
   scene.add_light(std::make_shared<const ConstantEnvironment>(Spectrum::Ones()));
   scene.commit();
   CameraParams cp;
-  cp.eye = Vec3f(0.3f, -0.2f, 3.2f);
+  cp.eye = kEye;
   cp.target = Vec3f::Zero();
-  cp.fov_degrees = 40.0f;  // the sphere fills most of the frame
+  cp.fov_degrees = float(kFovDegrees);  // the sphere fills most of the frame
   RenderSettings s;
   s.width = s.height = 16;
+  s.albedo = s.depth = true;
   s.spp = spp;
   s.seed = 17;
   const Camera cam(cp, s.width, s.height);
@@ -87,7 +111,13 @@ Furnace render_furnace(Scene& scene, int spp, int max_depth) {
   f.mean /= n;
   f.mean_abs /= n;
   f.nan_samples = stats.nan_samples;
-  MESSAGE("furnace: mean ", f.mean, ", mean |v - 1| ", f.mean_abs, ", max |v - 1| ", f.max_abs);
+  for (size_t i = 0; i < out.depth.data().size(); ++i) {
+    f.coverage += out.albedo.data()[3 * i];
+    f.hit_pixels += out.depth.data()[i] > 0.0f;
+  }
+  f.coverage /= double(out.depth.data().size());
+  MESSAGE("furnace: mean ", f.mean, ", mean |v - 1| ", f.mean_abs, ", max |v - 1| ", f.max_abs, ", coverage ",
+          f.coverage, ", ", f.hit_pixels, " pixels hit");
   return f;
 }
 
@@ -95,6 +125,17 @@ int white_diffuse(Scene& scene) {
   DiffuseParams p;
   p.albedo = Spectrum::Ones();
   return scene.add_material(std::make_shared<const Diffuse>(p));
+}
+
+// The silhouette: about 45 of the 256 pixels straddle its edge, each with
+// a hit fraction known to about 0.5 / sqrt(spp) = 0.03 at 256 samples (less
+// at 64 with the filter's spread), so the mean over the image is within
+// 0.002 of the analytic fraction from noise and the pixel-centre placement;
+// 0.01 is that with a margin of five, while a missed or a doubled surface
+// is off by 0.6. Every pixel inside the circle is hit.
+void check_sphere_coverage(const Furnace& f) {
+  CHECK(std::abs(f.coverage - sphere_coverage(1.0)) < 0.01);
+  CHECK(f.hit_pixels >= int(sphere_coverage(1.0) * 256.0));
 }
 
 }  // namespace
@@ -110,6 +151,7 @@ TEST_CASE("furnace: an albedo-1 diffuse level-set sphere vanishes in a uniform e
   CHECK(f.nan_samples == 0);
   CHECK(std::abs(f.mean - 1.0) < 0.005);
   CHECK(f.mean_abs < 0.01);
+  check_sphere_coverage(f);
 }
 
 TEST_CASE("furnace: an albedo-1 diffuse mesh sphere vanishes in a uniform environment") {
@@ -119,6 +161,7 @@ TEST_CASE("furnace: an albedo-1 diffuse mesh sphere vanishes in a uniform enviro
   CHECK(f.nan_samples == 0);
   CHECK(std::abs(f.mean - 1.0) < 0.005);
   CHECK(f.mean_abs < 0.01);
+  check_sphere_coverage(f);
 }
 
 // Every path through the glass is a chain of delta events with weight
@@ -135,6 +178,7 @@ TEST_CASE("furnace: a dielectric level-set sphere conserves energy") {
   CHECK(f.nan_samples == 0);
   CHECK(std::abs(f.mean - 1.0) < 1e-4);
   CHECK(f.max_abs < 1e-4);
+  check_sphere_coverage(f);
 }
 
 // A thin two-sided sheet in the furnace: each side sees a hemisphere of
@@ -148,5 +192,8 @@ TEST_CASE("furnace: a two-sided diffuse quad vanishes seen from either side") {
     const Furnace f = render_furnace(scene, 64, 8);
     CHECK(std::abs(f.mean - 1.0) < 0.005);
     CHECK(f.mean_abs < 0.01);
+    // The 6 x 6 quad fills the view (1.2 wide at this distance).
+    CHECK(f.coverage == doctest::Approx(1.0).epsilon(1e-6));
+    CHECK(f.hit_pixels == 256);
   }
 }

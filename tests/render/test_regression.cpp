@@ -8,7 +8,9 @@
 // small per pixel to show at 32 samples (tests/render/README.md). On a
 // failure the render and a difference heat map are written under
 // <build>/tests/render/failures/. To regenerate the references on purpose:
-//   PBLS_REGENERATE_REFERENCES=1 build/release/tests/render/test_render -tc='regression: *'
+//   tests/render/regenerate_references.sh [BUILD_DIR]
+// (with PBLS_REGENERATE_REFERENCES set, every case writes its reference and
+// fails, so a regeneration can never pass as a test run).
 #include "render_test_util.h"
 
 #include "render/imaging/image_diff.h"
@@ -80,7 +82,10 @@ void regression_case(const std::string& name) {
     // The scene's path on this machine stays out of the repository.
     reference.metadata.erase("pbls:scene");
     write_exr(ref_path, reference);
-    MESSAGE("regenerated " << ref_path);
+    // A regeneration run compares nothing, so it must not count as a pass:
+    // every case fails, naming the file it wrote
+    // (tests/render/regenerate_references.sh expects that).
+    FAIL_CHECK("regenerated " << ref_path << " (PBLS_REGENERATE_REFERENCES is set: nothing was tested)");
     return;
   }
   REQUIRE_MESSAGE(fs::exists(ref_path), "no reference ", ref_path, "; see tests/render/README.md");

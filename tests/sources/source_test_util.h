@@ -41,6 +41,16 @@ inline std::optional<std::string> cgal_mesh(const std::string& name) {
   return std::nullopt;
 }
 
+/// Why a CGAL mesh is absent: where it was looked for and what the build's
+/// fetch said (its stamp). For PBLS_REQUIRE_INPUT (test_skip.h).
+inline std::string missing_cgal_mesh(const std::string& name) {
+  std::ifstream stamp(fs::path(PBLS_BINARY_DIR) / "test-data" / "cgal-meshes.stamp");
+  std::string fetch;
+  std::getline(stamp, fetch);
+  return pbls::data_file_not_found("cgal/" + name, pbls::data_search_path()) +
+         "; the build's fetch of CGAL's meshes: " + (fetch.empty() ? "not run" : fetch);
+}
+
 /// The scene file around one shape: a pinhole camera (replaced by the
 /// tests, which shoot their own rays), one material.
 inline std::string scene_json(const std::string& shape) {

@@ -35,12 +35,7 @@ TEST_CASE("shipped scenes: armadillo.json loads with every key known when the me
   REQUIRE(name == "cgal/armadillo.off");
   std::vector<DataFolder> folders = data_search_path();
   folders.insert(folders.begin(), {scene.parent_path(), "the scene file's folder"});
-  if (!find_data_file(name, folders)) {
-    std::ifstream stamp(fs::path(PBLS_BINARY_DIR) / "test-data" / "cgal-meshes.stamp");
-    std::string fetch;
-    std::getline(stamp, fetch);
-    PBLS_SKIP_TEST(data_file_not_found(name, folders) << "; the build's fetch: " << (fetch.empty() ? "not run" : fetch));
-  }
+  PBLS_REQUIRE_INPUT(find_data_file(name, folders), missing_cgal_mesh("armadillo.off"));
 #ifndef NDEBUG
   // Measured: pbls convert of this mesh at 4x the scene's spacing took 2.4 s
   // in the release build and 424 s in the debug-asan one.

@@ -1,7 +1,8 @@
 // Silhouettes of meshes converted to level sets through scene files
 // against Embree's own triangles of the same file: a closed mesh and one
-// with holes (CGAL's elephant and elephant-with-holes; generated meshes
-// when those are absent), converted at a spacing h of 1/100 of the
+// with holes (CGAL's elephant and elephant-with-holes, skipped when absent,
+// a failure under CI; and generated ones, a torus and a box with a hole,
+// always), converted at a spacing h of 1/100 of the
 // bounding box diagonal, seen from eight directions at 128 x 128 pixels
 // (a pixel is about 0.9 h). The primary-hit masks of the closed mesh must
 // agree to an intersection over union of at least 0.995 in every view.
@@ -12,6 +13,7 @@
 // pixels (worst IoU 0.9962, measured). A level set that loses a thin part
 // (a tusk, the tail tip) or bulges by a tenth of h flips tens more.
 #include "source_test_util.h"
+#include "test_skip.h"
 
 #include "pbls/mesh/mesh.h"
 #include "pbls/mesh/generate.h"
@@ -31,28 +33,20 @@ struct Case {
   std::string closed_original;  // for an open mesh cut from a closed one, that one
 };
 
-std::vector<Case> cases(const fs::path& dir) {
-  std::vector<Case> out;
+// CGAL's elephant and elephant-with-holes (both fetched, else nothing).
+std::vector<Case> cgal_cases() {
   const auto closed = cgal_mesh("elephant.off"), open = cgal_mesh("elephant-with-holes.off");
-  if (closed) {
-    out.push_back({"elephant", *closed, false, ""});
-  } else {
-    MESSAGE("CGAL's elephant.off is absent (see tests/mesh/CMakeLists.txt): using a generated torus");
-    const std::string p = (dir / "torus.off").string();
-    write_off(p, make_torus_mesh(Vec3d(0.1, 0.2, 0.0), 1.0, 0.3, 96, 48));
-    out.push_back({"torus", p, false, ""});
-  }
-  if (open) {
-    // Every vertex of elephant-with-holes is one of elephant's: its holes
-    // are faces taken out of the closed elephant.
-    out.push_back({"elephant-with-holes", *open, true, closed ? *closed : ""});
-  } else {
-    MESSAGE("CGAL's elephant-with-holes.off is absent: using a generated box with a hole");
-    const std::string p = (dir / "box_with_hole.off").string();
-    write_off(p, make_box_with_hole(Vec3d(-1, -0.6, -0.4), Vec3d(1, 0.6, 0.4), 24, 0.3));
-    out.push_back({"box-with-hole", p, true, ""});
-  }
-  return out;
+  if (!closed || !open) return {};
+  // Every vertex of elephant-with-holes is one of elephant's: its holes
+  // are faces taken out of the closed elephant.
+  return {{"elephant", *closed, false, ""}, {"elephant-with-holes", *open, true, *closed}};
+}
+
+std::vector<Case> generated_cases(const fs::path& dir) {
+  const std::string torus = (dir / "torus.off").string(), holed = (dir / "box_with_hole.off").string();
+  write_off(torus, make_torus_mesh(Vec3d(0.1, 0.2, 0.0), 1.0, 0.3, 96, 48));
+  write_off(holed, make_box_with_hole(Vec3d(-1, -0.6, -0.4), Vec3d(1, 0.6, 0.4), 24, 0.3));
+  return {{"torus", torus, false, ""}, {"box-with-hole", holed, true, ""}};
 }
 
 // Cameras on eight directions around the box (the six axes and two
@@ -113,11 +107,8 @@ double check_views(const std::string& what, const Scene& a, const Scene& b, cons
   return worst;
 }
 
-}  // namespace
-
-TEST_CASE("silhouettes: meshes converted at 1/100 of the diagonal match Embree's triangles from eight directions") {
-  const fs::path dir = scratch_dir("silhouette");
-  for (const Case& c : cases(dir)) {
+void check_silhouettes(const fs::path& dir, const std::vector<Case>& cases) {
+  for (const Case& c : cases) {
     const pbls::TriangleMesh mesh = read_mesh(c.path);
     const BoxD b = mesh.bounds();
     const double spacing = b.sizes().norm() / 100.0;
@@ -157,4 +148,18 @@ TEST_CASE("silhouettes: meshes converted at 1/100 of the diagonal match Embree's
       check_views(c.name + " against the closed original", *ls.scene, *orig.scene, cams, false, 0.985);
     }
   }
+}
+
+}  // namespace
+
+TEST_CASE("silhouettes: CGAL's elephants converted at 1/100 of the diagonal match Embree's triangles from eight directions") {
+  const auto cases = cgal_cases();
+  PBLS_REQUIRE_INPUT(!cases.empty(), (cgal_mesh("elephant.off") ? sources_test::missing_cgal_mesh("elephant-with-holes.off")
+                                                                 : sources_test::missing_cgal_mesh("elephant.off")));
+  check_silhouettes(scratch_dir("silhouette_cgal"), cases);
+}
+
+TEST_CASE("silhouettes: generated meshes converted at 1/100 of the diagonal match Embree's triangles from eight directions") {
+  const fs::path dir = scratch_dir("silhouette_generated");
+  check_silhouettes(dir, generated_cases(dir));
 }
