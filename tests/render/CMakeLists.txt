@@ -35,3 +35,19 @@ foreach(scene IN LISTS shipped_scenes)
   set_tests_properties("${name}" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
                        ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache;${mesh_scenes}")
 endforeach()
+
+# Fault tests of the program (faults.sh): memory limits, a full file
+# system, SIGKILL at random moments, SIGINT. Tiny renders, seconds each;
+# the release build only (they test the program's behaviour, not its
+# memory safety, and the sanitizer build's slower renders would stretch
+# the kill timings).
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  foreach(fault memory disk kill sigint)
+    set(name "pbls faults: ${fault}")
+    add_test(NAME "${name}"
+             COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/faults.sh" $<TARGET_FILE:pbls> "${PROJECT_SOURCE_DIR}/scenes"
+                     "${CMAKE_CURRENT_BINARY_DIR}/faults/${fault}" ${fault} 12)
+    set_tests_properties("${name}" PROPERTIES TIMEOUT 600
+                         ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache")
+  endforeach()
+endif()
