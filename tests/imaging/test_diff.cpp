@@ -59,6 +59,7 @@ TEST_CASE("Z-test: independent noisy renders of one image pass, 5% brighter fail
     const RenderLayers b = test::noisy(mean, 0.002f, 2 * seed + 1);
     const DiffResult same = compare_images(a, b);
     CHECK(same.method == DiffMethod::ZTest);
+    CHECK(same.fallback.empty());
     CHECK(same.pass);
     CHECK(same.failing_pixels == 0);
     CHECK(same.max_z < 5.8);  // the Sidak threshold here is 5.45
@@ -221,6 +222,14 @@ TEST_CASE("tolerance method without variance: thresholds and the allowed fractio
   CHECK(r.method == DiffMethod::Tolerance);
   CHECK(r.pass);
   CHECK(r.max_abs_error == 0.0);
+  // Auto fell back: the verdict says so and names the missing layer.
+  CHECK(r.fallback.find("neither image has a variance layer") != std::string::npos);
+  CHECK(diff_verdict(r).find("; fell back to a fixed tolerance: neither image has a variance layer (EXR channels "
+                             "variance.R") != std::string::npos);
+  // Asked for by name, the tolerance is no fallback.
+  DiffParams tolerance;
+  tolerance.method = DiffMethod::Tolerance;
+  CHECK(compare_images(a, b, tolerance).fallback.empty());
   // Within abs 1e-3 + rel 1e-2 everywhere.
   for (float& v : b.color.data()) v *= 1.005f;
   CHECK(compare_images(a, b).pass);

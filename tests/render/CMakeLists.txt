@@ -51,3 +51,11 @@ if(CMAKE_BUILD_TYPE STREQUAL "Release")
                          ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache")
   endforeach()
 endif()
+
+# Regression use by default: renders carry the variance layer, `pbls diff`
+# passes two seeds and says when it must fall back (diff_default.sh).
+add_test(NAME "pbls diff: two seeds of the default scene pass, its light off fails, no variance layer is named"
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/diff_default.sh" $<TARGET_FILE:pbls> "${PROJECT_SOURCE_DIR}/scenes"
+                 "${CMAKE_CURRENT_BINARY_DIR}/diff_default")
+set_tests_properties("pbls diff: two seeds of the default scene pass, its light off fails, no variance layer is named"
+                     PROPERTIES TIMEOUT 600 ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache")

@@ -293,3 +293,43 @@ TEST_CASE("scene files: the shipped scenes load with every key known") {
   }
   CHECK(sequences + skipped >= 7);
 }
+
+TEST_CASE("scene files: a film has the variance layer unless its layers leave it out") {
+  const fs::path dir = scratch_dir("variance_default");
+  auto settings = [&](const std::string& name, const std::string& film) {
+    write_text(dir / (name + ".json"), std::string("{") + kCameraJson + film + "}");
+    SceneOverrides over;
+    LoadOptions lo;
+    lo.build = false;
+    return load_scene((dir / (name + ".json")).string(), over, lo).settings;
+  };
+  CHECK(settings("no_film", "").variance);
+  CHECK(settings("no_layers", R"(, "film": {"resolution": [8, 8]})").variance);
+  const RenderSettings depth_only = settings("depth", R"(, "film": {"layers": ["depth"]})");
+  CHECK_FALSE(depth_only.variance);
+  CHECK(depth_only.depth);
+  CHECK_FALSE(settings("none", R"(, "film": {"layers": []})").variance);
+  CHECK(settings("listed", R"(, "film": {"layers": ["variance"]})").variance);
+}
+
+TEST_CASE("scene files: a film too large for the memory is refused at its key with the estimated size") {
+  const fs::path dir = scratch_dir("film_memory");
+  write_text(dir / "big.json", std::string("{") + kCameraJson + R"(,
+  "film": {"resolution": [65536, 65536]}})");
+  // 63 bytes a pixel (RGB and variance twice, the display image, the PNG).
+  setenv("PBLS_MEMORY_LIMIT", "512M", 1);  // below any machine's MemAvailable that runs the suite
+  const std::string msg = load_error((dir / "big.json").string());
+  unsetenv("PBLS_MEMORY_LIMIT");
+  CHECK_MESSAGE(msg.find("big.json:2:") != std::string::npos, msg);
+  CHECK_MESSAGE(msg.find("/film/resolution: the film of 65536x65536 pixels needs an estimated 252 GiB") !=
+                    std::string::npos,
+                msg);
+  CHECK_MESSAGE(msg.find("more than the 512 MiB available ($PBLS_MEMORY_LIMIT)") != std::string::npos, msg);
+  // The same film without variance: 39 bytes a pixel.
+  write_text(dir / "lean.json", std::string("{") + kCameraJson + R"(,
+  "film": {"resolution": [65536, 65536], "layers": []}})");
+  setenv("PBLS_MEMORY_LIMIT", "512M", 1);  // below any machine's MemAvailable that runs the suite
+  const std::string lean = load_error((dir / "lean.json").string());
+  unsetenv("PBLS_MEMORY_LIMIT");
+  CHECK_MESSAGE(lean.find("needs an estimated 156 GiB") != std::string::npos, lean);
+}
