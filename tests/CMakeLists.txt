@@ -47,8 +47,10 @@ endif()
 # qemu's user-mode emulator installed, a subset of test_core and test_render
 # runs on an emulated CPU without AVX: it must pass on the baseline kernels,
 # and an AVX instruction run outside them is SIGILL. Skipped without qemu.
-# Neither is registered for a PBLS_MARCH build, which needs its CPU.
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND NOT PBLS_MARCH)
+# Neither is registered for a PBLS_MARCH build, which needs its CPU, nor
+# for a sanitizer build (other code generation; ASan's shadow memory under
+# qemu-user).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND NOT PBLS_MARCH AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   add_test(NAME "pbls: AVX instructions only in the run-time kernels"
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_avx2_confined.sh $<TARGET_FILE:pbls>)
   find_program(PBLS_QEMU_X86_64 qemu-x86_64 DOC "qemu user-mode emulator (qemu-user), for the tests without AVX2")

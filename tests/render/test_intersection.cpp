@@ -263,8 +263,14 @@ TEST_CASE("intersection: occlusion agrees with the closest hit, and tmin/tmax bo
     SurfaceHit hit;
     const bool h = s.scene.intersect(ray, &hit);
     CHECK(s.scene.occluded(ray) == h);
+    // tmax cuts the ray where the exact sphere says: a hit exactly when the
+    // sphere is nearer than tmax (rays whose crossing lies within the depth
+    // tolerance of tmax may go either way), at the exact distance. (hit.t <
+    // tmax alone is what Embree guarantees for any accepted hit.)
+    const float te = exact_sphere_t(ray.o, ray.d);
+    if (std::abs(te - ray.tmax) > kDepthTolerance) CHECK(h == (te < ray.tmax));
     if (h) {
-      CHECK(hit.t < ray.tmax);
+      CHECK(std::abs(hit.t - te) < kDepthTolerance);
       // Starting beyond the first hit finds the far side, not the near one.
       Ray further = ray;
       further.tmin = hit.t + 0.01f;

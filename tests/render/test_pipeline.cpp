@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -90,7 +91,9 @@ TEST_CASE("pipeline: the EXR holds the returned layers and stamps, the PNG is th
     ++progress_calls;
     if (f == 1.0) finished = true;
   };
+  const auto wall0 = std::chrono::steady_clock::now();
   const RenderOutputs r = render_job(job, o);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   CHECK(r.exr == o.exr);
   CHECK(r.png == o.png);
   CHECK(entries(dir / "out") == std::vector<std::string>{"tiny.exr", "tiny.png"});
@@ -124,7 +127,13 @@ TEST_CASE("pipeline: the EXR holds the returned layers and stamps, the PNG is th
   CHECK(r.stats.samples == 12u * 8u * 4u);
   CHECK(r.stats.trace.rays >= r.stats.samples);
   CHECK(r.stats.nan_samples == 0);
-  CHECK(r.rays_per_second() > 0.0);
+  // The render's own clock runs inside render_job's: its seconds are
+  // positive and at most the wall time around the call, and the rate is
+  // the traced rays over them (a zero, NaN or stale timer fails).
+  CHECK(r.stats.seconds > 0.0);
+  CHECK(r.stats.seconds <= wall);
+  CHECK(r.rays_per_second() == doctest::Approx(double(r.stats.trace.rays) / r.stats.seconds));
+  CHECK(r.rays_per_second() >= double(r.stats.trace.rays) / wall);
   CHECK(progress_calls > 0);
   CHECK(finished);
 
