@@ -152,6 +152,14 @@ sigint)
   pid=$!
   sleep 2
   kill -INT "$pid"
+  # Stopping takes one tile; a render still running 20 s later ignored the
+  # signal (a non-interactive shell starts background jobs with SIGINT
+  # ignored, so only the program's own handler can stop it).
+  for _ in $(seq 40); do kill -0 "$pid" 2>/dev/null || break; sleep 0.5; done
+  if kill -0 "$pid" 2>/dev/null; then
+    kill -KILL "$pid"
+    fail "the render was still running 20 s after SIGINT"
+  fi
   wait "$pid"
   rc=$?
   [ "$rc" -eq 130 ] || fail "exit code $rc after SIGINT, expected 130"
