@@ -5,6 +5,7 @@
 # to .../artifacts/. Prints each target's executions and the total. A crash
 # is fixed, and its input copied to tests/fuzz/regressions/<target>/.
 #   tests/fuzz/run_long.sh BUILD_DIR SECONDS [JOBS]
+# TARGETS="ply mesh" limits the run to those targets.
 set -eu
 src=$(cd "$(dirname "$0")" && pwd)
 build=$1 seconds=$2 jobs=${3:-1}
@@ -13,7 +14,7 @@ run() {
   w="$build/tests/fuzz/long/$t"
   mkdir -p "$w/corpus" "$w/artifacts"
   dict=""
-  [ "$t" = scene ] && dict="-dict=$src/scene.dict"
+  if [ "$t" = scene ]; then dict="-dict=$src/scene.dict"; fi
   # shellcheck disable=SC2086
   TMPDIR="$w" nice "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=3072 \
     -timeout=20 -print_final_stats=1 -artifact_prefix="$w/artifacts/" $dict "$w/corpus" "$src/corpus/$t" \
@@ -23,9 +24,9 @@ run() {
 }
 mkdir -p "$build/tests/fuzz/long"
 if [ "$jobs" -gt 1 ]; then
-  for t in scene ply mesh vdb; do run "$t" >"$build/tests/fuzz/long/$t.summary" 2>&1 & done
+  for t in ${TARGETS:-scene ply mesh vdb}; do run "$t" >"$build/tests/fuzz/long/$t.summary" 2>&1 & done
   wait
   cat "$build"/tests/fuzz/long/*.summary
 else
-  for t in scene ply mesh vdb; do run "$t"; done
+  for t in ${TARGETS:-scene ply mesh vdb}; do run "$t"; done
 fi
