@@ -111,10 +111,16 @@ void read_camera(const JsonValue& v, CameraParams& cam, CameraAnimation& anim) {
 
 // The filter's own keys; the radius (half width, pixels) defaults to the
 // filter's natural support.
-template <FilterType type, float default_radius>
+// (A function of the type, not a float template parameter: clang 14, which
+// builds the sanitizer preset, has no floating-point non-type parameters.)
+constexpr float default_filter_radius(FilterType type) {
+  return type == FilterType::Box ? 0.5f : type == FilterType::Tent ? 1.0f : 1.5f;
+}
+
+template <FilterType type>
 void read_filter(const JsonValue& v, FilterParams& f) {
   f.type = type;
-  f.radius = v.real_or("radius", default_radius, 1e-3, 16.0);
+  f.radius = v.real_or("radius", default_filter_radius(type), 1e-3, 16.0);
   if (type == FilterType::Gaussian) f.sigma = v.real_or("sigma", 0.5f, 1e-3, 16.0);
 }
 
@@ -122,10 +128,10 @@ using FilterReader = void (*)(const JsonValue& v, FilterParams& f);
 
 const TypeTable<FilterReader>& filter_types() {
   static const TypeTable<FilterReader> table(
-      "filter", {{"box", "the pixel's square (radius 0.5): no blur, most aliasing", read_filter<FilterType::Box, 0.5f>},
-                 {"tent", "a triangle of radius 1", read_filter<FilterType::Tent, 1.0f>},
+      "filter", {{"box", "the pixel's square (radius 0.5): no blur, most aliasing", read_filter<FilterType::Box>},
+                 {"tent", "a triangle of radius 1", read_filter<FilterType::Tent>},
                  {"gaussian", "a Gaussian of sigma 0.5 cut at radius 1.5 (the default filter)",
-                  read_filter<FilterType::Gaussian, 1.5f>}});
+                  read_filter<FilterType::Gaussian>}});
   return table;
 }
 
