@@ -239,6 +239,25 @@ PointCloud<D> read_ply(const std::string& path, PlyInfo* info) {
 
   Reader rd(in, fmt, path);
   for (size_t i = 0; i < vi; ++i) rd.skip_element(elems[i]);
+  // The header's count must fit in what is left of the file before it sizes
+  // an allocation: each vertex takes at least the sum of its property sizes
+  // (binary; a list at least its count) or two characters a property
+  // (ascii: a digit and a separator). Found by fuzz_ply: a count of 2^61
+  // made reserve() throw std::length_error out of the reader.
+  {
+    const auto here = in.tellg();
+    in.seekg(0, std::ios::end);
+    const auto end = in.tellg();
+    in.seekg(here);
+    const uint64_t left = here >= 0 && end >= here ? uint64_t(end - here) : 0;
+    uint64_t least = 0;
+    for (const Property& pr : ve.props)
+      least += fmt == Fmt::Ascii ? 2 : type_size(pr.is_list ? pr.count_type : pr.type);
+    if (least > 0 && uint64_t(ve.count) > left / least)
+      throw Error(path + ": the header declares " + std::to_string(ve.count) + " vertices, more than the " +
+                  std::to_string(left) + " bytes after it can hold (at least " + std::to_string(least) +
+                  " bytes a vertex)");
+  }
   PointCloud<D> cloud;
   cloud.reserve(ve.count);
   // Optional arrays are filled beside the cloud and moved in at the end: on

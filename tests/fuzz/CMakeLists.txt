@@ -18,7 +18,7 @@ endif()
 set(fuzz_runs 20000 CACHE STRING "Executions of each fuzz target's short run in ctest")
 
 function(pbls_add_fuzzer name)
-  cmake_parse_arguments(F "" "DICT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(F "IGNORE_HANGS" "DICT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${F_SOURCES})
   target_link_libraries(${name} PRIVATE ${F_LIBS} pbls_options)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
@@ -35,14 +35,25 @@ function(pbls_add_fuzzer name)
     add_test(NAME "${name}: the regression inputs" COMMAND ${name} ${regressions})
     set_tests_properties("${name}: the regression inputs" PROPERTIES ENVIRONMENT "TMPDIR=${work}")
   endif()
-  add_test(NAME "${name}: ${fuzz_runs} executions from the seed corpus"
-           COMMAND ${name} -runs=${fuzz_runs} -seed=1 -max_len=65536 -rss_limit_mb=3072 -timeout=20
-                   ${dict_arg} "${work}/corpus" "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${short}")
-  set_tests_properties("${name}: ${fuzz_runs} executions from the seed corpus" PROPERTIES
-                       ENVIRONMENT "TMPDIR=${work}" TIMEOUT 600)
+  if(F_IGNORE_HANGS)
+    # Debian's assimp and OpenVDB hang or exhaust memory on some inputs
+    # (known/README.md): fork mode counts those and goes on; a crash or a
+    # sanitizer report still fails.
+    set(test "${name}: 60 s from the seed corpus (fork mode, library hangs and OOMs counted)")
+    add_test(NAME "${test}"
+             COMMAND ${name} -fork=1 -ignore_ooms=1 -ignore_timeouts=1 -max_total_time=60 -seed=1 -max_len=65536
+                     -rss_limit_mb=3072 -timeout=20 -artifact_prefix=${work}/ ${dict_arg} "${work}/corpus"
+                     "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${short}")
+  else()
+    set(test "${name}: ${fuzz_runs} executions from the seed corpus")
+    add_test(NAME "${test}"
+             COMMAND ${name} -runs=${fuzz_runs} -seed=1 -max_len=65536 -rss_limit_mb=3072 -timeout=20
+                     -artifact_prefix=${work}/ ${dict_arg} "${work}/corpus" "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${short}")
+  endif()
+  set_tests_properties("${test}" PROPERTIES ENVIRONMENT "TMPDIR=${work}" TIMEOUT 600)
 endfunction()
 
 pbls_add_fuzzer(fuzz_scene SOURCES fuzz_scene.cpp LIBS pbls::render DICT scene.dict)
 pbls_add_fuzzer(fuzz_ply SOURCES fuzz_ply.cpp LIBS pbls::io)
-pbls_add_fuzzer(fuzz_mesh SOURCES fuzz_mesh.cpp LIBS pbls::mesh)
-pbls_add_fuzzer(fuzz_vdb SOURCES fuzz_vdb.cpp LIBS pbls::io)
+pbls_add_fuzzer(fuzz_mesh SOURCES fuzz_mesh.cpp LIBS pbls::mesh IGNORE_HANGS)
+pbls_add_fuzzer(fuzz_vdb SOURCES fuzz_vdb.cpp LIBS pbls::io IGNORE_HANGS)
