@@ -3,6 +3,7 @@
 #include "pbls/base/atomic_file.h"
 #include "pbls/base/error.h"
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <fstream>
@@ -239,11 +240,12 @@ PointCloud<D> read_ply(const std::string& path, PlyInfo* info) {
 
   Reader rd(in, fmt, path);
   for (size_t i = 0; i < vi; ++i) rd.skip_element(elems[i]);
-  // The header's count must fit in what is left of the file before it sizes
-  // an allocation: each vertex takes at least the sum of its property sizes
+  uint64_t reserve = ve.count;
+  // The header's count must not size an allocation beyond what is left of
+  // the file: each vertex takes at least the sum of its property sizes
   // (binary; a list at least its count) or two characters a property
   // (ascii: a digit and a separator). Found by fuzz_ply: a count of 2^61
-  // made reserve() throw std::length_error out of the reader.
+  // made reserve() throw std::length_error out of the reader (uncaught).
   {
     const auto here = in.tellg();
     in.seekg(0, std::ios::end);
@@ -253,13 +255,12 @@ PointCloud<D> read_ply(const std::string& path, PlyInfo* info) {
     uint64_t least = 0;
     for (const Property& pr : ve.props)
       least += fmt == Fmt::Ascii ? 2 : type_size(pr.is_list ? pr.count_type : pr.type);
-    if (least > 0 && uint64_t(ve.count) > left / least)
-      throw Error(path + ": the header declares " + std::to_string(ve.count) + " vertices, more than the " +
-                  std::to_string(left) + " bytes after it can hold (at least " + std::to_string(least) +
-                  " bytes a vertex)");
+    // Reserve only what the file can hold; a short file is then reported by
+    // the reading loop at the vertex where it ends.
+    if (least > 0) reserve = std::min<uint64_t>(ve.count, left / least);
   }
   PointCloud<D> cloud;
-  cloud.reserve(ve.count);
+  cloud.reserve(size_t(reserve));
   // Optional arrays are filled beside the cloud and moved in at the end: on
   // an empty cloud enable_radius() and enable_velocity() make empty arrays,
   // which mean "absent", and push_back() would then drop the values.

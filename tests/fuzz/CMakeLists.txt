@@ -41,7 +41,7 @@ function(pbls_add_fuzzer name)
     # sanitizer report still fails.
     set(test "${name}: 60 s from the seed corpus (fork mode, library hangs and OOMs counted)")
     add_test(NAME "${test}"
-             COMMAND ${name} -fork=1 -ignore_ooms=1 -ignore_timeouts=1 -max_total_time=60 -seed=1 -max_len=65536
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_fork.sh $<TARGET_FILE:${name}> -max_total_time=60 -seed=1 -max_len=65536
                      -rss_limit_mb=3072 -timeout=20 -artifact_prefix=${work}/ ${dict_arg} "${work}/corpus"
                      "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${short}")
   else()
