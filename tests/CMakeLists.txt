@@ -36,6 +36,11 @@ add_subdirectory(sources)
 add_subdirectory(fluids)
 add_subdirectory(cli)
 add_subdirectory(farm)
+# libFuzzer targets (tests/fuzz/CMakeLists.txt), in the clang sanitizer build.
+option(PBLS_FUZZ "Build the libFuzzer targets (clang; the debug-asan preset)" OFF)
+if(PBLS_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # The default build must run on x86-64 CPUs without AVX2 (the kernels are
 # chosen at run time, pbls/core/include/pbls/core/simd.h). The program may
@@ -43,8 +48,10 @@ add_subdirectory(farm)
 # qemu's user-mode emulator installed, a subset of test_core and test_render
 # runs on an emulated CPU without AVX: it must pass on the baseline kernels,
 # and an AVX instruction run outside them is SIGILL. Skipped without qemu.
-# Neither is registered for a PBLS_MARCH build, which needs its CPU.
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND NOT PBLS_MARCH)
+# Neither is registered for a PBLS_MARCH build, which needs its CPU, nor
+# for a sanitizer build (other code generation; ASan's shadow memory under
+# qemu-user).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND NOT PBLS_MARCH AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   add_test(NAME "pbls: AVX instructions only in the run-time kernels"
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_avx2_confined.sh $<TARGET_FILE:pbls>)
   find_program(PBLS_QEMU_X86_64 qemu-x86_64 DOC "qemu user-mode emulator (qemu-user), for the tests without AVX2")
