@@ -1,18 +1,27 @@
 // pbls bench render: primary-ray throughput of the level-set user geometry
-// against Embree's own triangles on the same surface, a torus (R = 1,
-// r = 0.4) seen at an angle: one ray per pixel through its centre, closest
-// hit with the normal. The mesh is a parametric triangulation whose chordal
-// error is far below the level set's own error, and both are checked
-// against the exact torus (sphere tracing its sdf in double). For context
-// the same rays are traced, in the same run, through OpenVDB's level-set
-// ray intersector on a narrow-band grid of the exact torus with voxels as
-// large as the point spacing.
+// against fair baselines on the same surface, a torus (R = 1, r = 0.4),
+// one ray per pixel through its centre, closest hit with the normal, in two
+// scenes: the whole torus seen at an angle (about a third of the rays hit)
+// and a close-up of its tube (almost every ray hits). Contenders, traced on
+// the very same rays in one run, interleaved:
+//  - the level set sampled from the exact torus at spacing H;
+//  - the level set converted from a generated 256 x 128 torus mesh at the
+//    same coarse spacing (the path users take: pbls::convert_mesh);
+//  - Embree's triangles, at the tessellation whose chordal error matches
+//    the level set's measured surface error, and at a production
+//    tessellation of 256 x 128;
+//  - OpenVDB's LevelSetRayIntersector at voxel size H, in its default mode
+//    and with secant iterations, and at the voxel size that gives it our
+//    surface error (docs/vs-openvdb.md sec. "Ray tracing").
+// Every contender is checked against the exact torus (sphere tracing its
+// sdf in double).
 #include "render/cli/args.h"
 #include "pbls/base/timing.h"
 #include "render/bench/benchmarks.h"
 #include "bench_rays.h"
 
 #include "pbls/core/sampling.h"
+#include "pbls/mesh/convert.h"
 #include "pbls/mesh/generate.h"
 #include "pbls/core/shapes.h"
 #include "render/tracing/camera.h"
@@ -27,7 +36,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <iostream>
+#include <string>
 
 namespace pbls::app {
 
@@ -75,9 +86,10 @@ double trace(const render::Scene& scene, const render::Camera& cam, int threads,
 
 // The same rays through OpenVDB's LevelSetRayIntersector
 // (openvdb_reference.h), as a frame.
-double trace_vdb(const VdbLevelSet& grid, const std::vector<BenchRay>& rays, int threads, Frame& out) {
+double trace_vdb(const VdbLevelSet& grid, const std::vector<BenchRay>& rays, int threads, Frame& out,
+                 int secant_iterations = 0) {
   BenchHits hits;
-  const double s = grid.trace(rays, threads, hits);
+  const double s = grid.trace(rays, threads, hits, secant_iterations);
   out.depth = hits.t;
   out.point.resize(rays.size());
   out.normal.resize(rays.size());
@@ -151,42 +163,92 @@ std::pair<double, double> surface_error(const Shape<3>& shape, const Frame& f) {
   return {mx, n ? std::sqrt(sq / double(n)) : 0.0};
 }
 
+// Chordal error of the nu x nu/2 parametric torus triangulation:
+// (R + r)(1 - cos(pi/nu)) around the axis plus r (1 - cos(pi/nv)) around
+// the tube, an upper bound of its distance from the exact torus.
+double torus_chordal(double major, double minor, int nu, int nv) {
+  return (major + minor) * (1.0 - std::cos(M_PI / nu)) + minor * (1.0 - std::cos(M_PI / nv));
+}
+
+// One way of tracing the benchmark's rays.
+struct Contender {
+  std::string name;
+  std::function<double(int threads, Frame&)> run;  // returns seconds
+  Frame frame;
+  std::vector<double> t1, tn;
+};
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+size_t hit_count(const Frame& f) {
+  size_t n = 0;
+  for (float d : f.depth) n += d < render::kInf;
+  return n;
+}
+
+Frame exact_frame(const Shape<3>& shape, const render::Camera& cam) {
+  Frame f;
+  const int w = cam.width(), h = cam.height();
+  f.depth.assign(size_t(w) * size_t(h), render::kInf);
+  tbb::parallel_for(0, h, [&](int y) {
+    for (int x = 0; x < w; ++x)
+      f.depth[size_t(y) * size_t(w) + size_t(x)] = float(
+          exact_hit(shape, cam.generate_ray(render::Vec2f(float(x) + 0.5f, float(y) + 0.5f), render::Vec2f::Zero())));
+  });
+  return f;
+}
+
+nlohmann::json accuracy_json(const Shape<3>& shape, const Frame& f, const Frame& exact) {
+  const Comparison c = compare(f, exact);
+  const auto [smax, srms] = surface_error(shape, f);
+  return {{"iou_vs_exact", c.iou},           {"max_depth_error_vs_exact", c.max_depth},
+          {"rms_depth_error_vs_exact", c.rms_depth}, {"surface_error_max", smax},
+          {"surface_error_rms", srms}};
+}
+
 }  // namespace
 
 int bench_render(int argc, char** argv) {
   Args args("pbls bench render",
-            "Primary rays (one per pixel, closest hit with the normal) on a torus (R = 1, r = 0.4): the level-set "
-            "user geometry against Embree's triangles of the same surface and OpenVDB's level-set ray "
-            "intersector, on one thread and on all; rays per second, silhouettes, depth and surface errors "
-            "against the exact torus.");
+            "Primary rays (one per pixel, closest hit with the normal) on a torus (R = 1, r = 0.4), seen whole and "
+            "in a close-up: the level-set user geometry (sampled from the exact torus, and converted from a "
+            "mesh) against Embree's triangles at equal surface error and at a production tessellation, and "
+            "OpenVDB's level-set ray intersector (default, with secant iterations, and at equal surface error); "
+            "rays per second per ray and per hit, on one thread and on all; silhouettes, depth and surface "
+            "errors against the exact torus.");
   args.add_option("--spacing", "H", "point spacing of the level set (kernel radius R = 2H, band +-3R)")
       .number(1e-3, 0.2)
       .default_value(0.04);
   args.add_option("--vdb-voxel", "H", "voxel size of OpenVDB's grid").number(1e-4, 1.0).default_text("the spacing H");
+  args.add_option("--vdb-secant", "N", "secant iterations of OpenVDB's refined intersector")
+      .integer(1, VdbLevelSet::kMaxSecantIterations)
+      .default_value(3);
   args.add_option("--resolution", "WxH", "image size, one ray per pixel").resolution(16384).default_value("640x480");
   args.add_option("--threads", "N", "threads of the all-threads runs").integer(1, 1024).default_text("all cores");
   args.add_option("--reps", "N", "interleaved repetitions; medians are reported").integer(1, 100).default_value(5);
-  args.add_option("--brick-cells", "N", "brick edge, in cells of the level set's grid").integer(1, 16).default_value(1);
+  args.add_option("--brick-cells", "N", "brick edge, in cells of the level set's grid").integer(1, 4).default_value(1);
   args.add_option("--min-step", "F", "smallest sphere-tracing step, in kernel radii")
       .number(1e-4, 1.0)
       .default_value(0.05);
-  args.add_option("--segments", "N", "triangulation: segments around the torus's axis (half as many around its tube)")
+  args.add_option("--segments", "N",
+                  "equal-error triangulation: segments around the torus's axis (half as many around its tube)")
       .integer(16, 1 << 14)
-      .default_value(2048);
+      .default_text("the fewest whose chordal error is at most the level set's measured surface error");
   args.add_flag("--json", "print the whole result as JSON (else a summary)");
   args.parse(argc, argv);
-  // h = 0.04 (R = 0.08, 118k points) puts the level set's surface error at
-  // about 4e-5 and the 2048 x 1024 triangulation's chordal error at 3.5e-6,
-  // ten times below it (finer level sets need tens of millions of triangles).
   const double h = args.number("spacing");
   const double vdb_voxel = args.get_double("vdb-voxel").value_or(h);
+  const int secant = int(args.integer("vdb-secant"));
   const int max_threads = int(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency()));
   const int reps = int(args.integer("reps"));
   const int brick_cells = int(args.integer("brick-cells"));
   const double min_step_factor = args.number("min-step");
-  const int segments = int(args.integer("segments"));
   const Resolution res = args.resolution("resolution");
   const int width = res.width, height = res.height;
+  const double rays = double(width) * double(height);
 
   // The surface: the torus of the core benchmark, in the xy plane.
   const double major = 1.0, minor = 0.4;
@@ -205,134 +267,213 @@ int bench_render(int argc, char** argv) {
   gp.min_step = float(min_step_factor) * R;
   auto geom = std::make_shared<const render::LevelSetGeometry>(ls, gp);
 
-  // Chordal error of the triangulation: (R + r)(1 - cos(pi/n)) around the
-  // axis, r (1 - cos(pi/m)) around the tube; n = 2m keeps them comparable.
-  const int n_major = segments, n_minor = segments / 2;
-  MeshShading normals;
-  const TriangleMesh mesh = make_torus_mesh(Vec3d::Zero(), major, minor, n_major, n_minor, &normals);
-  const double chordal = (major + minor) * (1.0 - std::cos(M_PI / n_major)) + minor * (1.0 - std::cos(M_PI / n_minor));
+  // The production tessellation and, converted at the same coarse spacing
+  // with uniform sizing (levels = 0, so the spacing really is the same), the
+  // mesh-converted level set.
+  const int prod_u = 256, prod_v = 128;
+  MeshShading prod_normals;
+  const TriangleMesh prod_mesh = make_torus_mesh(Vec3d::Zero(), major, minor, prod_u, prod_v, &prod_normals);
+  MeshConvertParams mcp;
+  mcp.spacing = h;
+  mcp.sizing.levels = 0;
+  t0 = Clock::now();
+  MeshConversion conv = convert_mesh(prod_mesh, mcp);
+  auto conv_ls = std::make_shared<const LevelSet<3>>(std::move(conv.cloud), conv.level_set_params);
+  const double conv_s = seconds_since(t0);
+  render::LevelSetGeometryParams cgp = gp;
+  cgp.min_step = float(min_step_factor) * conv_ls->radius();
+  auto conv_geom = std::make_shared<const render::LevelSetGeometry>(conv_ls, cgp);
 
-  render::Scene ls_scene(max_threads), tri_scene(max_threads);
+  render::Scene ls_scene(max_threads), conv_scene(max_threads), prod_scene(max_threads);
   ls_scene.add_level_set(geom, render::Transform{}, 0);
   ls_scene.commit();
-  tri_scene.add_mesh(mesh, render::Transform{}, 0, -1, false, &normals);
-  tri_scene.commit();
+  conv_scene.add_level_set(conv_geom, render::Transform{}, 0);
+  conv_scene.commit();
+  prod_scene.add_mesh(prod_mesh, render::Transform{}, 0, -1, false, &prod_normals);
+  prod_scene.commit();
 
-  render::CameraParams cp;
-  cp.eye = Vec3f(0.0f, -3.4f, 2.3f);
-  cp.target = Vec3f(0.0f, 0.0f, -0.15f);
-  cp.up = Vec3f(0, 0, 1);
-  cp.fov_degrees = 40.0f;
-  const render::Camera cam(cp, width, height);
+  struct View {
+    const char* name;
+    render::CameraParams cp;
+  };
+  std::vector<View> views(2);
+  views[0].name = "whole";
+  views[0].cp.eye = Vec3f(0.0f, -3.4f, 2.3f);
+  views[0].cp.target = Vec3f(0.0f, 0.0f, -0.15f);
+  views[0].cp.up = Vec3f(0, 0, 1);
+  views[0].cp.fov_degrees = 40.0f;
+  // Close to the tube's outer side, looking along it: nearly every ray hits
+  // the near tube wall at grazing to frontal angles.
+  views[1].name = "close_up";
+  views[1].cp.eye = Vec3f(0.0f, -2.2f, 0.35f);
+  views[1].cp.target = Vec3f(0.0f, -1.2f, 0.0f);
+  views[1].cp.up = Vec3f(0, 0, 1);
+  views[1].cp.fov_degrees = 30.0f;
+  const render::Camera cam0(views[0].cp, width, height);
+  const Frame exact0 = exact_frame(torus, cam0);
+
+  // The level set's surface error on the whole view (untimed), which sets
+  // the equal-error tessellation.
+  Frame probe;
+  trace(ls_scene, cam0, max_threads, probe);
+  const double ls_err = surface_error(torus, probe).first;
+  int segments = 16;
+  if (const auto s = args.get_int("segments")) {
+    segments = int(*s);
+  } else {
+    while (segments < (1 << 14) && torus_chordal(major, minor, segments, segments / 2) > ls_err) segments += 2;
+  }
+  MeshShading eq_normals;
+  const TriangleMesh eq_mesh = make_torus_mesh(Vec3d::Zero(), major, minor, segments, segments / 2, &eq_normals);
+  const double chordal = torus_chordal(major, minor, segments, segments / 2);
+  render::Scene eq_scene(max_threads);
+  eq_scene.add_mesh(eq_mesh, render::Transform{}, 0, -1, false, &eq_normals);
+  eq_scene.commit();
 
   // OpenVDB's default narrow band: 3 voxels each side.
   const Box<3> tb = torus.bounds();
-  const VdbLevelSet grid = VdbLevelSet::from_sdf(
-      [&](double x, double y, double z) { return torus.sdf(Vec3d(x, y, z)); },
-      {tb.lo.x(), tb.lo.y(), tb.lo.z()}, {tb.hi.x(), tb.hi.y(), tb.hi.z()}, vdb_voxel, 3);
-  const std::vector<BenchRay> rays_px = camera_rays(cam);
-
-  // Interleaved, so that a change in the machine's load hits all three.
-  Frame f_ls, f_tri, f_vdb;
-  std::vector<double> t_ls1, t_tri1, t_vdb1, t_lsn, t_trin, t_vdbn;
-  for (int r = 0; r < reps; ++r) {
-    t_ls1.push_back(trace(ls_scene, cam, 1, f_ls));
-    t_tri1.push_back(trace(tri_scene, cam, 1, f_tri));
-    t_vdb1.push_back(trace_vdb(grid, rays_px, 1, f_vdb));
-    t_lsn.push_back(trace(ls_scene, cam, max_threads, f_ls));
-    t_trin.push_back(trace(tri_scene, cam, max_threads, f_tri));
-    t_vdbn.push_back(trace_vdb(grid, rays_px, max_threads, f_vdb));
-  }
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
+  auto make_grid = [&](double voxel) {
+    return VdbLevelSet::from_sdf([&](double x, double y, double z) { return torus.sdf(Vec3d(x, y, z)); },
+                                 {tb.lo.x(), tb.lo.y(), tb.lo.z()}, {tb.hi.x(), tb.hi.y(), tb.hi.z()}, voxel, 3);
   };
-  const double ls_1 = median(t_ls1), tri_1 = median(t_tri1), vdb_1 = median(t_vdb1);
-  const double ls_n = median(t_lsn), tri_n = median(t_trin), vdb_n = median(t_vdbn);
-  const double rays = double(width) * double(height);
+  const VdbLevelSet grid = make_grid(vdb_voxel);
+  // The voxel size for our surface error: the trilinear grid's error falls
+  // as the voxel size squared, so from the refined intersector's error at
+  // vdb_voxel (measured on the whole view, untimed) one step of that model
+  // gives the voxel; its measured error is reported beside it. Clamped to
+  // vdb_voxel / 16 (4096 times the voxels) to bound the memory.
+  const std::vector<BenchRay> rays0 = camera_rays(cam0);
+  Frame vprobe;
+  trace_vdb(grid, rays0, max_threads, vprobe, secant);
+  const double vdb_err = surface_error(torus, vprobe).first;
+  const double eq_voxel = std::clamp(vdb_voxel * std::sqrt(ls_err / vdb_err), vdb_voxel / 16.0, vdb_voxel);
+  const VdbLevelSet eq_grid = make_grid(eq_voxel);
 
-  // The exact torus, for the absolute errors of both.
-  Frame f_exact;
-  f_exact.depth.assign(f_ls.depth.size(), render::kInf);
-  tbb::parallel_for(0, height, [&](int y) {
-    for (int x = 0; x < width; ++x)
-      f_exact.depth[size_t(y) * size_t(width) + size_t(x)] = float(
-          exact_hit(torus, cam.generate_ray(render::Vec2f(float(x) + 0.5f, float(y) + 0.5f), render::Vec2f::Zero())));
-  });
-  const Comparison ls_vs_tri = compare(f_ls, f_tri);
-  const Comparison ls_vs_exact = compare(f_ls, f_exact);
-  const Comparison tri_vs_exact = compare(f_tri, f_exact);
-  const Comparison vdb_vs_exact = compare(f_vdb, f_exact);
-  const auto [vdb_surf_max, vdb_surf_rms] = surface_error(torus, f_vdb);
-  const auto [ls_surf_max, ls_surf_rms] = surface_error(torus, f_ls);
-  const auto [tri_surf_max, tri_surf_rms] = surface_error(torus, f_tri);
-  size_t hits = 0;
-  for (float d : f_ls.depth) hits += d < render::kInf;
+  nlohmann::json scenes = nlohmann::json::object();
+  std::string summary;
+  for (const View& v : views) {
+    const render::Camera cam(v.cp, width, height);
+    const std::vector<BenchRay> rays_px = camera_rays(cam);
+    const Frame exact = &v == &views[0] ? exact0 : exact_frame(torus, cam);
+    std::vector<Contender> cs;
+    auto add_scene = [&](const char* name, const render::Scene& sc) {
+      cs.push_back({name, [&sc, &cam](int th, Frame& f) { return trace(sc, cam, th, f); }, {}, {}, {}});
+    };
+    auto add_vdb = [&](const char* name, const VdbLevelSet& g, int it) {
+      cs.push_back({name, [&g, &rays_px, it](int th, Frame& f) { return trace_vdb(g, rays_px, th, f, it); }, {}, {}, {}});
+    };
+    add_scene("level_set", ls_scene);
+    add_scene("mesh_converted_level_set", conv_scene);
+    add_scene("triangles_equal_error", eq_scene);
+    add_scene("triangles_production", prod_scene);
+    add_vdb("openvdb_default", grid, 0);
+    add_vdb("openvdb_secant", grid, secant);
+    add_vdb("openvdb_equal_error", eq_grid, secant);
+    // Interleaved, so that a change in the machine's load hits all alike.
+    for (int r = 0; r < reps; ++r)
+      for (Contender& c : cs) {
+        c.t1.push_back(c.run(1, c.frame));
+        c.tn.push_back(c.run(max_threads, c.frame));
+      }
+    nlohmann::json js;
+    const double ls_n = median_of(cs[0].tn);
+    const double ls_1 = median_of(cs[0].t1);
+    for (const Contender& c : cs) {
+      const double tn = median_of(c.tn), t1 = median_of(c.t1);
+      const size_t hits = hit_count(c.frame);
+      nlohmann::json e = accuracy_json(torus, c.frame, exact);
+      e["rays_per_second"] = rays / tn;
+      e["rays_per_second_single_thread"] = rays / t1;
+      e["hit_fraction"] = double(hits) / rays;
+      e["hits_per_second"] = double(hits) / tn;
+      e["hits_per_second_single_thread"] = double(hits) / t1;
+      // Level set's speed over this contender's: > 1 means the level set is faster.
+      e["level_set_speed_ratio"] = tn / ls_n;
+      e["level_set_speed_ratio_single_thread"] = t1 / ls_1;
+      js[c.name] = e;
+    }
+    const Comparison ls_vs_tri = compare(cs[0].frame, cs[2].frame);
+    js["level_set_vs_equal_error_triangles"] = {{"silhouette_iou", ls_vs_tri.iou},
+                                                {"max_depth_error", ls_vs_tri.max_depth},
+                                                {"p99_depth_error", ls_vs_tri.p99_depth},
+                                                {"rms_depth_error", ls_vs_tri.rms_depth},
+                                                {"max_normal_error_degrees", ls_vs_tri.max_normal_deg}};
+    const render::MarchCounters& m = cs[0].frame.march;
+    const double hits = double(hit_count(cs[0].frame));
+    js["level_set_work"] = {
+        {"evaluations_per_ray", double(m.evaluations) / rays},
+        {"evaluations_per_hit", hits > 0 ? double(m.evaluations) / hits : 0.0},
+        {"refinements_per_hit", hits > 0 ? double(m.refinements) / hits : 0.0},
+        {"points_gathered_per_run", m.gathers ? double(m.gathered) / double(m.gathers) : 0.0},
+        {"runs_per_hit", hits > 0 ? double(m.gathers) / hits : 0.0},
+        {"bricks_marched_per_ray", double(m.bricks) / rays}};
+    scenes[v.name] = js;
+    char line[512];
+    std::snprintf(line, sizeof line, "%s (%.0f%% hit):", v.name, 100.0 * hits / rays);
+    summary += line;
+    for (const Contender& c : cs) {
+      std::snprintf(line, sizeof line, " %s %.3g rays/s;", c.name.c_str(), rays / median_of(c.tn));
+      summary += line;
+    }
+    summary += "\n";
+  }
 
-  const render::MarchCounters& m = f_ls.march;
   nlohmann::json j = {
       {"benchmark", "render"},
       {"resolution", {width, height}},
       {"threads", max_threads},
-      {"level_set_rays_per_second", rays / ls_n},
-      {"triangle_rays_per_second", rays / tri_n},
-      {"ratio", tri_n / ls_n},
-      {"level_set_rays_per_second_single_thread", rays / ls_1},
-      {"triangle_rays_per_second_single_thread", rays / tri_1},
-      {"ratio_single_thread", tri_1 / ls_1},
-      {"silhouette_iou", ls_vs_tri.iou},
-      {"max_depth_error", ls_vs_tri.max_depth},
-      {"p99_depth_error", ls_vs_tri.p99_depth},
-      {"rms_depth_error", ls_vs_tri.rms_depth},
-      {"max_normal_error_degrees", ls_vs_tri.max_normal_deg},
-      {"level_set_vs_exact", {{"iou", ls_vs_exact.iou}, {"max_depth_error", ls_vs_exact.max_depth},
-                              {"rms_depth_error", ls_vs_exact.rms_depth},
-                              {"surface_error_max", ls_surf_max}, {"surface_error_rms", ls_surf_rms}}},
-      {"mesh_vs_exact", {{"iou", tri_vs_exact.iou}, {"max_depth_error", tri_vs_exact.max_depth},
-                         {"rms_depth_error", tri_vs_exact.rms_depth},
-                         {"surface_error_max", tri_surf_max}, {"surface_error_rms", tri_surf_rms}}},
-      {"openvdb", {{"rays_per_second", rays / vdb_n},
-                   {"rays_per_second_single_thread", rays / vdb_1},
-                   {"ratio", tri_n / vdb_n},
-                   {"ratio_single_thread", tri_1 / vdb_1},
-                   {"voxel_size", vdb_voxel},
-                   {"active_voxels", grid.active_voxels()},
-                   {"iou_vs_exact", vdb_vs_exact.iou},
-                   {"max_depth_error_vs_exact", vdb_vs_exact.max_depth},
-                   {"surface_error_max", vdb_surf_max},
-                   {"surface_error_rms", vdb_surf_rms}}},
-      {"points", ls->size()},
-      {"spacing", h},
-      {"kernel_radius", R},
-      {"bricks", geom->num_bricks()},
-      {"brick_cells", brick_cells},
-      {"marched_subcell_fraction", geom->marched_fraction()},
-      {"min_step", geom->min_step()},
-      {"tolerance", geom->tolerance()},
-      {"triangles", mesh.num_faces()},
-      {"chordal_error", chordal},
-      {"pixels_hit", hits},
-      {"evaluations_per_ray", double(m.evaluations) / rays},
-      {"evaluations_per_hit", hits ? double(m.evaluations) / double(hits) : 0.0},
-      {"refinements_per_hit", hits ? double(m.refinements) / double(hits) : 0.0},
-      {"points_gathered_per_run", m.gathers ? double(m.gathered) / double(m.gathers) : 0.0},
-      {"runs_per_hit", hits ? double(m.gathers) / double(hits) : 0.0},
-      {"bricks_marched_per_ray", double(m.bricks) / rays},
-      {"level_set_fit_seconds", fit_s},
-      {"brick_build_seconds", geom->build_seconds()},
-      {"level_set_bytes", ls->memory_bytes() + geom->memory_bytes()},
+      {"reps", reps},
+      {"scenes", scenes},
+      {"level_set",
+       {{"points", ls->size()},
+        {"spacing", h},
+        {"kernel_radius", R},
+        {"bricks", geom->num_bricks()},
+        {"brick_cells", brick_cells},
+        {"marched_subcell_fraction", geom->marched_fraction()},
+        {"min_step", geom->min_step()},
+        {"tolerance", geom->tolerance()},
+        {"fit_seconds", fit_s},
+        {"brick_build_seconds", geom->build_seconds()},
+        {"bytes", ls->memory_bytes() + geom->memory_bytes()},
+        {"surface_error_max_whole_view", ls_err}}},
+      {"mesh_converted_level_set",
+       {{"mesh", "generated torus " + std::to_string(prod_u) + "x" + std::to_string(prod_v)},
+        {"triangles", prod_mesh.num_faces()},
+        {"coarse_spacing", h},
+        {"sizing_levels", 0},
+        {"points", conv_ls->size()},
+        {"kernel_radius", conv_ls->radius()},
+        {"bricks", conv_geom->num_bricks()},
+        {"conversion_seconds", conv_s},
+        {"bytes", conv_ls->memory_bytes() + conv_geom->memory_bytes()}}},
+      {"triangles_equal_error",
+       {{"segments", {segments, segments / 2}},
+        {"triangles", eq_mesh.num_faces()},
+        {"chordal_error", chordal},
+        {"matched_to", "the level set's largest surface error on the whole view"},
+        {"segments_chosen", args.get_int("segments") ? "by --segments" : "automatically"}}},
+      {"triangles_production",
+       {{"segments", {prod_u, prod_v}},
+        {"triangles", prod_mesh.num_faces()},
+        {"chordal_error", torus_chordal(major, minor, prod_u, prod_v)}}},
+      {"openvdb",
+       {{"voxel_size", vdb_voxel},
+        {"active_voxels", grid.active_voxels()},
+        {"bytes", grid.bytes()},
+        {"secant_iterations", secant},
+        {"secant_surface_error_max_whole_view", vdb_err},
+        {"equal_error_voxel_size", eq_voxel},
+        {"equal_error_voxel_rule", "voxel * sqrt(level set error / secant error at voxel), clamped to [voxel/16, voxel]"},
+        {"equal_error_active_voxels", eq_grid.active_voxels()},
+        {"equal_error_bytes", eq_grid.bytes()}}},
   };
   if (args.flag("json")) {
     std::cout << j.dump(2) << "\n";
   } else {
-    std::printf("level set: %.3g rays/s (%d threads), %.3g rays/s (1 thread); %zu points, %zu bricks\n", rays / ls_n,
-                max_threads, rays / ls_1, ls->size(), geom->num_bricks());
-    std::printf("triangles: %.3g rays/s (%d threads), %.3g rays/s (1 thread); %zu triangles\n", rays / tri_n,
-                max_threads, rays / tri_1, mesh.num_faces());
-    std::printf("ratio %.3f (1 thread %.3f), silhouette IoU %.5f, max depth error %.3g\n", tri_n / ls_n,
-                tri_1 / ls_1, ls_vs_tri.iou, ls_vs_tri.max_depth);
-    std::printf("OpenVDB:   %.3g rays/s (%d threads), ratio %.3f (1 thread %.3f)\n", rays / vdb_n, max_threads,
-                tri_n / vdb_n, tri_1 / vdb_1);
+    std::printf("level set: %zu points, %zu bricks; equal-error triangles: %zu (%d x %d); OpenVDB equal-error voxel %.4g\n",
+                ls->size(), geom->num_bricks(), eq_mesh.num_faces(), segments, segments / 2, eq_voxel);
+    std::fputs(summary.c_str(), stdout);
   }
   return 0;
 }

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <stdexcept>
 
 namespace pbls::app {
 
@@ -100,12 +101,16 @@ VdbLevelSet VdbLevelSet::from_mesh(const BenchMesh& mesh, double h, int half_wid
 size_t VdbLevelSet::active_voxels() const { return size_t(impl_->grid->activeVoxelCount()); }
 size_t VdbLevelSet::bytes() const { return size_t(impl_->grid->memUsage()); }
 
-double VdbLevelSet::trace(const std::vector<BenchRay>& rays, int threads, BenchHits& out) const {
-  using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid>;
+namespace {
+
+template <int Iterations>
+double trace_with(const openvdb::FloatGrid& grid, const std::vector<BenchRay>& rays, int threads, BenchHits& out) {
+  using Search = openvdb::tools::LinearSearchImpl<openvdb::FloatGrid, Iterations>;
+  using Intersector = openvdb::tools::LevelSetRayIntersector<openvdb::FloatGrid, Search>;
   out.t.assign(rays.size(), std::numeric_limits<float>::infinity());
   out.point.assign(rays.size(), {0.0f, 0.0f, 0.0f});
   out.normal.assign(rays.size(), {0.0f, 0.0f, 0.0f});
-  const Intersector proto(*impl_->grid);
+  const Intersector proto(grid);
   tbb::enumerable_thread_specific<Intersector> isects(proto);
   tbb::task_arena arena(threads);
   const auto t0 = Clock::now();
@@ -133,6 +138,21 @@ double VdbLevelSet::trace(const std::vector<BenchRay>& rays, int threads, BenchH
     });
   });
   return since(t0);
+}
+
+}  // namespace
+
+double VdbLevelSet::trace(const std::vector<BenchRay>& rays, int threads, BenchHits& out,
+                          int secant_iterations) const {
+  const openvdb::FloatGrid& g = *impl_->grid;
+  switch (secant_iterations) {
+    case 0: return trace_with<0>(g, rays, threads, out);
+    case 1: return trace_with<1>(g, rays, threads, out);
+    case 2: return trace_with<2>(g, rays, threads, out);
+    case 3: return trace_with<3>(g, rays, threads, out);
+    case 4: return trace_with<4>(g, rays, threads, out);
+    default: throw std::invalid_argument("VdbLevelSet::trace: secant_iterations must be in [0, 4]");
+  }
 }
 
 VdbEnrightResult openvdb_enright(double h, int threads) {

@@ -51,7 +51,12 @@ class VdbLevelSet {
 
   /// Traces every ray once with `threads` threads (one intersector per
   /// thread: they hold value accessors); returns the seconds taken.
-  double trace(const std::vector<BenchRay>& rays, int threads, BenchHits& out) const;
+  /// `secant_iterations` (0 to kMaxSecantIterations) is the Iterations
+  /// parameter of tools::LinearSearchImpl: 0, OpenVDB's default, takes one
+  /// linear interpolation between the two samples that bracket the zero;
+  /// each further iteration is a secant step on the trilinear interpolant.
+  double trace(const std::vector<BenchRay>& rays, int threads, BenchHits& out, int secant_iterations = 0) const;
+  static constexpr int kMaxSecantIterations = 4;
 
  private:
   struct Impl;
