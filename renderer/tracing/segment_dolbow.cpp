@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #if PBLS_AVX2_KERNELS
@@ -95,7 +96,30 @@ PBLS_TARGET_AVX2_FMA float value_avx2(const Vec3f& x, size_t n, const float* px,
 
 }  // namespace
 
-void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b) {
+SegmentDolbow::Records SegmentDolbow::pack(const LevelSet<3>& ls) {
+  Records rec;
+  const size_t n = ls.size();
+  rec.data.assign((n + 1) * kRecord, 0.0f);
+  const auto addr = reinterpret_cast<uintptr_t>(rec.data.data());
+  rec.offset = ((64 - addr % 64) % 64) / sizeof(float);
+  float* out = rec.data.data() + rec.offset;
+  const PointCloud<3>& pc = ls.points();
+  const bool per_point = pc.has_radius();
+  for (size_t i = 0; i < n; ++i) {
+    float* r = out + i * kRecord;
+    r[0] = pc.pos[0][i];
+    r[1] = pc.pos[1][i];
+    r[2] = pc.pos[2][i];
+    // The same expressions as the copy in gather(), so the same bits.
+    const float rad = per_point ? pc.radius[i] : ls.radius();
+    r[3] = rad * rad;
+    r[4] = 1.0f / rad;
+    for (int k = 0; k < 10; ++k) r[5 + k] = (k >= 4 && k < 7 ? 0.5f : 1.0f) * ls.coefficients(k)[i];
+  }
+  return rec;
+}
+
+void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b, const Records* records) {
   index_.clear();
   n_ = 0;
   const NeighborGrid<3>& grid = ls.grid();
@@ -144,6 +168,31 @@ void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b
   // with points that never weigh (radius 0).
   n_ = index_.size();
   const size_t padded = (n_ + 7) / 8 * 8;
+  if (records) {
+    // Record by record (one cache line each) into the columns, padded to
+    // whole blocks of 8 with points that never weigh (radius 0).
+    x_.resize(padded);
+    y_.resize(padded);
+    z_.resize(padded);
+    r2_.resize(padded);
+    inv_r_.resize(padded);
+    for (auto& c : c_) c.resize(padded);
+    const float* base = records->get();
+    for (size_t k = 0; k < n_; ++k) {
+      const float* r = base + size_t(index_[k]) * kRecord;
+      x_[k] = r[0];
+      y_[k] = r[1];
+      z_[k] = r[2];
+      r2_[k] = r[3];
+      inv_r_[k] = r[4];
+      for (int m = 0; m < 10; ++m) c_[m][k] = r[5 + m];
+    }
+    for (size_t k = n_; k < padded; ++k) {
+      x_[k] = y_[k] = z_[k] = r2_[k] = inv_r_[k] = 0.0f;
+      for (auto& c : c_) c[k] = 0.0f;
+    }
+    return;
+  }
   auto fill = [&](std::vector<float>& dst, const float* src, float scale) {
     dst.resize(padded);
     for (size_t k = 0; k < n_; ++k) dst[k] = scale * src[index_[k]];

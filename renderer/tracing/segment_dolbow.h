@@ -18,9 +18,27 @@ namespace pbls::render {
 
 class SegmentDolbow {
  public:
+  /// Floats per point in pack()'s table: x, y, z, r^2, 1/r, then the ten
+  /// coefficients in c_'s layout, and one float of padding, so that a
+  /// record is one 64-byte cache line.
+  static constexpr size_t kRecord = 16;
+  /// Everything gather() copies for a point, one record per point in index
+  /// order (64-byte aligned records, see kRecord). Gathering from it reads
+  /// one cache line per gathered point where the level set's own structure
+  /// of arrays costs fifteen, one per column; the values are the same
+  /// floats, so the sums are bit for bit those without the table.
+  struct Records {
+    std::vector<float> data;  // kRecord floats per point, over-allocated by one record for alignment
+    size_t offset = 0;        // floats before the first record (64-byte alignment)
+    const float* get() const { return data.data() + offset; }
+    size_t bytes() const { return data.capacity() * sizeof(float); }
+  };
+  static Records pack(const LevelSet<3>& ls);
+
   /// Collects, in index order, the points j of `ls` with
-  /// |x_j - [a, b]| < r_j (their kernel reaches the segment).
-  void gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b);
+  /// |x_j - [a, b]| < r_j (their kernel reaches the segment). With
+  /// `records` (pack() of the same level set) the copies read from it.
+  void gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b, const Records* records = nullptr);
   size_t size() const { return n_; }
   /// phi at x, which must lie on the gathered segment; +infinity where no
   /// support reaches x.

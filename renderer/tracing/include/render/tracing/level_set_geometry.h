@@ -164,6 +164,10 @@ class LevelSetGeometry {
   int sub_per_edge_ = 0, words_ = 0;
   float sub_ = 0.0f;  // sub-cell edge
   bool per_point_radius_ = false;
+  // The points and coefficients the marcher gathers, one cache line per
+  // point (segment_dolbow.h), built once with the bricks.
+  struct Packed;
+  std::shared_ptr<const Packed> packed_;
   Box<3> bounds_;
   double build_seconds_ = 0.0;
 
