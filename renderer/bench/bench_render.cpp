@@ -12,7 +12,7 @@
 //    tessellation of 256 x 128;
 //  - OpenVDB's LevelSetRayIntersector at voxel size H, in its default mode
 //    and with secant iterations, and at the voxel size that gives it our
-//    surface error (docs/vs-openvdb.md sec. "Ray tracing").
+//    surface error (docs/tracing.md sec. 7).
 // Every contender is checked against the exact torus (sphere tracing its
 // sdf in double).
 #include "render/cli/args.h"
