@@ -237,6 +237,7 @@ int bench_render(int argc, char** argv) {
                   "equal-error triangulation: segments around the torus's axis (half as many around its tube)")
       .integer(16, 1 << 14)
       .default_text("the fewest whose chordal error is at most the level set's measured surface error");
+  args.add_flag("--packed-gather", "level sets gather from a packed copy of their points (64 more bytes per point)");
   args.add_flag("--json", "print the whole result as JSON (else a summary)");
   args.parse(argc, argv);
   const double h = args.number("spacing");
@@ -265,6 +266,7 @@ int bench_render(int argc, char** argv) {
   render::LevelSetGeometryParams gp;
   gp.brick_cells = brick_cells;
   gp.min_step = float(min_step_factor) * R;
+  gp.packed_gather = args.flag("packed-gather");
   auto geom = std::make_shared<const render::LevelSetGeometry>(ls, gp);
 
   // The production tessellation and, converted at the same coarse spacing
@@ -430,6 +432,7 @@ int bench_render(int argc, char** argv) {
         {"kernel_radius", R},
         {"bricks", geom->num_bricks()},
         {"brick_cells", brick_cells},
+        {"packed_gather", gp.packed_gather},
         {"marched_subcell_fraction", geom->marched_fraction()},
         {"min_step", geom->min_step()},
         {"tolerance", geom->tolerance()},

@@ -54,12 +54,13 @@ LevelSetGeometry::LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set,
   sub_ = cell_ / float(kSubcellsPerCell);
   words_ = (sub_per_edge_ * sub_per_edge_ * sub_per_edge_ + 63) / 64;
   build_bricks();
-  packed_ = std::make_shared<const Packed>(Packed{SegmentDolbow::pack(*ls_)});
+  if (params_.packed_gather) packed_ = std::make_shared<const Packed>(Packed{SegmentDolbow::pack(*ls_)});
   build_seconds_ = seconds_since(t0);
 }
 
 size_t LevelSetGeometry::memory_bytes() const {
-  size_t b = bricks_.capacity() * sizeof(Brick) + masks_.capacity() * sizeof(uint64_t) + packed_->records.bytes();
+  size_t b = bricks_.capacity() * sizeof(Brick) + masks_.capacity() * sizeof(uint64_t);
+  if (packed_) b += packed_->records.bytes();
   return b;
 }
 
@@ -514,7 +515,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
       auto phi = [&](float tt) {
         if (tt == t0 || tt == t1) return value(o + tt * d);
         if (!gathered) {
-          segment.gather(*ls_, o + t_enter * d, o + run_end * d, &packed_->records);
+          segment.gather(*ls_, o + t_enter * d, o + run_end * d, packed_ ? &packed_->records : nullptr);
           gathered = true;
           ++cnt.gathers;
           cnt.gathered += segment.size();

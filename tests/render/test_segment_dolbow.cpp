@@ -4,6 +4,7 @@
 // with them every hit, are unchanged bit for bit; and both must be the
 // Dolbow interpolant of the level set (thesis eq. 2.9).
 #include "segment_dolbow.h"
+#include "render/tracing/level_set_geometry.h"
 
 #include "pbls/base/rng.h"
 #include "pbls/core/sampling.h"
@@ -82,4 +83,33 @@ TEST_CASE("segment dolbow: packed records gather the same bits, shared kernel ra
 
 TEST_CASE("segment dolbow: packed records gather the same bits, per-point kernel radius") {
   check_level_set(*sphere_level_set(true));
+}
+
+TEST_CASE("segment dolbow: the packed gather leaves every hit of the marcher unchanged, bit for bit") {
+  for (const bool per_point : {false, true}) {
+    auto ls = sphere_level_set(per_point);
+    LevelSetGeometryParams plain_p, packed_p;
+    packed_p.packed_gather = true;
+    const LevelSetGeometry plain(ls, plain_p), packed(ls, packed_p);
+    CHECK(packed.memory_bytes() >= plain.memory_bytes() + ls->size() * SegmentDolbow::kRecord * sizeof(float));
+    Rng rng(11);
+    int hits = 0;
+    for (int i = 0; i < 300; ++i) {
+      // Rays from a sphere of radius 3 towards points near the origin:
+      // most hit, some graze or miss.
+      Vec3f o(rng.uniform(-1.0f, 1.0f), rng.uniform(-1.0f, 1.0f), rng.uniform(-1.0f, 1.0f));
+      o = 3.0f * o.normalized();
+      const Vec3f aim(rng.uniform(-1.1f, 1.1f), rng.uniform(-1.1f, 1.1f), rng.uniform(-1.1f, 1.1f));
+      const Vec3f d = (aim - o).normalized();
+      float ta = 0.0f, tb = 0.0f;
+      const bool ha = plain.intersect_brute_force(o, d, 0.0f, 10.0f, &ta);
+      const bool hb = packed.intersect_brute_force(o, d, 0.0f, 10.0f, &tb);
+      REQUIRE(ha == hb);
+      if (ha) {
+        CHECK(same_bits(ta, tb));
+        ++hits;
+      }
+    }
+    CHECK(hits > 100);
+  }
 }

@@ -58,6 +58,12 @@ struct LevelSetGeometryParams {
   float tolerance = 0.0f;      ///< world units; 0 means 1e-4 times the kernel radius
   float step_fraction = 0.75f; ///< of |phi| per step, in (0, 1]
   int max_steps = 4096;        ///< per brick, a guard against pathological fields
+  /// Gather from a packed copy of the points and coefficients, one cache
+  /// line per point (segment_dolbow.h): the same hits bit for bit, 64 more
+  /// bytes per point. Off by default: on the loaded 2-core machine it saved
+  /// a median 5.5% of the level set's tracing CPU time (docs/tracing.md
+  /// sec. 7), not worth doubling the level set's memory.
+  bool packed_gather = false;
 };
 
 /// Work done by intersection queries; accumulate per thread and sum.
