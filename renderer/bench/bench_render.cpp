@@ -362,7 +362,8 @@ int bench_render(int argc, char** argv) {
       cs.push_back({name, [&sc, &cam](int th, Frame& f) { return trace(sc, cam, th, f); }, {}, {}, {}});
     };
     auto add_vdb = [&](const char* name, const VdbLevelSet& g, int it) {
-      cs.push_back({name, [&g, &rays_px, it](int th, Frame& f) { return trace_vdb(g, rays_px, th, f, it); }, {}, {}, {}});
+      cs.push_back(
+          {name, [&g, &rays_px, it](int th, Frame& f) { return trace_vdb(g, rays_px, th, f, it); }, {}, {}, {}});
     };
     add_scene("level_set", ls_scene);
     add_scene("mesh_converted_level_set", conv_scene);
@@ -467,14 +468,16 @@ int bench_render(int argc, char** argv) {
         {"secant_iterations", secant},
         {"secant_surface_error_max_whole_view", vdb_err},
         {"equal_error_voxel_size", eq_voxel},
-        {"equal_error_voxel_rule", "voxel * sqrt(level set error / secant error at voxel), clamped to [voxel/16, voxel]"},
+        {"equal_error_voxel_rule",
+         "voxel * sqrt(level set error / secant error at voxel), clamped to [voxel/16, voxel]"},
         {"equal_error_active_voxels", eq_grid.active_voxels()},
         {"equal_error_bytes", eq_grid.bytes()}}},
   };
   if (args.flag("json")) {
     std::cout << j.dump(2) << "\n";
   } else {
-    std::printf("level set: %zu points, %zu bricks; equal-error triangles: %zu (%d x %d); OpenVDB equal-error voxel %.4g\n",
+    std::printf("level set: %zu points, %zu bricks; equal-error triangles: %zu (%d x %d); "
+                "OpenVDB equal-error voxel %.4g\n",
                 ls->size(), geom->num_bricks(), eq_mesh.num_faces(), segments, segments / 2, eq_voxel);
     std::fputs(summary.c_str(), stdout);
   }

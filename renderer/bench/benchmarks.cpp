@@ -17,7 +17,7 @@ namespace {
 const Benchmark kBenchmarks[] = {
     {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", bench_core},
     {"convert", "mesh conversion throughput and stage shares, 1 and all threads", bench_convert},
-    {"render", "primary rays: level set against Embree triangles on a torus", bench_render},
+    {"render", "primary rays on a torus: level sets against fair triangle and OpenVDB baselines", bench_render},
     {"enright", "Enright's 3D deformation test: volume loss at t = 1.5 and 3, shape error", bench_enright},
     {"zalesak", "3D Zalesak sphere, one revolution: volume loss, shape error", bench_zalesak},
     {"vortex", "2D single vortex, T = 8: area loss, shape error", bench_vortex},
