@@ -58,6 +58,12 @@ struct LevelSetGeometryParams {
   float tolerance = 0.0f;      ///< world units; 0 means 1e-4 times the kernel radius
   float step_fraction = 0.75f; ///< of |phi| per step, in (0, 1]
   int max_steps = 4096;        ///< per brick, a guard against pathological fields
+  /// Gather from a packed copy of the points and coefficients, one cache
+  /// line per point (segment_dolbow.h): the same hits bit for bit, 64 more
+  /// bytes per point. Off by default: on the loaded 2-core machine it saved
+  /// a median 5.5% of the level set's tracing CPU time (docs/tracing.md
+  /// sec. 7), not worth doubling the level set's memory.
+  bool packed_gather = false;
 };
 
 /// Work done by intersection queries; accumulate per thread and sum.
@@ -164,6 +170,10 @@ class LevelSetGeometry {
   int sub_per_edge_ = 0, words_ = 0;
   float sub_ = 0.0f;  // sub-cell edge
   bool per_point_radius_ = false;
+  // The points and coefficients the marcher gathers, one cache line per
+  // point (segment_dolbow.h), built once with the bricks.
+  struct Packed;
+  std::shared_ptr<const Packed> packed_;
   Box<3> bounds_;
   double build_seconds_ = 0.0;
 
