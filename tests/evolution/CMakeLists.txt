@@ -10,5 +10,6 @@ pbls_add_test_suite(test_evolution
   test_topology.cpp
   test_velocity_field.cpp
   test_volume.cpp
+  test_regenerate.cpp
 )
 target_link_libraries(test_evolution PRIVATE pbls::evolution pbls::testing)
