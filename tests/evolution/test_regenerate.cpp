@@ -134,3 +134,34 @@ TEST_CASE("regenerate: a static slab of thickness h thickens at every rebuild, c
   CHECK(std::abs(carry - 0.5) < 0.02);  // exact faces, sampled at h / 2
   CHECK(regen > 0.7);                   // 0.5 + 6 x 0.04 less slack: the bias is re-applied each rebuild
 }
+
+TEST_CASE("regenerate: a static gap of width h between two slabs widens at every rebuild") {
+  // The mirror case: outside, in the gap, the distance is w/2 - |z| from the
+  // mid-plane, a ridge; the parabola through it lies above it near the
+  // faces, so the fitted zero set is inside the solids and regenerating
+  // eats them (the squeeze test of test_topology.cpp loses volume this way).
+  const float h = 0.04f;
+  const double g = h, t = 4.0 * h;  // gap, slab thickness
+  const BoxShape<3> a(VecD<3>(0.5, 0.5, 0.5 + 0.5 * (g + t)), VecD<3>(0.3, 0.3, 0.5 * t));
+  const BoxShape<3> b(VecD<3>(0.5, 0.5, 0.5 - 0.5 * (g + t)), VecD<3>(0.3, 0.3, 0.5 * t));
+  const Csg<3> both(CsgOp::Union, std::make_shared<BoxShape<3>>(a), std::make_shared<BoxShape<3>>(b));
+  auto half_gap = [&](SurfaceMode mode) {
+    AdvectionParams ap;
+    ap.spacing = h;
+    ap.surface = mode;
+    Advector<3> adv(sampled(both, h), std::make_shared<Uniform>(VecD<3>::Zero()), ap);
+    for (int k = 0; k < 6; ++k) adv.step(0.01);
+    double z = 0.0;
+    int n = 0;
+    for (size_t i = 0; i < adv.surface().size(); ++i) {
+      const Vec<3> p = adv.surface().position(i);
+      if (std::abs(p[0] - 0.5) < 0.15f && std::abs(p[1] - 0.5) < 0.15f && std::abs(p[2] - 0.5) < 0.5 * g + 2 * h)
+        z += std::abs(p[2] - 0.5), ++n;
+    }
+    return z / n / h;
+  };
+  const double carry = half_gap(SurfaceMode::Carry), regen = half_gap(SurfaceMode::Regenerate);
+  INFO("half-gap / h after 6 static steps: carry ", carry, ", regenerate ", regen);
+  CHECK(std::abs(carry - 0.5) < 0.02);
+  CHECK(regen > 0.7);  // measured 0.794 (+0.049 h per rebuild); carry 0.510
+}

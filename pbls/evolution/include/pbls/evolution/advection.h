@@ -37,6 +37,14 @@
 /// the surface is such a sheet: rebuilt every step, the sheets thicken step
 /// after step
 /// (measured: +28% of the volume by t = 1.5 and +47% by t = 3 at h = 0.01).
+/// The cause is the kink of a distance on the medial axis, w/2 from each
+/// face of a sheet (or gap) of width w: for w < 2R the quadratic fits at the
+/// faces straddle it, and a parabola through a V (sheet) lies below it near
+/// the faces, through a ridge (gap) above, so sheets thicken and gaps widen
+/// by a fixed fraction of h per rebuild even with no flow at all (measured at
+/// h = 0.04, w = h: +0.04 h per face and rebuild for a sheet, +0.05 h for a
+/// gap; w = 2h: +0.002 h); on a sphere the re-projection drifts by O(h^4)
+/// per rebuild (tests/evolution/test_regenerate.cpp).
 /// Carrying P keeps the interface as exactly transported samples; the volume
 /// points and their fits are only a reconstruction of it, rebuilt each time
 /// and never fed back into P. What the fits cannot resolve at one moment is
