@@ -271,9 +271,13 @@ std::string markdown(const Json& j) {
           "(sec. 4.1): the surface samples are Lagrangian markers moved with the flow and resampled, and the "
           "field is rebuilt from them. The thesis' own scheme, `regenerate` (copy, project and march at every "
           "rebuild), gains volume instead: +27% at t = 1.5 and +45% at t = 3, shape error 46 h, at h = 0.01; "
-          "+90% and +146% at h = 0.02 (`pbls bench enright --both` runs the two side by side). That gain is a "
-          "defect still open (the fits of a distance across sheets thinner than h are biased, and regenerating "
-          "makes the bias permanent at every step; pbls/evolution/advection.h).\n\n";
+          "+90% and +146% at h = 0.02 (`pbls bench enright --both` runs the two side by side). The gain is a "
+          "property of that scheme, not a coding error: across a sheet or gap narrower than about two kernel "
+          "radii the distance has a fold at its mid-plane, the quadratic fits at each face reach across it and "
+          "put the fitted zero set outside the true face, and regenerating re-applies that bias at every "
+          "rebuild, even with no flow (a static slab of width h thickens by 0.04 h per rebuild; a rigid "
+          "translation drifts only 2.4e-7 per rebuild at h = 0.02, order 4 in h; "
+          "tests/evolution/test_regenerate.cpp, pbls/evolution/advection.h).\n\n";
   }
   md << "Total wall time of the benchmark: " << fmt("%.1f", j["seconds"].get<double>()) << " s.\n";
   return md.str();
