@@ -44,8 +44,9 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
   std::atomic<int> done{0};
   tbb::enumerable_thread_specific<ThreadTally> tallies;
   tbb::parallel_for(0, tiles, 1, [&](int tile) {
-    // SIGINT (interrupt.h): the remaining tiles are skipped and the render
-    // throws below, before anything is written.
+    // SIGINT (interrupt.h): the rest of the tile and the remaining tiles are
+    // skipped, polled once per pixel (a tile at a high sample count takes
+    // minutes), and the render throws below, before anything is written.
     if (interrupt_requested()) return;
     ThreadTally& tally = tallies.local();
     Sampler sampler(s.seed, s.spp);
@@ -53,6 +54,7 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
     const int x1 = std::min(x0 + s.tile_size, s.width), y1 = std::min(y0 + s.tile_size, s.height);
     for (int y = y0; y < y1; ++y) {
       for (int x = x0; x < x1; ++x) {
+        if (interrupt_requested()) return;
         // Welford's running mean and sum of squared deviations, in double.
         Eigen::Array3d mean = Eigen::Array3d::Zero(), m2 = Eigen::Array3d::Zero();
         Eigen::Array3d albedo = Eigen::Array3d::Zero(), normal = Eigen::Array3d::Zero();
