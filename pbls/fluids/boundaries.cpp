@@ -1,6 +1,7 @@
 // Walls by ghost points, Dirichlet points and the two-phase blend (thesis
 // sec. 7.7.4); the equations are in boundaries.h.
 #include "pbls/fluids/boundaries.h"
+#include "pbls/base/format.h"
 
 #include "pbls/base/error.h"
 
@@ -13,13 +14,6 @@
 namespace pbls {
 
 namespace {
-
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
 
 using Trip = Eigen::Triplet<double>;
 
@@ -65,7 +59,7 @@ WallGhosts<D> reflect_across_wall(const std::vector<VecD<D>>& particles, const S
     if (!std::isfinite(s))
       throw Error("wall: signed distance at particle " + std::to_string(i) + " is not finite");
     if (s >= 0.0)
-      throw Error("wall: particle " + std::to_string(i) + " lies on or inside the wall (signed distance " + fmt(s) +
+      throw Error("wall: particle " + std::to_string(i) + " lies on or inside the wall (signed distance " + format_number(s) +
                   " >= 0); particles must be strictly inside the fluid");
     const double psi = -s;
     if (psi >= radius) continue;

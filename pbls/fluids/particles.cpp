@@ -1,5 +1,6 @@
 // Particle state of the fluid chapter (particles.h).
 #include "pbls/fluids/particles.h"
+#include "pbls/base/format.h"
 
 #include "pbls/base/error.h"
 
@@ -8,23 +9,12 @@
 
 namespace pbls {
 
-namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
-
-}  // namespace
-
 template <int D>
 FluidParticles<D> make_fluid_particles(std::vector<VecD<D>> positions, double rho0, double radius) {
   if (!(rho0 > 0.0) || !std::isfinite(rho0))
-    throw Error("fluid particles: rest density must be positive and finite, got " + num(rho0));
+    throw Error("fluid particles: rest density must be positive and finite, got " + format_number(rho0));
   if (!(radius > 0.0) || !std::isfinite(radius))
-    throw Error("fluid particles: kernel radius must be positive and finite, got " + num(radius));
+    throw Error("fluid particles: kernel radius must be positive and finite, got " + format_number(radius));
   FluidParticles<D> f;
   const size_t n = positions.size();
   f.position = std::move(positions);
@@ -54,16 +44,16 @@ void validate(const FluidParticles<D>& f, const std::string& where) {
     for (int k = 0; k < D; ++k) {
       if (!std::isfinite(f.position[i][k]))
         throw Error(where + at + "position" + p + " is not finite (component " + std::to_string(k) + " = " +
-                    num(f.position[i][k]) + ")");
+                    format_number(f.position[i][k]) + ")");
       if (!std::isfinite(f.velocity[k][i]))
         throw Error(where + at + "velocity" + p + " is not finite (component " + std::to_string(k) + " = " +
-                    num(f.velocity[k][i]) + ")");
+                    format_number(f.velocity[k][i]) + ")");
     }
     if (!(f.density[i] > 0.0) || !std::isfinite(f.density[i]))
-      throw Error(where + at + "density" + p + " must be positive and finite, got " + num(f.density[i]));
+      throw Error(where + at + "density" + p + " must be positive and finite, got " + format_number(f.density[i]));
     if (!std::isfinite(f.pressure[i])) throw Error(where + at + "pressure" + p + " is not finite");
     if (!(f.radius[i] > 0.0) || !std::isfinite(f.radius[i]))
-      throw Error(where + at + "kernel radius" + p + " must be positive and finite, got " + num(f.radius[i]));
+      throw Error(where + at + "kernel radius" + p + " must be positive and finite, got " + format_number(f.radius[i]));
   }
 }
 

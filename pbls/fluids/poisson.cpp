@@ -2,6 +2,7 @@
 // The equations are in poisson.h; this file keeps the neighbour search, the
 // per-point fit and the assembly of the sparse systems.
 #include "pbls/fluids/poisson.h"
+#include "pbls/base/format.h"
 #include "pbls/base/timing.h"
 
 #include "pbls/base/error.h"
@@ -24,13 +25,6 @@ namespace pbls {
 
 namespace {
 
-
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
 
 // Uniform cell list with cells at least R wide, so the points within R of a
 // point lie in its own and the 3^D surrounding cells. In the periodic case
@@ -56,7 +50,7 @@ class CellList {
       for (int k = 0; k < D; ++k) {
         cell_[k] = p.radius;
         const double cells = std::floor((hi[k] - lo_[k]) / p.radius) + 1.0;
-        if (cells > 1e6) throw Error("MLS operators: kernel radius " + fmt(p.radius) + " is too small for the extent");
+        if (cells > 1e6) throw Error("MLS operators: kernel radius " + format_number(p.radius) + " is too small for the extent");
         dims_[k] = int(cells);
       }
     }
@@ -207,18 +201,18 @@ struct FirstError {
 template <int D>
 void check_params(const MlsOperatorParams<D>& p) {
   if (!(p.radius > 0.0) || !std::isfinite(p.radius))
-    throw Error("MLS operators: kernel radius must be positive and finite, got " + fmt(p.radius));
+    throw Error("MLS operators: kernel radius must be positive and finite, got " + format_number(p.radius));
   if (p.min_neighbors < 0) throw Error("MLS operators: min_neighbors must be >= 0");
   if (!(p.max_widening >= 1.0) || !std::isfinite(p.max_widening))
-    throw Error("MLS operators: max_widening must be >= 1 and finite, got " + fmt(p.max_widening));
+    throw Error("MLS operators: max_widening must be >= 1 and finite, got " + format_number(p.max_widening));
   if (p.periodic)
     for (int k = 0; k < D; ++k) {
       if (!(p.box.length[k] > 0.0) || !std::isfinite(p.box.length[k]) || !std::isfinite(p.box.lo[k]))
         throw Error("MLS operators: periodic box length on axis " + std::to_string(k) + " must be positive");
       // The minimum image sees each neighbour once only if R < L/2.
       if (!(p.radius < 0.5 * p.box.length[k]))
-        throw Error("MLS operators: kernel radius " + fmt(p.radius) + " must be below half the period " +
-                    fmt(p.box.length[k]) + " on axis " + std::to_string(k));
+        throw Error("MLS operators: kernel radius " + format_number(p.radius) + " must be below half the period " +
+                    format_number(p.box.length[k]) + " on axis " + std::to_string(k));
     }
 }
 
@@ -242,7 +236,7 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
       const double r = params.point_radius[i];
       if (!(r > 0.0) || !std::isfinite(r))
         throw Error("MLS operators: kernel radius of point " + std::to_string(i) + " must be positive and finite, got " +
-                    fmt(r));
+                    format_number(r));
     }
     if (params.periodic)
       for (int k = 0; k < D; ++k)
@@ -269,7 +263,7 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
       const double r0 = params.point_radius.empty() ? params.radius : params.point_radius[j];
       const double r_max = std::min(r0 * params.max_widening, r_cap);
       if (r0 > r_cap) {
-        err.report(j, "MLS operators: kernel radius " + fmt(r0) + " of point " + std::to_string(j) +
+        err.report(j, "MLS operators: kernel radius " + format_number(r0) + " of point " + std::to_string(j) +
                           (params.periodic ? " must be below half the period"
                                            : " exceeds 16 neighbour-grid cells (raise params.radius)"));
         continue;
@@ -293,7 +287,7 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
         failure.clear();
         if (m < min_nb) {
           failure = "MLS operators: point " + std::to_string(j) + " has " + std::to_string(m) +
-                    " neighbours within the kernel radius " + fmt(R) + " (centre included), needs " +
+                    " neighbours within the kernel radius " + format_number(R) + " (centre included), needs " +
                     std::to_string(min_nb);
         } else {
           // S = sum_i w_i phi_i phi_i^T, T = [w_i phi_i] (eq. 7.14, 7.15).
@@ -309,7 +303,7 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
           const double rc = llt.info() == Eigen::Success ? llt.rcond() : 0.0;
           if (!(rc >= params.min_rcond))
             failure = "MLS operators: point " + std::to_string(j) + " has a singular quadratic fit (rcond " +
-                      fmt(rc) + " < " + fmt(params.min_rcond) + "): neighbours coincident or collinear";
+                      format_number(rc) + " < " + format_number(params.min_rcond) + "): neighbours coincident or collinear";
         }
         if (failure.empty()) break;
         // Widen by 1.25x (sec. 2.3) while the cap allows; a last step lands on it.
@@ -318,7 +312,7 @@ MlsOperators<D> build_mls_operators(const std::vector<VecD<D>>& points, const Ml
         widened = true;
       }
       if (!failure.empty()) {
-        if (widened) failure += " (after widening to " + fmt(R) + ")";
+        if (widened) failure += " (after widening to " + format_number(R) + ")";
         err.report(j, failure);
         continue;
       }
@@ -406,8 +400,8 @@ std::vector<double> solve_sparse(const SparseRowMatrix& a, const std::vector<dou
     x = it.solve(bv);
     iterations = int(it.iterations());
     if (it.info() != Eigen::Success)
-      throw Error("sparse solve: BiCGSTAB (Jacobi) did not reach tolerance " + fmt(solver.tolerance) + " in " +
-                  std::to_string(iterations) + " iterations (error " + fmt(it.error()) + ")");
+      throw Error("sparse solve: BiCGSTAB (Jacobi) did not reach tolerance " + format_number(solver.tolerance) + " in " +
+                  std::to_string(iterations) + " iterations (error " + format_number(it.error()) + ")");
   } else {
     if (!(solver.tolerance > 0.0) || solver.max_iterations < 1) throw Error("sparse solve: bad BiCGSTAB settings");
     Eigen::BiCGSTAB<SparseRowMatrix, Eigen::IncompleteLUT<double>> it;
@@ -418,8 +412,8 @@ std::vector<double> solve_sparse(const SparseRowMatrix& a, const std::vector<dou
     x = it.solve(bv);
     iterations = int(it.iterations());
     if (it.info() != Eigen::Success)
-      throw Error("sparse solve: BiCGSTAB did not reach tolerance " + fmt(solver.tolerance) + " in " +
-                  std::to_string(iterations) + " iterations (error " + fmt(it.error()) + ")");
+      throw Error("sparse solve: BiCGSTAB did not reach tolerance " + format_number(solver.tolerance) + " in " +
+                  std::to_string(iterations) + " iterations (error " + format_number(it.error()) + ")");
   }
   const double bn = bv.norm();
   const double res = (a * x - bv).norm() / (bn > 0.0 ? bn : 1.0);

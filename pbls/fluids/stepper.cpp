@@ -1,5 +1,6 @@
 // The fluid time stepper and its walls (stepper.h).
 #include "pbls/fluids/stepper.h"
+#include "pbls/base/format.h"
 
 #include "pbls/base/error.h"
 #include "pbls/base/timing.h"
@@ -10,13 +11,6 @@
 namespace pbls {
 
 namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
 
 const char* kAxis = "xyz";
 
@@ -29,7 +23,7 @@ BoxWalls<D>::BoxWalls(const VecD<D>& lo, const VecD<D>& hi, Mode mode, std::arra
   if (!lo.allFinite() || !hi.allFinite() || ((hi - lo).array() <= 0.0).any())
     throw Error("box walls: need finite lo < hi on every axis");
   if (!(restitution >= 0.0 && restitution <= 1.0))
-    throw Error("box walls: restitution must lie in [0, 1], got " + num(restitution));
+    throw Error("box walls: restitution must lie in [0, 1], got " + format_number(restitution));
 }
 
 template <int D>
@@ -39,7 +33,7 @@ void BoxWalls<D>::check(const FluidParticles<D>& f) const {
       const double x = f.position[i][k];
       if ((walls_[2 * k] && x < lo_[k]) || (walls_[2 * k + 1] && x > hi_[k]))
         throw Error("box walls: particle " + std::to_string(i) + " lies outside the wall on axis " +
-                    std::string(1, kAxis[k]) + " (" + num(x) + " not in [" + num(lo_[k]) + ", " + num(hi_[k]) + "])");
+                    std::string(1, kAxis[k]) + " (" + format_number(x) + " not in [" + format_number(lo_[k]) + ", " + format_number(hi_[k]) + "])");
     }
 }
 
@@ -172,10 +166,10 @@ template <int D>
 FluidStepStats fluid_step(FluidParticles<D>& f, const FluidStepParams<D>& p, const PressureStep<D>& pressure,
                           const FluidBoundary<D>* boundary) {
   const auto t0 = Clock::now();
-  if (!(p.dt > 0.0) || !std::isfinite(p.dt)) throw Error("fluid step: dt must be positive and finite, got " + num(p.dt));
+  if (!(p.dt > 0.0) || !std::isfinite(p.dt)) throw Error("fluid step: dt must be positive and finite, got " + format_number(p.dt));
   if (!p.gravity.allFinite()) throw Error("fluid step: gravity is not finite");
   if (!(p.viscosity >= 0.0) || !std::isfinite(p.viscosity))
-    throw Error("fluid step: viscosity must be >= 0 and finite, got " + num(p.viscosity));
+    throw Error("fluid step: viscosity must be >= 0 and finite, got " + format_number(p.viscosity));
   validate(f, "fluid step");
   const size_t n = f.size();
   if (n == 0) throw Error("fluid step: no particles");

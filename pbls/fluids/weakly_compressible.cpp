@@ -1,5 +1,6 @@
 // Weakly compressible particle fluid (weakly_compressible.h).
 #include "pbls/fluids/weakly_compressible.h"
+#include "pbls/base/format.h"
 
 #include "pbls/base/error.h"
 #include "pbls/base/timing.h"
@@ -10,24 +11,13 @@
 
 namespace pbls {
 
-namespace {
-
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
-
-}  // namespace
-
 void EquationOfState::check() const {
   if (!(rest_density > 0.0) || !std::isfinite(rest_density))
-    throw Error("equation of state: rest density must be positive and finite, got " + num(rest_density));
+    throw Error("equation of state: rest density must be positive and finite, got " + format_number(rest_density));
   if (!(sound_speed > 0.0) || !std::isfinite(sound_speed))
-    throw Error("equation of state: sound speed must be positive and finite, got " + num(sound_speed));
+    throw Error("equation of state: sound speed must be positive and finite, got " + format_number(sound_speed));
   if (kind == Kind::Tait && (!(gamma >= 1.0) || !std::isfinite(gamma)))
-    throw Error("equation of state: Tait exponent must be >= 1, got " + num(gamma));
+    throw Error("equation of state: Tait exponent must be >= 1, got " + format_number(gamma));
 }
 
 double EquationOfState::pressure(double rho) const {
@@ -59,7 +49,7 @@ PressureStep<D> weakly_compressible_step(const EquationOfState& eos) {
       f.density[i] *= 1.0 - ctx.dt * div[i];
       if (!(f.density[i] > 0.0) || !std::isfinite(f.density[i]))
         throw Error("weakly compressible step: density of particle " + std::to_string(i) + " became " +
-                    num(f.density[i]) + " (dt div u = " + num(ctx.dt * div[i]) + "): reduce dt or raise c");
+                    format_number(f.density[i]) + " (dt div u = " + format_number(ctx.dt * div[i]) + "): reduce dt or raise c");
       f.pressure[i] = eos.pressure(f.density[i]);  // eq. 7.10
     }
     // Eq. 7.8: u -= dt grad p / rho.

@@ -24,11 +24,6 @@ namespace pbls {
 
 namespace {
 
-void init_openvdb() {
-  static std::once_flag once;
-  std::call_once(once, [] { openvdb::initialize(); });
-}
-
 std::string describe(const openvdb::GridBase& g) {
   return "'" + g.getName() + "' (" + g.valueType() + ", class " +
          openvdb::GridBase::gridClassToString(g.getGridClass()) + ")";
@@ -95,6 +90,11 @@ openvdb::FloatGrid::Ptr sample_grid(const LevelSet<3>& ls, const VdbExportParams
 }
 
 }  // namespace
+
+void init_openvdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
 
 PointCloud<3> read_vdb_level_set(const std::string& path, const std::string& grid_name, VdbGridInfo* info) {
   init_openvdb();

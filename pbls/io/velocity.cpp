@@ -2,6 +2,7 @@
 
 #include "pbls/base/error.h"
 #include "pbls/io/ply.h"
+#include "pbls/io/vdb.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
@@ -15,11 +16,6 @@
 namespace pbls {
 
 namespace {
-
-void init_openvdb() {
-  static std::once_flag once;
-  std::call_once(once, [] { openvdb::initialize(); });
-}
 
 std::string class_name(const openvdb::GridBase& g) {
   return openvdb::GridBase::gridClassToString(g.getGridClass());

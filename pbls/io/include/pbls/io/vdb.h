@@ -28,6 +28,10 @@ struct VdbGridInfo {
   float background = 0.0f;    ///< the band's half-width in world units
 };
 
+/// Registers OpenVDB's grid types once per process (thread-safe); every
+/// reader and writer of .vdb files calls it first.
+void init_openvdb();
+
 /// Reads the level-set grid `grid_name` (empty: the first float grid whose
 /// class is level set) of a .vdb file. Throws pbls::Error naming the file
 /// for an unreadable file, a missing grid (listing the grids present), a
