@@ -1,0 +1,136 @@
+/// @file fluid_solver.h
+/// @brief The incompressible particle fluid with solid walls, obstacles,
+/// inflows and a free surface: what a scene file's `fluid` simulation and
+/// the fluid benchmarks drive.
+///
+/// This header is the contract between the solver (fluid_solver.cpp) and
+/// its users (the scene's fluid sequence, the point caches, the benchmarks).
+/// The solver's method is documented in docs/fluids.md.
+///
+/// Units are the caller's (SI in the shipped scenes: metres, seconds,
+/// kg/m^3). The domain is the box [domain_lo, domain_hi]; each of its 2 D
+/// faces is a solid wall unless switched off in `walls` (an open face lets
+/// particles leave; they are then removed, and counted in FluidStats).
+#pragma once
+
+#include "pbls/fluids/particles.h"
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace pbls {
+
+/// A solid the fluid flows around: its signed distance, negative inside the
+/// solid (a level set's or an analytic shape's), and its outward normal
+/// (the gradient of the distance; may be left empty, then the solver takes
+/// central differences of `distance` at a step of spacing / 4).
+template <int D>
+struct FluidObstacle {
+  std::string name;  ///< for error messages, e.g. "sequence.fluid.obstacles[1]"
+  std::function<double(const VecD<D>&)> distance;
+  std::function<VecD<D>(const VecD<D>&)> normal;
+};
+
+/// Particles emitted on the lattice of `spacing` inside the box [lo, hi]
+/// with `velocity`, whenever the particles emitted earlier have moved on by
+/// one spacing, while start <= t < end.
+template <int D>
+struct FluidInflow {
+  std::string name;
+  VecD<D> lo = VecD<D>::Zero(), hi = VecD<D>::Zero();
+  VecD<D> velocity = VecD<D>::Zero();
+  double start = 0.0;
+  double end = std::numeric_limits<double>::infinity();
+};
+
+template <int D>
+struct FluidParams {
+  VecD<D> domain_lo = VecD<D>::Zero();
+  VecD<D> domain_hi = VecD<D>::Ones();
+  /// walls[2k]: the face at domain_lo[k]; walls[2k + 1]: at domain_hi[k].
+  std::array<bool, 2 * D> walls = filled(true);
+  std::vector<FluidObstacle<D>> obstacles;
+  std::vector<FluidInflow<D>> inflows;
+  VecD<D> gravity = VecD<D>::Zero();  ///< acceleration, e.g. (0, 0, -9.81)
+  double density = 1000.0;            ///< rest density rho0, > 0
+  double viscosity = 0.0;             ///< kinematic viscosity nu >= 0
+  double spacing = 0.0;               ///< particle spacing h, > 0
+  /// Time step control: dt <= cfl * spacing / max speed, and dt <= max_dt
+  /// (> 0); 0 < cfl <= cfl_limit().
+  double cfl = 0.25;
+  double max_dt = 1e-2;
+
+  static std::array<bool, 2 * D> filled(bool v) {
+    std::array<bool, 2 * D> a;
+    a.fill(v);
+    return a;
+  }
+};
+
+struct FluidStats {
+  size_t steps = 0;              ///< steps taken since construction
+  double last_dt = 0.0;
+  double max_speed = 0.0;        ///< after the last step
+  size_t removed = 0;            ///< particles that left through open faces
+  size_t emitted = 0;            ///< particles the inflows added
+  double seconds_neighbors = 0.0;  ///< wall time in neighbour search
+  double seconds_assembly = 0.0;   ///< building the operators
+  double seconds_solve = 0.0;      ///< the pressure solve
+  double seconds_total = 0.0;      ///< all of advance_to
+};
+
+template <int D>
+class FluidSolver {
+ public:
+  /// Validates the parameters and the initial particles: throws pbls::Error
+  /// naming the parameter (by its FluidParams field name) or the first
+  /// particle that lies outside the domain or inside an obstacle.
+  FluidSolver(const FluidParams<D>& params, std::vector<VecD<D>> fluid_positions);
+  ~FluidSolver();
+  FluidSolver(FluidSolver&&) noexcept;
+  FluidSolver& operator=(FluidSolver&&) noexcept;
+
+  /// Steps (each within the CFL bound, the last one shortened to land on
+  /// t exactly) until time() == t. Throws pbls::Error naming the particle
+  /// and the time if a velocity or position becomes non-finite.
+  void advance_to(double t);
+
+  double time() const;
+  const FluidParams<D>& params() const;
+  /// Positions, velocities, density, pressure of the current state.
+  const FluidParticles<D>& particles() const;
+  const FluidStats& stats() const;
+
+  /// Replaces the state (a resume from a point cache): positions and
+  /// velocities at `time`; the rest is recomputed. Two solvers restored
+  /// from the same state and advanced to the same time agree bit for bit.
+  void restore(double time, const std::vector<VecD<D>>& positions, const std::vector<VecD<D>>& velocities);
+
+  /// The largest cfl value the method is stable with.
+  static double cfl_limit();
+
+ private:
+  struct Impl;
+  Impl* impl_ = nullptr;
+};
+
+/// The lattice points of `params.spacing` (cell centres of a grid aligned
+/// with domain_lo) where `inside` holds, that lie inside the domain and at
+/// least spacing / 2 from every wall and obstacle: the initial fluid of a
+/// region.
+template <int D>
+std::vector<VecD<D>> sample_fluid_region(const FluidParams<D>& params,
+                                         const std::function<bool(const VecD<D>&)>& inside);
+
+extern template class FluidSolver<2>;
+extern template class FluidSolver<3>;
+extern template std::vector<VecD<2>> sample_fluid_region(const FluidParams<2>&,
+                                                         const std::function<bool(const VecD<2>&)>&);
+extern template std::vector<VecD<3>> sample_fluid_region(const FluidParams<3>&,
+                                                         const std::function<bool(const VecD<3>&)>&);
+
+}  // namespace pbls
