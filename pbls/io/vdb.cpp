@@ -205,7 +205,9 @@ PolygonMesh zero_set_mesh(const LevelSet<3>& ls, const VdbExportParams& params, 
 void write_mesh(const std::string& path, const PolygonMesh& mesh) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  const char* format = ext == ".obj" ? "obj" : ext == ".ply" ? "plyb" : ext == ".stl" ? "stlb" : nullptr;
+  // OBJ without a material library: the exporter would name the .mtl after
+  // the temporary file, leaving it behind and referencing it from the .obj.
+  const char* format = ext == ".obj" ? "objnomtl" : ext == ".ply" ? "plyb" : ext == ".stl" ? "stlb" : nullptr;
   if (!format) throw Error(path + ": unknown mesh format '" + ext + "'; use .obj, .ply or .stl");
   const bool triangles_only = ext == ".stl";
 

@@ -136,8 +136,11 @@ TEST_CASE("mesh export: read back by assimp, outward, within half a voxel, every
   // Volume of the unit sphere: the polygonal surface is inscribed between
   // vertices on the sphere, which loses O(h^2) of volume: 1% at h = 0.04.
   CHECK(m.signed_volume() == doctest::Approx(4.0 / 3.0 * M_PI).epsilon(0.01));
-  for (const char* ext : {".obj", ".ply", ".stl"}) {
-    const std::string path = out_dir("mesh") + "/sphere" + ext;
+  const std::string dir = out_dir("mesh");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const std::string ext : {".obj", ".ply", ".stl"}) {
+    const std::string path = dir + "/sphere" + ext;
     write_mesh(path, m);
     Assimp::Importer imp;
     const aiScene* sc = imp.ReadFile(path, aiProcess_JoinIdenticalVertices | aiProcess_Triangulate);
@@ -157,6 +160,12 @@ TEST_CASE("mesh export: read back by assimp, outward, within half a voxel, every
       vol += double(a * (b ^ c)) / 6.0;
     }
     INFO("format " << ext);
+    // The file is the only thing written: no side file (an OBJ's .mtl named
+    // after the temporary) is left in the folder.
+    size_t files = 0;
+    for (const auto& e : fs::directory_iterator(fs::path(path).parent_path()))
+      files += e.path().filename().string().rfind("sphere", 0) == 0 ? 0 : 1;
+    CHECK(files == 0);
     CHECK(worst < 0.5 * 0.04);
     CHECK(vol == doctest::Approx(m.signed_volume()).epsilon(1e-4));
   }
