@@ -28,7 +28,8 @@ float roughness_to_alpha(float roughness) {
 }  // namespace
 
 Conductor::Conductor(const ConductorParams& params)
-    : ior_(params.ior),
+    : Material(params.two_sided),
+      ior_(params.ior),
       color_(params.color),
       ggx_(roughness_to_alpha(params.roughness), roughness_to_alpha(params.roughness_v.value_or(params.roughness))),
       delta_(false) {

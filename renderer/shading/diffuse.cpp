@@ -4,7 +4,7 @@
 
 namespace pbls::render {
 
-Diffuse::Diffuse(const DiffuseParams& params) : albedo_(params.albedo) {
+Diffuse::Diffuse(const DiffuseParams& params) : Material(params.two_sided), albedo_(params.albedo) {
   detail::check_unit_spectrum("diffuse", "albedo", params.albedo);
 }
 

@@ -35,7 +35,8 @@ float specular_albedo_integral(const Ggx& ggx, float eta, float mu) {
 }  // namespace
 
 Plastic::Plastic(const PlasticParams& params)
-    : albedo_(params.albedo),
+    : Material(params.two_sided),
+      albedo_(params.albedo),
       eta_(params.ior),
       smooth_(params.roughness * params.roughness < Conductor::kMinAlpha),
       ggx_(std::max(params.roughness * params.roughness, Conductor::kMinAlpha),

@@ -7,6 +7,7 @@
 #include "pbls/base/error.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace pbls::render {
@@ -66,6 +67,63 @@ class LightPicker {
   std::vector<int> environments_;
 };
 
+// The media a path is inside (docs/tracing.md sec. 9): the dielectrics
+// whose boundary it crossed inwards and not yet back out, innermost last.
+// A crossing is read off the geometric normal, which points out of the
+// object: a refraction with the ray and the new direction both against
+// it enters, both along it leaves. Leaving removes the innermost entry of
+// that material, wherever it is in the stack, so overlapping objects work
+// out as well as nested ones: the segment's medium is always that of the
+// object entered last and not yet left. (Only the absorption is tracked
+// this way; each interface refracts with its own material's ior relative
+// to vacuum.) Paths start outside every object: a camera inside a
+// dielectric sees its inside unabsorbed. Deeper nesting than kDepth
+// drops the extra entries, which then absorb nothing.
+class MediumStack {
+ public:
+  static constexpr int kDepth = 8;
+
+  bool absorbing() const { return n_ > 0 && (sigma_[size_t(n_ - 1)] > 0.0f).any(); }
+  /// sigma_a of the innermost medium (zero outside every object).
+  Spectrum sigma() const { return n_ > 0 ? sigma_[size_t(n_ - 1)] : Spectrum::Zero(); }
+
+  /// Updates for a scattering event at a surface of `material` (with an
+  /// interior) from direction d_in to d_out, ng the outward normal.
+  void cross(int material, const Spectrum& sigma, const Vec3f& ng, const Vec3f& d_in, const Vec3f& d_out) {
+    const float a = d_in.dot(ng), b = d_out.dot(ng);
+    if (a < 0.0f && b < 0.0f) {
+      if (n_ < kDepth) {
+        material_[size_t(n_)] = material;
+        sigma_[size_t(n_)] = sigma;
+        ++n_;
+      }
+    } else if (a > 0.0f && b > 0.0f) {
+      for (int i = n_ - 1; i >= 0; --i) {
+        if (material_[size_t(i)] != material) continue;
+        for (int j = i; j + 1 < n_; ++j) {
+          material_[size_t(j)] = material_[size_t(j + 1)];
+          sigma_[size_t(j)] = sigma_[size_t(j + 1)];
+        }
+        --n_;
+        break;
+      }
+    }
+  }
+
+ private:
+  int n_ = 0;
+  std::array<int, kDepth> material_{};
+  std::array<Spectrum, kDepth> sigma_{};
+};
+
+// Beer-Lambert: exp(-sigma_a dist) per channel; a channel that does not
+// absorb transmits 1 even over an infinite distance (0 * inf is NaN).
+Spectrum beer_lambert(const Spectrum& sigma, float dist) {
+  Spectrum t;
+  for (int c = 0; c < 3; ++c) t[c] = sigma[c] > 0.0f ? std::exp(-sigma[c] * dist) : 1.0f;
+  return t;
+}
+
 class PathTracer final : public Integrator {
  public:
   PathTracer(const IntegratorParams& p, const Scene& scene) : p_(p), scene_(scene), lights_(scene) {}
@@ -80,6 +138,7 @@ class PathTracer final : public Integrator {
     bool specular = true;  // the camera ray counts as a delta lobe: no MIS for what it sees
     float prev_pdf = 0.0f;
     Vec3f prev_p = ray.o;
+    MediumStack media;
     for (int depth = 0;; ++depth) {
       SurfaceHit hit;
       ++counters.rays;
@@ -92,6 +151,8 @@ class PathTracer final : public Integrator {
       const Vec2f u_dir = sampler.get_2d();
       const float u_rr = sampler.get_1d();
       const float u_light = u_choice.x(), u_lobe = u_choice.y();
+      // The segment just traced lies in the innermost medium.
+      if (media.absorbing()) beta *= beer_lambert(media.sigma(), found ? hit.t * ray.d.norm() : kInf);
 
       if (!found) {
         for (int e : lights_.environments()) {
@@ -124,7 +185,8 @@ class PathTracer final : public Integrator {
       }
       if (depth >= p_.max_depth || !m) break;
 
-      // Thin (two-sided) surfaces shade the side the ray arrives from.
+      // Two-sided surfaces (opaque materials by default, Scene::two_sided)
+      // shade the side the ray arrives from; dielectrics never flip.
       Vec3f ns = hit.ns;
       if (scene_.two_sided(hit.geom_id) && hit.ng.dot(ray.d) > 0.0f) ns = -ns;
       const Frame frame(ns);
@@ -145,7 +207,14 @@ class PathTracer final : public Integrator {
               ++counters.rays;
               if (!scene_.occluded(shadow, &counters.march)) {
                 const float w = ls->delta ? 1.0f : power_heuristic(p_pick * ls->pdf, m->pdf(wo, wi));
-                L += beta * f * ls->radiance * (w / (p_pick * ls->pdf));
+                Spectrum contribution = beta * f * ls->radiance * (w / (p_pick * ls->pdf));
+                // The shadow segment's medium: the one a path continuing
+                // along ls->wi would be in (a rough dielectric's
+                // transmission lobe crosses into the other side).
+                MediumStack shadow_media = media;
+                if (m->has_interior()) shadow_media.cross(hit.material, m->absorption(), hit.ng, ray.d, ls->wi);
+                if (shadow_media.absorbing()) contribution *= beer_lambert(shadow_media.sigma(), ls->dist);
+                L += contribution;
               }
             }
           }
@@ -162,7 +231,9 @@ class PathTracer final : public Integrator {
       // roulette looks at the throughput without that scale, so paths
       // inside glass are not killed for it (as pbrt-v4 does).
       if (bs->eta != 1.0f) eta_scale *= bs->eta * bs->eta;
-      ray = scene_.spawn_ray(hit, frame.to_world(bs->wi).normalized());
+      const Vec3f d_next = frame.to_world(bs->wi).normalized();
+      if (m->has_interior()) media.cross(hit.material, m->absorption(), hit.ng, ray.d, d_next);
+      ray = scene_.spawn_ray(hit, d_next);
       if (depth + 1 >= p_.rr_depth) {
         const float q = std::max(0.0f, 1.0f - (beta * eta_scale).maxCoeff());
         if (u_rr < q) break;

@@ -46,7 +46,7 @@ struct SphereData {
 struct Geom {
   GeometryKind kind = GeometryKind::Mesh;
   int material = -1, emitter = -1;
-  bool two_sided = false;
+  std::optional<bool> two_sided;  // the shape's own choice; else the material's
   std::shared_ptr<const MeshShading> shading;       // Mesh: per-corner normals and uvs, in world space
   Vec3f normal = Vec3f(0, 0, 1);                    // Quad: front normal
   SphereData sphere;                                // Sphere
@@ -299,8 +299,9 @@ int Scene::add_light(LightPtr light) {
 }
 
 uint32_t Scene::add_mesh(const TriangleMesh& mesh, const Transform& object_to_world, int material, int emitter,
-                         bool two_sided, const MeshShading* shading) {
+                         std::optional<bool> two_sided, const MeshShading* shading) {
   if (mesh.faces.empty()) throw Error("scene: a mesh needs triangles");
+  check_two_sided(material, two_sided);
   for (const Face& f : mesh.faces)
     for (uint32_t i : f)
       if (i >= mesh.vertices.size()) throw Error("scene: a mesh index is out of range");
@@ -354,8 +355,9 @@ uint32_t Scene::add_mesh(const TriangleMesh& mesh, const Transform& object_to_wo
 }
 
 uint32_t Scene::add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v, int material, int emitter,
-                         bool two_sided) {
+                         std::optional<bool> two_sided) {
   const Vec3f n = edge_u.cross(edge_v);
+  check_two_sided(material, two_sided);
   if (!(n.norm() > 0.0f) || !corner.allFinite() || !n.allFinite()) throw Error("scene: degenerate quad");
   RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_QUAD);
   auto* v = static_cast<float*>(
@@ -455,7 +457,16 @@ GeometryKind Scene::kind(uint32_t geom_id) const {
 
 bool Scene::two_sided(uint32_t geom_id) const {
   if (geom_id >= impl_->geoms.size()) throw Error("scene: no geometry " + std::to_string(geom_id));
-  return impl_->geoms[geom_id].two_sided;
+  const Geom& g = impl_->geoms[geom_id];
+  if (g.two_sided) return *g.two_sided;
+  return g.material >= 0 && size_t(g.material) < materials_.size() && materials_[size_t(g.material)]->two_sided();
+}
+
+void Scene::check_two_sided(int material, std::optional<bool> two_sided) const {
+  if (two_sided.value_or(false) && material >= 0 && size_t(material) < materials_.size() &&
+      materials_[size_t(material)]->has_interior())
+    throw Error("scene: a " + materials_[size_t(material)]->type() +
+                " has an inside and an outside and cannot be two_sided");
 }
 
 Box<3> Scene::bounds() const {

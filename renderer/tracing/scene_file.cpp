@@ -189,6 +189,7 @@ MaterialPtr make_checked(const JsonValue& v, const P& params) {
 MaterialPtr read_diffuse(const JsonValue& v) {
   DiffuseParams p;
   p.albedo = v.color_or("albedo", p.albedo);
+  p.two_sided = v.boolean_or("two_sided", p.two_sided);
   return make_checked<Diffuse>(v, p);
 }
 
@@ -196,6 +197,10 @@ MaterialPtr read_dielectric(const JsonValue& v) {
   DielectricParams p;
   p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
   p.transmittance = v.color_or("transmittance", p.transmittance);
+  p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
+  if (const auto rv = v.find("roughness_v")) p.roughness_v = rv->real(0.0, 1.0);
+  // sigma_a per channel in 1 / scene unit (color() checks each is >= 0).
+  p.absorption = v.color_or("absorption", p.absorption);
   return make_checked<Dielectric>(v, p);
 }
 
@@ -220,6 +225,7 @@ MaterialPtr read_conductor(const JsonValue& v) {
   }
   p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
   if (const auto rv = v.find("roughness_v")) p.roughness_v = rv->real(0.0, 1.0);
+  p.two_sided = v.boolean_or("two_sided", p.two_sided);
   return make_checked<Conductor>(v, p);
 }
 
@@ -228,6 +234,7 @@ MaterialPtr read_plastic(const JsonValue& v) {
   p.albedo = v.color_or("albedo", p.albedo);
   p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
   p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
+  p.two_sided = v.boolean_or("two_sided", p.two_sided);
   return make_checked<Plastic>(v, p);
 }
 
@@ -236,7 +243,7 @@ using MaterialReader = MaterialPtr (*)(const JsonValue& v);
 const TypeTable<MaterialReader>& material_types() {
   static const TypeTable<MaterialReader> table(
       "material", {{"diffuse", "Lambertian reflection of an albedo", read_diffuse},
-                   {"dielectric", "glass: Fresnel reflection and refraction at an ior, tinted by transmittance",
+                   {"dielectric", "glass or water: smooth or rough (GGX) refraction at an ior, absorbing inside",
                     read_dielectric},
                    {"conductor", "metal: GGX microfacets with a measured or given complex ior, or a colour",
                     read_conductor},

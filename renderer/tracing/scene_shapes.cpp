@@ -305,13 +305,27 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
   });
 }
 
+// A shape's own "two_sided", if given: it overrides the material's
+// (Scene::add_mesh). A dielectric keeps its inside and outside, so asking
+// for it there is an error at the key.
+std::optional<bool> read_two_sided(const JsonValue& v, const SceneBuilder& b, int material) {
+  const auto t = v.find("two_sided");
+  if (!t) return std::nullopt;
+  const bool two_sided = t->boolean();
+  const auto& materials = b.job.scene->materials();
+  if (two_sided && material >= 0 && size_t(material) < materials.size() && materials[size_t(material)]->has_interior())
+    t->fail("a " + materials[size_t(material)]->type() +
+            " has an inside and an outside and cannot be two_sided; model a thin sheet as a closed slab");
+  return two_sided;
+}
+
 void read_mesh_shape(const JsonValue& v, SceneBuilder& b, size_t) {
   Scene& scene = *b.job.scene;
   const int material = b.material(v);
   const JsonValue file = v.at("file");
   const std::string path = b.resolve_file(file);
   const bool smooth = v.boolean_or("smooth", true);
-  const bool two_sided = v.boolean_or("two_sided", false);
+  const std::optional<bool> two_sided = read_two_sided(v, b, material);
   const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
   b.heavy.push_back([&scene, file, path, smooth, two_sided, xf, material] {
     // Drawn as the file has it: no repair_mesh(), whose re-orientation of
@@ -342,7 +356,7 @@ void read_quad_shape(const JsonValue& v, SceneBuilder& b, size_t) {
   const int material = b.material(v);
   const Vec3f corner = v.at("corner").vec3(), eu = v.at("edge_u").vec3(), ev = v.at("edge_v").vec3();
   if (!(eu.cross(ev).norm() > 0.0f)) v.fail("edge_u and edge_v must span a parallelogram");
-  const bool two_sided = v.boolean_or("two_sided", true);
+  const std::optional<bool> two_sided = read_two_sided(v, b, material);
   b.heavy.push_back([&scene, corner, eu, ev, two_sided, material] {
     scene.add_quad(corner, eu, ev, material, -1, two_sided);
   });

@@ -197,3 +197,182 @@ TEST_CASE("furnace: a two-sided diffuse quad vanishes seen from either side") {
     CHECK(f.hit_pixels == 256);
   }
 }
+
+// --------------------------------------------------------------------------
+// Rough dielectrics, absorption inside dielectrics, two-sided shading
+
+namespace {
+
+// The uv_sphere wound inside out: every face's corners reversed, so its
+// geometric normals point into the sphere, as meshes from some exporters
+// arrive.
+TriangleMesh inward_uv_sphere(int n_phi, int n_theta) {
+  TriangleMesh m = uv_sphere(n_phi, n_theta);
+  for (Face& f : m.faces) std::swap(f[1], f[2]);
+  return m;
+}
+
+int diffuse(Scene& scene, float albedo, bool two_sided = true) {
+  DiffuseParams p;
+  p.albedo = Spectrum::Constant(albedo);
+  p.two_sided = two_sided;
+  return scene.add_material(std::make_shared<const Diffuse>(p));
+}
+
+int dielectric(Scene& scene, float ior, float roughness, const Spectrum& absorption = Spectrum::Zero()) {
+  DielectricParams p;
+  p.ior = ior;
+  p.roughness = roughness;
+  p.absorption = absorption;
+  return scene.add_material(std::make_shared<const Dielectric>(p));
+}
+
+// A narrow camera on the z axis looking down -z at the origin, in the
+// uniform environment of radiance 1. Camera rays leave at most (size / 2 +
+// 1.5) pixels (the Gaussian filter's radius) of fov / size each from the
+// axis: 0.44 degrees for 4 pixels over 0.5 degrees, where a path length d
+// along the axis becomes d / cos(theta) <= d (1 + 3e-5).
+RenderLayers render_axis(Scene& scene, int size, int spp, int max_depth, float fov_degrees) {
+  scene.add_light(std::make_shared<const ConstantEnvironment>(Spectrum::Ones()));
+  scene.commit();
+  CameraParams cp;
+  cp.eye = Vec3f(0, 0, 5);
+  cp.target = Vec3f::Zero();
+  cp.up = Vec3f(0, 1, 0);
+  cp.fov_degrees = fov_degrees;
+  RenderSettings s;
+  s.width = s.height = size;
+  s.spp = spp;
+  s.seed = 5;
+  s.variance = true;
+  const Camera cam(cp, s.width, s.height);
+  IntegratorParams ip;
+  ip.max_depth = max_depth;
+  const auto integrator = make_integrator(ip, scene);
+  RenderStats stats;
+  RenderLayers out = pbls::render::render(scene, cam, Filter(), *integrator, s, &stats);
+  CHECK(stats.nan_samples == 0);
+  return out;
+}
+
+}  // namespace
+
+// The microfacet dielectric is a single-scattering model: it loses the
+// light that would scatter more than once among the facets, a few percent
+// per interface at roughness 0.3 (tests/shading measure the BSDF's energy
+// albedo), and must gain none. Rough refraction in and out of the sphere
+// scales radiance by 1 / eta^2 and eta^2; were either factor or a
+// Jacobian wrong the furnace would glow above 1 or darken far more. So:
+// the image mean is below 1 (plus 4 standard errors of noise, ~0.002),
+// and above 0.9, since every path crosses at most a few interfaces before
+// escaping (the measured mean is given in the test's message). At
+// roughness 0.05 (alpha 0.0025, close to the smooth limit) the loss per
+// interface is below 0.1% and the sphere must be within 0.5% of invisible.
+TEST_CASE("furnace: a rough dielectric sphere loses a little energy and gains none") {
+  for (const float r : {0.05f, 0.3f}) {
+    Scene scene(0);
+    scene.add_sphere(Vec3f::Zero(), 1.0f, dielectric(scene, 1.5f, r));
+    const Furnace f = render_furnace(scene, 256, 64);
+    INFO("roughness " << r << ": mean " << f.mean);
+    CHECK(f.nan_samples == 0);
+    CHECK(f.mean < 1.0 + 0.002);
+    CHECK(f.mean > (r < 0.1f ? 0.995 : 0.9));
+    CHECK(f.hit_pixels >= int(sphere_coverage(1.0) * 256.0));
+  }
+}
+
+// Beer-Lambert through a slab of thickness d with ior 1 (no refraction, no
+// reflection, F = 0): every camera ray sees the environment through the
+// slab, exp(-sigma d) per channel. Two one-sided quads bound the slab,
+// their fronts facing out (+z towards the camera at z = 5, -z away), so
+// the path enters at the front and leaves at the back. Checked for three
+// thicknesses and three coefficients: -ln(pixel) / d must be sigma in
+// every pixel, to 2e-4 relative (the 1 / cos(theta) spread is 1e-5, float
+// exp and the path length's rounding well below that); a path that were
+// not attenuated, or attenuated outside or twice, is off by 100% or more.
+TEST_CASE("Beer-Lambert: a slab of index 1 transmits exactly exp(-sigma d)") {
+  const Spectrum sigma(0.2f, 1.0f, 3.0f);
+  for (const float d : {0.25f, 1.0f, 2.0f}) {
+    Scene scene(0);
+    const int mat = dielectric(scene, 1.0f, 0.0f, sigma);
+    scene.add_quad(Vec3f(-50, -50, 0.5f * d), Vec3f(100, 0, 0), Vec3f(0, 100, 0), mat);
+    scene.add_quad(Vec3f(-50, -50, -0.5f * d), Vec3f(0, 100, 0), Vec3f(100, 0, 0), mat);
+    const RenderLayers out = render_axis(scene, 4, 4, 8, 0.5f);
+    double worst = 0.0;
+    for (int y = 0; y < 4; ++y) {
+      for (int x = 0; x < 4; ++x) {
+        for (int c = 0; c < 3; ++c) {
+          const double v = out.color.pixel(x, y)[c];
+          REQUIRE(v > 0.0);
+          worst = std::max(worst, std::abs(-std::log(v) / d - sigma[c]) / sigma[c]);
+        }
+      }
+    }
+    MESSAGE("slab d = ", d, ": largest relative error of -ln(T) / d against sigma ", worst);
+    CHECK(worst < 2e-4);
+  }
+}
+
+// A glass sphere (ior 1.5, radius 1) seen through its centre at normal
+// incidence: the environment arrives by every chain of reflections and
+// refractions along the axis. With F = ((1.5 - 1) / (1.5 + 1))^2 = 0.04
+// at both faces and a = exp(-2 sigma) per crossing of the diameter, the
+// reflected light F and the light transmitted after any number k of
+// internal reflections, out of either side, sum to
+//   F + (1 - F)^2 a sum_k (F a)^k = F + (1 - F)^2 a / (1 - F a)
+// (out the back after even k, out the front after odd k; both see the
+// environment's radiance 1). This checks the medium across internal
+// reflections: a reflection inside must not leave the medium. The
+// render is a Monte Carlo estimate (the lobe choice and Russian
+// roulette): within 4 standard errors from its variance layer. One pixel
+// over 0.05 degrees: rays within 0.1 degrees of the axis meet the sphere
+// within 0.5 degrees of normal incidence, changing a and F by < 1e-4.
+TEST_CASE("Beer-Lambert: an absorbing glass sphere along its axis, internal reflections included") {
+  const Spectrum sigma(0.05f, 0.4f, 1.5f);
+  Scene scene(0);
+  scene.add_sphere(Vec3f::Zero(), 1.0f, dielectric(scene, 1.5f, 0.0f, sigma));
+  constexpr int spp = 16384;
+  const RenderLayers out = render_axis(scene, 1, spp, 256, 0.05f);
+  const double f = 0.04;
+  for (int c = 0; c < 3; ++c) {
+    const double a = std::exp(-2.0 * sigma[c]);
+    const double expected = f + (1 - f) * (1 - f) * a / (1 - f * a);
+    const double v = out.color.pixel(0, 0)[c];
+    const double err = std::sqrt(out.variance.pixel(0, 0)[c]);
+    INFO("channel " << c << ": rendered " << v << " +- " << err << ", analytic " << expected);
+    CHECK(std::abs(v - expected) < 4.0 * err + 1e-5);
+    // The interval must be able to tell absorption from none.
+    CHECK(4.0 * err < 0.2 * (1.0 - expected));
+  }
+}
+
+// An albedo-0.5 diffuse convex object in the furnace: every reflected ray
+// escapes to the environment, so a camera sample that hits renders 0.5
+// and one that misses 1. So colour + albedo = 1 in expectation, per pixel
+// and over the image (the albedo layer is 0.5 x the hit fraction),
+// whichever way the mesh is wound, when the material is two-sided (the
+// default). One-sided, the inward-wound sphere shows its back: black, so
+// colour + 2 albedo = 1. Noise: the image mean at 64 samples per pixel is
+// within ~0.001 of its expectation; 0.003 is three times that. The wrong
+// behaviour is off by half the covered fraction, 0.3 on the image mean.
+TEST_CASE("two-sided: an inward-wound diffuse mesh sphere renders like the outward one, black when one-sided") {
+  struct Case {
+    bool inward, two_sided;
+  };
+  double means[2] = {0.0, 0.0};
+  for (const Case c : {Case{false, true}, Case{true, true}, Case{true, false}}) {
+    Scene scene(0);
+    scene.add_mesh(c.inward ? inward_uv_sphere(48, 24) : uv_sphere(48, 24), Transform{},
+                   diffuse(scene, 0.5f, c.two_sided));
+    const Furnace f = render_furnace(scene, 64, 8);
+    // f.coverage is the albedo layer's mean: 0.5 x the hit fraction.
+    const double k = c.two_sided ? 1.0 : 2.0;
+    INFO((c.inward ? "inward" : "outward") << (c.two_sided ? ", two-sided" : ", one-sided") << ": mean " << f.mean
+                                           << ", albedo layer " << f.coverage);
+    CHECK(f.nan_samples == 0);
+    CHECK(std::abs(f.mean + k * f.coverage - 1.0) < 0.003);
+    CHECK(f.coverage > 0.45 * sphere_coverage(1.0));
+    if (c.two_sided) means[c.inward ? 1 : 0] = f.mean;
+  }
+  CHECK(std::abs(means[0] - means[1]) < 0.003);
+}

@@ -2,6 +2,7 @@
 // bring (OBJ, PLY, OFF, STL) read by pbls::read_mesh as the renderer reads
 // them, their errors, winding and transforms, the analytic torus
 // triangulation, analytic spheres and quads.
+#include "render/shading/materials.h"
 #include "render/tracing/scene.h"
 
 #include "pbls/base/error.h"
@@ -208,6 +209,10 @@ TEST_CASE("scene: the torus triangulation stays within its chordal error bound")
 
 TEST_CASE("scene: analytic spheres from outside and inside, quads from both sides") {
   Scene scene(0);
+  // A dielectric sphere (never two-sided) and a diffuse quad (two-sided by
+  // its material's default).
+  REQUIRE(scene.add_material(std::make_shared<const Dielectric>(DielectricParams{})) == 0);
+  REQUIRE(scene.add_material(std::make_shared<const Diffuse>(DiffuseParams{})) == 1);
   const uint32_t sphere = scene.add_sphere(Vec3f(0, 0, 0), 1.0f, 0);
   const uint32_t quad = scene.add_quad(Vec3f(-1, -1, 5), Vec3f(2, 0, 0), Vec3f(0, 2, 0), 1);
   scene.commit();

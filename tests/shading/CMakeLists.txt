@@ -13,6 +13,7 @@ pbls_add_test_suite(test_shading
   test_warp.cpp
   test_material_sampling.cpp
   test_material_properties.cpp
+  test_rough_dielectric.cpp
   test_lights.cpp
   test_parameters.cpp
 )

@@ -113,8 +113,17 @@ Chi2Result chi2_test(const Chi2Setup& s, const std::function<Draw(Rng&)>& draw) 
   // negligible next to the Poisson noise sqrt(5) of the smallest cell kept.
   for (int iy = 0; iy < s.ny; ++iy) {
     for (int ix = 0; ix < s.nx; ++ix) {
-      const double v = integrate_2d(s.density, s.x0 + ix * dx, s.x0 + (ix + 1) * dx, s.y0 + iy * dy,
-                                    s.y0 + (iy + 1) * dy, 1e-9);
+      double v = 0.0;
+      if (s.cell_points > 0) {
+        const int n = s.cell_points;
+        for (int a = 0; a < n; ++a)
+          for (int b = 0; b < n; ++b)
+            v += s.density(s.x0 + (ix + (a + 0.5) / n) * dx, s.y0 + (iy + (b + 0.5) / n) * dy);
+        v *= dx * dy / (double(n) * n);
+      } else {
+        v = integrate_2d(s.density, s.x0 + ix * dx, s.x0 + (ix + 1) * dx, s.y0 + iy * dy, s.y0 + (iy + 1) * dy,
+                         1e-9);
+      }
       expected[iy * s.nx + ix] = v;
       r.integral += v;
     }

@@ -27,7 +27,7 @@ namespace pbls::render::test {
 /// each is tested at 1 - (1 - 0.01)^(1 / kChi2Cases). Update it when adding
 /// cases (ctest runs every TEST_CASE in its own process, so the count
 /// cannot be taken at run time).
-constexpr int kChi2Cases = 48;
+constexpr int kChi2Cases = 57;
 double chi2_significance();
 
 /// A seed from a test case's description (64-bit FNV-1a), so that a case
@@ -62,6 +62,11 @@ struct Chi2Setup {
   std::vector<double> discrete_probabilities;
   int samples = 200000;
   uint64_t seed = 1;
+  /// 0: each cell's expectation by adaptive Simpson to 1e-9. n > 0: by the
+  /// midpoint rule on n x n points per cell, for densities whose float
+  /// rounding keeps the adaptive rule from ever meeting 1e-9 (it then
+  /// subdivides to its depth limit everywhere, for minutes per case).
+  int cell_points = 0;
 };
 
 struct Chi2Result {

@@ -28,6 +28,21 @@ TEST_CASE("materials reject bad parameters") {
   CHECK_THROWS_WITH_AS(Dielectric({1.5f, Spectrum(1.0f, 2.0f, 1.0f)}), Contains("dielectric: transmittance"),
                        pbls::Error);
 
+  DielectricParams d;
+  d.roughness = 1.5f;
+  CHECK_THROWS_WITH_AS(Dielectric{d}, "dielectric: roughness must be in [0, 1], got 1.5", pbls::Error);
+  d.roughness = 0.3f;
+  d.roughness_v = -0.2f;
+  CHECK_THROWS_WITH_AS(Dielectric{d}, Contains("dielectric: roughness_v must be in [0, 1]"), pbls::Error);
+  d.roughness_v.reset();
+  d.absorption = Spectrum(0.1f, -1.0f, 0.0f);
+  CHECK_THROWS_WITH_AS(Dielectric{d}, "dielectric: absorption must be finite and >= 0, got (0.1, -1, 0)",
+                       pbls::Error);
+  d.absorption = Spectrum(0.1f, kNaN, 0.0f);
+  CHECK_THROWS_WITH_AS(Dielectric{d}, Contains("dielectric: absorption must be finite and >= 0"), pbls::Error);
+  d.absorption = Spectrum(0.1f, 2.0f, 0.0f);
+  CHECK_NOTHROW(Dielectric{d});
+
   ConductorParams c;
   c.roughness = 1.5f;
   CHECK_THROWS_WITH_AS(Conductor{c}, "conductor: roughness must be in [0, 1], got 1.5", pbls::Error);

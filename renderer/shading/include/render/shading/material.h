@@ -4,7 +4,9 @@
 /// All directions are in the local shading frame (z = shading normal, which
 /// points out of the object) and point away from the surface. wo.z() < 0
 /// means the path arrived from inside the object (refraction): dielectrics
-/// handle both sides; opaque materials return zero below the surface.
+/// handle both sides; opaque materials return zero below the surface, and
+/// the integrator shades the back of a surface with a two_sided() material
+/// by turning the frame towards the arriving ray.
 #pragma once
 
 #include "render/shading/math.h"
@@ -29,6 +31,9 @@ struct BsdfSample {
 
 class Material {
  public:
+  /// two_sided: see two_sided(); ignored (false) for materials with an
+  /// interior.
+  explicit Material(bool two_sided = true) : two_sided_(two_sided) {}
   virtual ~Material() = default;
   /// f(wo, wi) |cos theta_i|; zero for delta lobes.
   virtual Spectrum eval(const Vec3f& wo, const Vec3f& wi) const = 0;
@@ -41,6 +46,22 @@ class Material {
   /// Hemispherical reflectance estimate for the albedo output layer.
   virtual Spectrum albedo() const = 0;
   virtual std::string type() const = 0;
+
+  /// True for materials that separate an inside from an outside
+  /// (dielectrics): the integrator keeps the frame's orientation (the
+  /// normal points out of the object) and tracks the medium a path is in.
+  virtual bool has_interior() const { return false; }
+  /// Beer-Lambert absorption coefficient sigma_a of the interior, per
+  /// channel, in 1 / scene unit: radiance crossing a length t inside is
+  /// scaled by exp(-sigma_a t). Zero for materials without an interior.
+  virtual Spectrum absorption() const { return Spectrum::Zero(); }
+  /// Opaque materials: whether a ray arriving at the back of a surface
+  /// (against its outward normal) sees the same BSDF as at the front, as
+  /// Cycles and pbrt shade by default. Always false with an interior.
+  bool two_sided() const { return two_sided_ && !has_interior(); }
+
+ private:
+  bool two_sided_;
 };
 
 using MaterialPtr = std::shared_ptr<const Material>;

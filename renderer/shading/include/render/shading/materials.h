@@ -1,6 +1,7 @@
 /// @file materials.h
-/// @brief The materials: Lambertian diffuse, smooth dielectric, rough or
-/// smooth conductor, and coated diffuse ("plastic").
+/// @brief The materials: Lambertian diffuse, rough or smooth dielectric
+/// (with Beer-Lambert absorption inside), rough or smooth conductor, and
+/// coated diffuse ("plastic").
 ///
 /// Conventions shared by all of them (see material.h for the interface):
 /// - Directions are local to the shading frame, z = the normal pointing out
@@ -14,8 +15,10 @@
 ///   wi with eta = eta(wi side) / eta(wo side) scales the path weight by
 ///   1 / eta^2 (radiance is compressed by eta^2 entering a denser medium;
 ///   Veach 1997, sec. 5.2). BsdfSample::eta reports that ratio.
-/// - Opaque materials are one-sided: zero and no sample when wo.z() <= 0 or
-///   wi.z() <= 0.
+/// - Opaque materials are one-sided in their local frame: zero and no
+///   sample when wo.z() <= 0 or wi.z() <= 0. Whether the back of a surface is
+///   shaded is Material::two_sided() (default true, "two_sided" in each
+///   Params): the integrator then turns the frame towards the ray.
 /// - Constructors validate their parameters and throw pbls::Error naming the
 ///   material and the bad value.
 #pragma once
@@ -34,6 +37,7 @@ namespace pbls::render {
 
 struct DiffuseParams {
   Spectrum albedo = Spectrum::Constant(0.5f);  ///< each channel in [0, 1]
+  bool two_sided = true;                        ///< see Material::two_sided()
 };
 
 /// f = albedo / pi. Sampled with the cosine-weighted hemisphere, so the
@@ -52,7 +56,7 @@ class Diffuse final : public Material {
 };
 
 // --------------------------------------------------------------------------
-// Smooth dielectric
+// Dielectric, smooth or rough
 
 struct DielectricParams {
   float ior = 1.5f;  ///< index inside the object relative to outside, > 0
@@ -60,26 +64,77 @@ struct DielectricParams {
   /// channel in [0, 1]. It is a per-crossing tint, not an absorption
   /// coefficient: a glass object seen through once is tinted twice.
   Spectrum transmittance = Spectrum::Ones();
+  /// In [0, 1]; alpha = roughness^2 as for Conductor, and below the same
+  /// threshold (alpha < Conductor::kMinAlpha) the interface is smooth.
+  float roughness = 0.0f;
+  /// If set, the roughness along the frame's t axis; `roughness` is then
+  /// the one along s.
+  std::optional<float> roughness_v = std::nullopt;
+  /// Beer-Lambert absorption coefficient sigma_a of the inside, per
+  /// channel, finite and >= 0, in 1 / scene unit (Material::absorption()).
+  Spectrum absorption = Spectrum::Zero();
 };
 
-/// A smooth interface: reflection with probability F (exact dielectric
-/// Fresnel), refraction otherwise; total internal reflection handled. Both
-/// lobes are deltas, so eval() and pdf() are zero. Reflection weight 1;
-/// refraction weight transmittance / eta^2 (see the file comment).
+/// An interface between the outside (index 1) and an inside of index ior.
+///
+/// Smooth (both alphas below Conductor::kMinAlpha): reflection with
+/// probability F (exact dielectric Fresnel), refraction otherwise; total
+/// internal reflection handled. Both lobes are deltas, so eval() and pdf()
+/// are zero. Reflection weight 1; refraction weight transmittance / eta^2
+/// (see the file comment).
+///
+/// Rough: GGX microfacets (Walter et al. 2007, "Microfacet Models for
+/// Refraction through Rough Surfaces", eqs. 20-21), with the
+/// height-correlated G2 of microfacet.h. With etap = eta(wi side) /
+/// eta(wo side) (1 for reflection) and the generalised half vector
+/// m = normalise(etap wi + wo) turned to +z (Walter eq. 16):
+///   f_r = F(wo.m) D(m) G2 / (4 |cos_o| |cos_i|),
+///   f_t = transmittance (1 - F(wo.m)) D(m) G2 |wi.m| |wo.m|
+///         / (|cos_o| |cos_i| (wi.m + wo.m / etap)^2) / etap^2.
+/// Walter's eq. 21 is written with eta_o^2 / (eta_i wi.m + eta_o wo.m)^2;
+/// dividing through by eta_i^2 gives the form above, whose last 1 / etap^2
+/// is the radiance compression of the file comment. That factor makes f_t
+/// the BTDF for radiance (what this unidirectional path tracer carries),
+/// which is not symmetric: f_t(wo, wi) / eta(wo side)^2 = f_t(wi, wo) /
+/// eta(wi side)^2 (Veach 1997, eq. 5.12). A light tracer carrying
+/// importance would leave the factor out; none exists here. Microfacets
+/// facing away from wo or wi contribute nothing. The single-scattering
+/// model loses the energy of light scattered more than once among the
+/// facets, a few percent at roughness 0.3, more when rougher; it never
+/// gains any (tests/shading: the importance-weighted albedo <= 1).
+///
+/// Sampling draws m from the visible normals of wo (of -wo when wo is
+/// inside, as the facets' normals face +z), reflects with probability
+/// F(wo.m), refracts otherwise; pdf = D_wo(m) F / (4 |wo.m|) for
+/// reflection and D_wo(m) (1 - F) |wi.m| / (wi.m + wo.m / etap)^2 for
+/// transmission (the Jacobians of Walter eqs. 14 and 17). A facet tilted
+/// by theta deflects the refracted ray by about theta |1 - 1/ior|: at
+/// ior = 1 not at all, so the transmission lobe is a delta whatever the
+/// roughness (and the generalised half vector is undefined). So a nearly
+/// index-matched interface, |1 - 1/ior| < kMinAlpha, is smooth as well: it
+/// reflects F < 3e-7 and refracts straight through.
 class Dielectric final : public Material {
  public:
   explicit Dielectric(const DielectricParams& params);
-  Spectrum eval(const Vec3f&, const Vec3f&) const override { return Spectrum::Zero(); }
-  float pdf(const Vec3f&, const Vec3f&) const override { return 0.0f; }
+  Spectrum eval(const Vec3f& wo, const Vec3f& wi) const override;
+  float pdf(const Vec3f& wo, const Vec3f& wi) const override;
   std::optional<BsdfSample> sample(const Vec3f& wo, float u_lobe, const Vec2f& u) const override;
-  bool is_delta() const override { return true; }
+  bool is_delta() const override { return delta_; }
   Spectrum albedo() const override { return transmittance_; }
   std::string type() const override { return "dielectric"; }
+  bool has_interior() const override { return true; }
+  Spectrum absorption() const override { return absorption_; }
   float ior() const { return ior_; }
+  const Ggx& distribution() const { return ggx_; }
 
  private:
+  std::optional<BsdfSample> sample_smooth(const Vec3f& wo, float u_lobe) const;
+
   float ior_;
   Spectrum transmittance_;
+  Spectrum absorption_;
+  Ggx ggx_;
+  bool delta_;
 };
 
 // --------------------------------------------------------------------------
@@ -110,6 +165,7 @@ struct ConductorParams {
   /// If set, the roughness along the frame's t axis (anisotropy); `roughness`
   /// is then the one along s.
   std::optional<float> roughness_v;
+  bool two_sided = true;  ///< see Material::two_sided()
 };
 
 /// GGX microfacet reflection f = D G2 F / (4 cos_o cos_i), height-correlated
@@ -146,6 +202,7 @@ struct PlasticParams {
   Spectrum albedo = Spectrum::Constant(0.5f);  ///< of the diffuse base, each channel in [0, 1]
   float ior = 1.5f;                            ///< of the coating relative to outside, > 0
   float roughness = 0.0f;                      ///< of the coating, in [0, 1]; 0 is a smooth (delta) coat
+  bool two_sided = true;                       ///< see Material::two_sided()
 };
 
 /// A dielectric coat over a Lambertian base with albedo rho.

@@ -17,6 +17,7 @@
 #include "pbls/mesh/mesh.h"
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,8 +49,12 @@ class Scene {
   /// Each add_* returns the geometry id reported in SurfaceHit::geom_id.
   /// material indexes materials(); emitter indexes lights() (or -1).
   /// A two-sided surface is shaded on whichever side a ray arrives (thin
-  /// sheets: floors, walls, open meshes); closed surfaces are one-sided so
-  /// that refraction knows inside from outside.
+  /// sheets: floors, walls, open meshes, meshes wound inside out). The
+  /// shape's `two_sided`, when given, decides; otherwise its material does
+  /// (Material::two_sided(): true for opaque materials, as in Cycles and
+  /// pbrt). A material with an interior (a dielectric) is never two-sided,
+  /// so that refraction knows inside from outside, and the shape may not
+  /// ask for it (add_* throw).
   ///
   /// A triangle mesh (pbls/mesh/mesh.h) placed by `object_to_world`: its
   /// vertices are cast to float (exact for coordinates read from a file)
@@ -59,11 +64,11 @@ class Scene {
   /// shaded flat. A mirroring transform reverses each triangle's corners so
   /// that counter-clockwise faces stay counter-clockwise.
   uint32_t add_mesh(const TriangleMesh& mesh, const Transform& object_to_world, int material, int emitter = -1,
-                    bool two_sided = false, const MeshShading* shading = nullptr);
+                    std::optional<bool> two_sided = std::nullopt, const MeshShading* shading = nullptr);
   /// The parallelogram corner + a u + b v, (a, b) in [0, 1]^2; its front
   /// (normal) side is edge_u x edge_v.
   uint32_t add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v, int material, int emitter = -1,
-                    bool two_sided = true);
+                    std::optional<bool> two_sided = std::nullopt);
   uint32_t add_sphere(const Vec3f& center, float radius, int material, int emitter = -1);
   /// A level set placed by `object_to_world` (any invertible affine map).
   /// Several instances may share one LevelSetGeometry.
@@ -90,12 +95,16 @@ class Scene {
   const std::vector<MaterialPtr>& materials() const { return materials_; }
   const std::vector<LightPtr>& lights() const { return lights_; }
   GeometryKind kind(uint32_t geom_id) const;
+  /// Whether the geometry's back is shaded like its front: the shape's
+  /// choice if it made one, else its material's (false without a material).
   bool two_sided(uint32_t geom_id) const;
   /// Bounds of all finite geometry (empty before commit or without any).
   Box<3> bounds() const;
   const SceneStats& stats() const { return stats_; }
 
  private:
+  void check_two_sided(int material, std::optional<bool> two_sided) const;
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<MaterialPtr> materials_;
