@@ -376,3 +376,57 @@ TEST_CASE("two-sided: an inward-wound diffuse mesh sphere renders like the outwa
   }
   CHECK(std::abs(means[0] - means[1]) < 0.003);
 }
+
+// Next-event estimation inside a medium. A slab of index 1 from z = -1 to
+// 1 (sigma per channel) holds a diffuse quad at z = 0 and a small sphere
+// light at distance D = sqrt(1.25) from the quad's centre, with no other
+// light; the camera looks down the axis at the quad's centre from
+// outside. Without reflection at the interfaces (F = 0), every path that
+// carries light runs camera -> quad (a length 1 inside) -> light (D): the
+// pixel is exp(-sigma (1 + D)) times its value with sigma = 0. The light's
+// radius 0.02 spreads the distance by +-0.02 and the ratio by a relative
+// (sigma r)^2 / 2 < 1e-4; the two renders share their seed, so their noise
+// mostly cancels in the ratio: 1% (the spread of the ratios over seeds is
+// ~0.2%). Shadow rays that ignored the medium would be off by exp(sigma D),
+// 75% in the red channel.
+TEST_CASE("Beer-Lambert: next-event estimation to a light inside the medium is attenuated") {
+  const Spectrum sigma(0.5f, 0.2f, 0.05f);
+  auto render_with = [](const Spectrum& s) {
+    Scene scene(0);
+    const int slab = dielectric(scene, 1.0f, 0.0f, s);
+    scene.add_quad(Vec3f(-50, -50, 1), Vec3f(100, 0, 0), Vec3f(0, 100, 0), slab);
+    scene.add_quad(Vec3f(-50, -50, -1), Vec3f(0, 100, 0), Vec3f(100, 0, 0), slab);
+    scene.add_quad(Vec3f(-0.5f, -0.5f, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0), diffuse(scene, 0.8f));
+    SphereLightParams lp;
+    lp.centre = Vec3f(1.0f, 0.0f, 0.5f);
+    lp.radius = 0.02f;
+    lp.radiance = Spectrum::Constant(100.0f);
+    const int id = scene.add_light(std::make_shared<const SphereLight>(lp));
+    scene.add_sphere(lp.centre, lp.radius, -1, id);
+    scene.commit();
+    CameraParams cp;
+    cp.eye = Vec3f(0, 0, 5);
+    cp.target = Vec3f::Zero();
+    cp.up = Vec3f(0, 1, 0);
+    cp.fov_degrees = 0.05f;
+    RenderSettings rs;
+    rs.width = rs.height = 1;
+    rs.spp = 4096;
+    rs.seed = 9;
+    const Camera cam(cp, rs.width, rs.height);
+    const auto integrator = make_integrator(IntegratorParams{}, scene);
+    RenderStats stats;
+    const RenderLayers out = pbls::render::render(scene, cam, Filter(), *integrator, rs, &stats);
+    CHECK(stats.nan_samples == 0);
+    return Spectrum(out.color.pixel(0, 0)[0], out.color.pixel(0, 0)[1], out.color.pixel(0, 0)[2]);
+  };
+  const Spectrum clear = render_with(Spectrum::Zero()), murky = render_with(sigma);
+  const double d = std::sqrt(1.25);
+  for (int c = 0; c < 3; ++c) {
+    const double expected = std::exp(-double(sigma[c]) * (1.0 + d));
+    INFO("channel " << c << ": clear " << clear[c] << ", absorbing " << murky[c] << ", ratio " << murky[c] / clear[c]
+                    << ", analytic " << expected);
+    REQUIRE(clear[c] > 0.0f);
+    CHECK(std::abs(murky[c] / clear[c] / expected - 1.0) < 0.01);
+  }
+}
