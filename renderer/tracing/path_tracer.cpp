@@ -213,7 +213,7 @@ class PathTracer final : public Integrator {
                 // transmission lobe crosses into the other side).
                 MediumStack shadow_media = media;
                 if (m->has_interior()) shadow_media.cross(hit.material, m->absorption(), hit.ng, ray.d, ls->wi);
-                
+                if (shadow_media.absorbing()) contribution *= beer_lambert(shadow_media.sigma(), ls->dist);
                 L += contribution;
               }
             }
