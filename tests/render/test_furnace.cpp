@@ -382,13 +382,15 @@ TEST_CASE("two-sided: an inward-wound diffuse mesh sphere renders like the outwa
 // light at distance D = sqrt(1.25) from the quad's centre, with no other
 // light; the camera looks down the axis at the quad's centre from
 // outside. Without reflection at the interfaces (F = 0), every path that
-// carries light runs camera -> quad (a length 1 inside) -> light (D): the
-// pixel is exp(-sigma (1 + D)) times its value with sigma = 0. The light's
-// radius 0.02 spreads the distance by +-0.02 and the ratio by a relative
-// (sigma r)^2 / 2 < 1e-4; the two renders share their seed, so their noise
-// mostly cancels in the ratio: 1% (the spread of the ratios over seeds is
-// ~0.2%). Shadow rays that ignored the medium would be off by exp(sigma D),
-// 75% in the red channel.
+// carries light runs camera -> quad (a length 1 inside) -> the light's
+// visible cap: the pixel is exp(-sigma (1 + D_eff)) times its value with
+// sigma = 0. The cap of a sphere of radius r seen from afar is a disk whose
+// points lie sqrt(r^2 - rho^2) nearer than the centre, 2 r / 3 on average
+// over the disk, so D_eff = D - 2 r / 3 (r = 0.02), to second order in
+// sigma r (1e-4). The two renders share their seed, so their noise mostly
+// cancels in the ratio (measured: within 6e-5 of the formula in every
+// channel); 0.5% is the bound. Leaving out the 2 r / 3 would be off by
+// 0.7% in red; shadow rays that ignored the medium by exp(sigma D), 75%.
 TEST_CASE("Beer-Lambert: next-event estimation to a light inside the medium is attenuated") {
   const Spectrum sigma(0.5f, 0.2f, 0.05f);
   auto render_with = [](const Spectrum& s) {
@@ -423,10 +425,10 @@ TEST_CASE("Beer-Lambert: next-event estimation to a light inside the medium is a
   const Spectrum clear = render_with(Spectrum::Zero()), murky = render_with(sigma);
   const double d = std::sqrt(1.25);
   for (int c = 0; c < 3; ++c) {
-    const double expected = std::exp(-double(sigma[c]) * (1.0 + d));
+    const double expected = std::exp(-double(sigma[c]) * (1.0 + d - 2.0 * 0.02 / 3.0));
     INFO("channel " << c << ": clear " << clear[c] << ", absorbing " << murky[c] << ", ratio " << murky[c] / clear[c]
                     << ", analytic " << expected);
     REQUIRE(clear[c] > 0.0f);
-    CHECK(std::abs(murky[c] / clear[c] / expected - 1.0) < 0.01);
+    CHECK(std::abs(murky[c] / clear[c] / expected - 1.0) < 0.005);
   }
 }
