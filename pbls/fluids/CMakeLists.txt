@@ -4,7 +4,7 @@
 # state (particles.h), the time stepper, the weakly compressible fluid and the
 # post-solve filter.
 add_library(pbls_fluids STATIC poisson.cpp particles.cpp stepper.cpp weakly_compressible.cpp filter.cpp
-            boundaries.cpp projection.cpp)
+            boundaries.cpp projection.cpp fluid_solver.cpp fluid_validation.cpp)
 add_library(pbls::fluids ALIAS pbls_fluids)
 target_include_directories(pbls_fluids PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_fluids PUBLIC pbls::core PRIVATE pbls_options)

@@ -8,5 +8,6 @@ pbls_add_test_suite(test_fluids
   test_stepper.cpp
   test_standing_column.cpp
   test_filter.cpp
+  test_fluid_solver.cpp
 )
 target_link_libraries(test_fluids PRIVATE pbls::fluids pbls::evolution)

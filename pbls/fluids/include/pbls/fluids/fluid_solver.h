@@ -63,6 +63,20 @@ struct FluidParams {
   /// (> 0); 0 < cfl <= cfl_limit().
   double cfl = 0.25;
   double max_dt = 1e-2;
+  /// A periodic box: every face wraps to the opposite one (positions are
+  /// wrapped, neighbours found across the faces), `walls` is ignored and
+  /// there is no free surface, so pressure may be negative. Obstacles and
+  /// inflows are not allowed with it. Each side must be at least 6 spacings
+  /// (3 kernel supports). Used by the Taylor-Green vortex.
+  bool periodic = false;
+  /// The pressure iterations stop when the mean predicted density error is
+  /// below density_tolerance * density (docs/fluids.md sec. 3), or after
+  /// max_iterations (> 0).
+  double density_tolerance = 1e-3;
+  int max_iterations = 100;
+  /// XSPH velocity filter strength eps in [0, 1) (docs/fluids.md sec. 3):
+  /// damps the particles' relative jitter; 0 turns it off.
+  double xsph = 0.0;
 
   static std::array<bool, 2 * D> filled(bool v) {
     std::array<bool, 2 * D> a;
@@ -81,6 +95,9 @@ struct FluidStats {
   double seconds_assembly = 0.0;   ///< building the operators
   double seconds_solve = 0.0;      ///< the pressure solve
   double seconds_total = 0.0;      ///< all of advance_to
+  size_t iterations = 0;           ///< pressure iterations, summed over the steps
+  int last_iterations = 0;         ///< pressure iterations of the last step
+  double last_density_error = 0.0; ///< its mean predicted density error / density
 };
 
 template <int D>

@@ -1,0 +1,957 @@
+// The incompressible particle fluid of fluid_solver.h: implicit
+// incompressible SPH (IISPH: Ihmsen et al. 2014, in the two-loop form of the
+// SPH tutorial of Koschier et al. 2019) with boundary particles whose volume
+// comes from their own number density (Akinci et al. 2012). The method, why
+// it replaced the chapter-7 MLS projection, and its measured accuracy are in
+// docs/fluids.md; the section numbers below are that page's.
+#include "pbls/fluids/fluid_solver.h"
+
+#include "pbls/base/error.h"
+#include "pbls/base/format.h"
+#include "pbls/base/timing.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <cstdlib>
+
+namespace pbls {
+
+namespace {
+
+template <int D>
+std::string point_text(const VecD<D>& x) {
+  std::string s = "(";
+  for (int k = 0; k < D; ++k) s += (k ? ", " : "") + format_number(x[k]);
+  return s + ")";
+}
+
+/// The cubic B-spline kernel with support radius H (docs/fluids.md sec. 2):
+/// q = r / H, W = sigma (6 (q^3 - q^2) + 1) for q <= 1/2, 2 sigma (1 - q)^3
+/// for q <= 1; sigma = 40 / (7 pi H^2) in 2D, 8 / (pi H^3) in 3D, so that W
+/// integrates to 1.
+template <int D>
+struct CubicKernel {
+  double H = 1.0, sigma = 1.0;
+  explicit CubicKernel(double support) : H(support) {
+    sigma = D == 2 ? 40.0 / (7.0 * std::numbers::pi * H * H) : 8.0 / (std::numbers::pi * H * H * H);
+  }
+  double W(double r) const {
+    const double q = r / H;
+    if (q >= 1.0) return 0.0;
+    if (q <= 0.5) return sigma * (6.0 * (q * q * q - q * q) + 1.0);
+    const double a = 1.0 - q;
+    return sigma * 2.0 * a * a * a;
+  }
+  /// dW/dr.
+  double dW(double r) const {
+    const double q = r / H;
+    if (q >= 1.0) return 0.0;
+    if (q <= 0.5) return sigma / H * 6.0 * (3.0 * q * q - 2.0 * q);
+    const double a = 1.0 - q;
+    return -sigma / H * 6.0 * a * a;
+  }
+  /// grad_i W(x_i - x_j) for r = x_i - x_j.
+  VecD<D> grad(const VecD<D>& r, double len) const {
+    if (len <= 0.0) return VecD<D>::Zero();
+    return (dW(len) / len) * r;
+  }
+};
+
+/// Lattice offsets k with |k| spacing < H: the neighbourhood of a particle
+/// of the initial lattice, over which the mass and the viscosity scale are
+/// calibrated (sec. 2).
+template <int D>
+std::vector<VecD<D>> lattice_offsets(double h, double H) {
+  std::vector<VecD<D>> out;
+  const int n = int(std::ceil(H / h)) + 1;
+  std::array<int, D> k;
+  k.fill(-n);
+  while (true) {
+    VecD<D> r;
+    for (int a = 0; a < D; ++a) r[a] = k[a] * h;
+    if (r.norm() < H) out.push_back(r);
+    int a = 0;
+    while (a < D && ++k[a] > n) k[a++] = -n;
+    if (a == D) break;
+  }
+  return out;
+}
+
+constexpr size_t kGrain = 256;
+
+template <class F>
+void parallel(size_t n, F&& f) {
+  // A fixed grain and simple_partitioner: which thread runs a block never
+  // changes a result, since every loop writes only its own particles.
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, n, kGrain),
+      [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) f(i);
+      },
+      tbb::simple_partitioner());
+}
+
+}  // namespace
+
+template <int D>
+struct FluidSolver<D>::Impl {
+  FluidParams<D> p;
+  double t = 0.0;
+  FluidStats stats;
+  FluidParticles<D> out;  // the public copy, synced after every change
+
+  double h = 0.0, H = 0.0, mass = 0.0, visc_scale = 1.0;
+  CubicKernel<D> ker{1.0};
+
+  // Fluid state (in cell order after each step's sort).
+  std::vector<VecD<D>> x, v;
+  std::vector<double> pres;
+  // Per-step work arrays.
+  std::vector<double> rho, p_rho2, rho_adv, aii, ap_rhs, lapc;
+  std::vector<VecD<D>> vadv, dii, acc;
+  std::vector<char> in_inflow;
+
+  // Boundary particles: fixed, their Akinci volume times rho0 (psi).
+  std::vector<VecD<D>> bx;
+  std::vector<double> bpsi;
+
+  // The cell grid: cell size >= H, so a particle's neighbours lie in the
+  // 3^D cells around its own.
+  VecD<D> glo, cs;
+  std::array<int, D> dims{};
+  size_t ncell = 0;
+  std::vector<uint32_t> fcell_start, bcell_start;
+
+  // Neighbour lists (CSR): fluid-fluid and fluid-boundary, with grad W.
+  std::vector<uint32_t> nstart, nidx, bstart, bidx;
+  std::vector<VecD<D>> ngrad, bgrad;
+
+  // ------------------------------------------------------------------ setup
+
+  void validate_params() {
+    auto bad = [](const std::string& field, const std::string& why) {
+      throw Error("fluid: FluidParams." + field + " " + why);
+    };
+    for (int k = 0; k < D; ++k) {
+      if (!std::isfinite(p.domain_lo[k]) || !std::isfinite(p.domain_hi[k]))
+        bad("domain_lo/domain_hi", "must be finite");
+      if (!(p.domain_hi[k] > p.domain_lo[k]))
+        bad("domain_hi", "must exceed domain_lo on every axis (axis " + std::to_string(k) + ": " +
+                             format_number(p.domain_lo[k]) + " to " + format_number(p.domain_hi[k]) + ")");
+      if (!std::isfinite(p.gravity[k])) bad("gravity", "must be finite");
+    }
+    if (!(p.spacing > 0.0) || !std::isfinite(p.spacing))
+      bad("spacing", "must be positive and finite, got " + format_number(p.spacing));
+    if (!(p.density > 0.0) || !std::isfinite(p.density))
+      bad("density", "must be positive and finite, got " + format_number(p.density));
+    if (!(p.viscosity >= 0.0) || !std::isfinite(p.viscosity))
+      bad("viscosity", "must be >= 0 and finite, got " + format_number(p.viscosity));
+    if (!(p.cfl > 0.0) || !(p.cfl <= FluidSolver<D>::cfl_limit()))
+      bad("cfl", "must be in (0, " + format_number(FluidSolver<D>::cfl_limit()) + "] (the method's stability bound), got " +
+                     format_number(p.cfl));
+    if (!(p.max_dt > 0.0) || !std::isfinite(p.max_dt))
+      bad("max_dt", "must be positive and finite, got " + format_number(p.max_dt));
+    if (!(p.density_tolerance > 0.0) || !(p.density_tolerance < 1.0))
+      bad("density_tolerance", "must be in (0, 1), got " + format_number(p.density_tolerance));
+    if (p.max_iterations < 1) bad("max_iterations", "must be >= 1, got " + std::to_string(p.max_iterations));
+    if (!(p.xsph >= 0.0) || !(p.xsph < 1.0)) bad("xsph", "must be in [0, 1), got " + format_number(p.xsph));
+    if (p.periodic) {
+      if (!p.obstacles.empty()) bad("obstacles", "are not supported in a periodic domain");
+      if (!p.inflows.empty()) bad("inflows", "are not supported in a periodic domain");
+      for (int k = 0; k < D; ++k)
+        if (p.domain_hi[k] - p.domain_lo[k] < 6.0 * p.spacing)
+          bad("domain_hi", "a periodic domain needs at least 6 spacings per side (axis " + std::to_string(k) + ")");
+    }
+    for (size_t o = 0; o < p.obstacles.size(); ++o)
+      if (!p.obstacles[o].distance)
+        bad("obstacles[" + std::to_string(o) + "] (" + p.obstacles[o].name + ")", "has no distance function");
+    for (size_t f = 0; f < p.inflows.size(); ++f) {
+      const FluidInflow<D>& in = p.inflows[f];
+      const std::string name = "inflows[" + std::to_string(f) + "] (" + in.name + ")";
+      for (int k = 0; k < D; ++k) {
+        if (!std::isfinite(in.lo[k]) || !std::isfinite(in.hi[k]) || !(in.hi[k] > in.lo[k]))
+          bad(name, "box must be finite with hi > lo on every axis");
+        if (!std::isfinite(in.velocity[k])) bad(name, "velocity must be finite");
+        if (in.lo[k] < p.domain_lo[k] || in.hi[k] > p.domain_hi[k]) bad(name, "box must lie inside the domain");
+      }
+      if (!std::isfinite(in.start) || !(in.end >= in.start)) bad(name, "needs a finite start <= end");
+    }
+  }
+
+  double obstacle_distance(size_t o, const VecD<D>& q) const {
+    const double d = p.obstacles[o].distance(q);
+    if (!std::isfinite(d))
+      throw Error("fluid: obstacle " + std::to_string(o) + " (" + p.obstacles[o].name +
+                  "): distance is not finite at " + point_text<D>(q));
+    return d;
+  }
+
+  VecD<D> obstacle_normal(size_t o, const VecD<D>& q) const {
+    const FluidObstacle<D>& ob = p.obstacles[o];
+    VecD<D> n;
+    if (ob.normal) {
+      n = ob.normal(q);
+    } else {
+      // Central differences at spacing / 4 (fluid_solver.h).
+      const double e = 0.25 * h;
+      for (int k = 0; k < D; ++k) {
+        VecD<D> a = q, b = q;
+        a[k] += e;
+        b[k] -= e;
+        n[k] = (ob.distance(a) - ob.distance(b)) / (2.0 * e);
+      }
+    }
+    const double len = n.norm();
+    return len > 0.0 ? VecD<D>(n / len) : n;
+  }
+
+  /// Where a fluid position may not be: outside the domain, or inside an
+  /// obstacle. Empty when allowed.
+  std::string placement_error(const VecD<D>& q) const {
+    for (int k = 0; k < D; ++k)
+      if (!std::isfinite(q[k]) || q[k] < p.domain_lo[k] || q[k] > p.domain_hi[k])
+        return "is outside the domain " + point_text<D>(p.domain_lo) + " to " + point_text<D>(p.domain_hi);
+    for (size_t o = 0; o < p.obstacles.size(); ++o) {
+      const double d = obstacle_distance(o, q);
+      if (d < 0.0)
+        return "is inside obstacle " + std::to_string(o) + " (" + p.obstacles[o].name + "), distance " +
+               format_number(d);
+    }
+    return {};
+  }
+
+  void check_placement(const std::vector<VecD<D>>& pos, const std::string& where) const {
+    for (size_t i = 0; i < pos.size(); ++i) {
+      const std::string e = placement_error(pos[i]);
+      if (!e.empty())
+        throw Error(where + ": fluid particle " + std::to_string(i) + " at " + point_text<D>(pos[i]) + " " + e);
+    }
+  }
+
+  void setup_grid() {
+    if (p.periodic) {
+      glo = p.domain_lo;
+      for (int k = 0; k < D; ++k) {
+        const double L = p.domain_hi[k] - p.domain_lo[k];
+        dims[k] = std::max(3, int(std::floor(L / H)));
+        cs[k] = L / dims[k];
+      }
+    } else {
+      // A margin of one support beyond the domain holds every boundary
+      // particle a fluid particle can see (fluid never leaves the domain).
+      for (int k = 0; k < D; ++k) {
+        glo[k] = p.domain_lo[k] - 1.01 * H;
+        cs[k] = H;
+        dims[k] = int(std::ceil((p.domain_hi[k] + 1.01 * H - glo[k]) / H)) + 1;
+      }
+    }
+    ncell = 1;
+    for (int k = 0; k < D; ++k) ncell *= size_t(dims[k]);
+  }
+
+  std::array<int, D> cell_of(const VecD<D>& q) const {
+    std::array<int, D> c;
+    for (int k = 0; k < D; ++k) c[k] = std::clamp(int(std::floor((q[k] - glo[k]) / cs[k])), 0, dims[k] - 1);
+    return c;
+  }
+  size_t cell_id(const std::array<int, D>& c) const {
+    size_t id = 0;
+    for (int k = D - 1; k >= 0; --k) id = id * size_t(dims[k]) + size_t(c[k]);
+    return id;
+  }
+
+  VecD<D> displacement(const VecD<D>& a, const VecD<D>& b) const {
+    VecD<D> r = a - b;
+    if (p.periodic)
+      for (int k = 0; k < D; ++k) {
+        const double L = p.domain_hi[k] - p.domain_lo[k];
+        r[k] -= L * std::round(r[k] / L);
+      }
+    return r;
+  }
+
+  /// Counting sort of `pts` by cell (stable, so the order is a function of
+  /// the positions only); returns the permutation and fills `start`.
+  std::vector<uint32_t> sort_by_cell(const std::vector<VecD<D>>& pts, std::vector<uint32_t>& start) const {
+    const size_t n = pts.size();
+    std::vector<uint32_t> cid(n);
+    parallel(n, [&](size_t i) { cid[i] = uint32_t(cell_id(cell_of(pts[i]))); });
+    start.assign(ncell + 1, 0);
+    for (size_t i = 0; i < n; ++i) ++start[cid[i] + 1];
+    for (size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
+    std::vector<uint32_t> perm(n), fill(start.begin(), start.end() - 1);
+    for (size_t i = 0; i < n; ++i) perm[fill[cid[i]]++] = uint32_t(i);
+    return perm;
+  }
+
+  /// Calls f(j, r, len) for every point j of `pts` (sorted, with `start`)
+  /// within H of q (r = q - x_j, minimum image when periodic).
+  template <class F>
+  void for_near(const VecD<D>& q, const std::vector<VecD<D>>& pts, const std::vector<uint32_t>& start, F&& f) const {
+    const std::array<int, D> c = cell_of(q);
+    std::array<int, D> o;
+    o.fill(-1);
+    const double H2 = H * H;
+    while (true) {
+      std::array<int, D> nc;
+      bool ok = true;
+      for (int k = 0; k < D; ++k) {
+        nc[k] = c[k] + o[k];
+        if (p.periodic)
+          nc[k] = (nc[k] + dims[k]) % dims[k];
+        else if (nc[k] < 0 || nc[k] >= dims[k])
+          ok = false;
+      }
+      if (ok) {
+        const size_t id = cell_id(nc);
+        for (uint32_t j = start[id]; j < start[id + 1]; ++j) {
+          const VecD<D> r = displacement(q, pts[j]);
+          const double r2 = r.squaredNorm();
+          if (r2 < H2) f(j, r, std::sqrt(r2));
+        }
+      }
+      int k = 0;
+      while (k < D && ++o[k] > 1) o[k++] = -1;
+      if (k == D) break;
+    }
+  }
+
+  void sample_boundary() {
+    if (p.periodic) return;
+    // Box walls: layers of the lattice aligned with each wall face, deep
+    // enough to fill a fluid particle's support at the wall (sec. 4).
+    const int layers = int(std::ceil(H / h));
+    std::vector<VecD<D>> pts;
+    for (int k = 0; k < D; ++k)
+      for (int side = 0; side < 2; ++side) {
+        if (!p.walls[2 * k + side]) continue;
+        std::array<int, D> lo_i, hi_i, idx;
+        for (int a = 0; a < D; ++a) {
+          lo_i[a] = -layers;
+          hi_i[a] = int(std::ceil((p.domain_hi[a] - p.domain_lo[a]) / h)) + layers - 1;
+        }
+        lo_i[k] = 0;
+        hi_i[k] = layers - 1;
+        idx = lo_i;
+        while (true) {
+          VecD<D> q;
+          for (int a = 0; a < D; ++a) q[a] = p.domain_lo[a] + (idx[a] + 0.5) * h;
+          q[k] = side == 0 ? p.domain_lo[k] - (idx[k] + 0.5) * h : p.domain_hi[k] + (idx[k] + 0.5) * h;
+          pts.push_back(q);
+          int a = 0;
+          while (a < D && ++idx[a] > hi_i[a]) idx[a] = lo_i[a], ++a;
+          if (a == D) break;
+        }
+      }
+    // Obstacles: the lattice nodes within one support inside each solid.
+    if (!p.obstacles.empty()) {
+      std::array<int, D> lo_i, hi_i, idx;
+      for (int a = 0; a < D; ++a) {
+        lo_i[a] = -layers;
+        hi_i[a] = int(std::ceil((p.domain_hi[a] - p.domain_lo[a]) / h)) + layers - 1;
+      }
+      idx = lo_i;
+      while (true) {
+        VecD<D> q;
+        for (int a = 0; a < D; ++a) q[a] = p.domain_lo[a] + (idx[a] + 0.5) * h;
+        for (size_t o = 0; o < p.obstacles.size(); ++o) {
+          const double d = obstacle_distance(o, q);
+          if (d <= 0.0 && d > -H) {
+            pts.push_back(q);
+            break;
+          }
+        }
+        int a = 0;
+        while (a < D && ++idx[a] > hi_i[a]) idx[a] = lo_i[a], ++a;
+        if (a == D) break;
+      }
+    }
+    // The faces' layers meet at the corners on the same lattice nodes:
+    // keep one of each (positions compared to 1e-6 spacing).
+    {
+      std::vector<std::pair<std::array<long long, D>, size_t>> keys(pts.size());
+      for (size_t i = 0; i < pts.size(); ++i) {
+        for (int k = 0; k < D; ++k) keys[i].first[k] = std::llround(pts[i][k] / (1e-6 * h));
+        keys[i].second = i;
+      }
+      std::sort(keys.begin(), keys.end());
+      std::vector<VecD<D>> uniq;
+      for (size_t i = 0; i < keys.size(); ++i)
+        if (i == 0 || keys[i].first != keys[i - 1].first) uniq.push_back(pts[keys[i].second]);
+      pts.swap(uniq);
+    }
+    const std::vector<uint32_t> perm = sort_by_cell(pts, bcell_start);
+    bx.resize(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) bx[i] = pts[perm[i]];
+    // Akinci et al. 2012: psi_b = rho0 / sum_k W_bk over boundary particles,
+    // so that overlapping samples (the corners, where two faces' layers
+    // coincide) weigh together as one. Capped at the fluid's lattice mass:
+    // the layers here are a full support deep, so a fluid particle at the
+    // wall sees a complete lattice, and Akinci's value, made for one layer,
+    // would count the outer layer's half-empty sums as extra mass (it put
+    // 3% excess density on the fluid's bottom row, and the first step
+    // blew that out at several m/s; docs/fluids.md sec. 4).
+    bpsi.resize(bx.size());
+    parallel(bx.size(), [&](size_t b) {
+      double s = 0.0;
+      for_near(bx[b], bx, bcell_start, [&](uint32_t, const VecD<D>&, double len) { s += ker.W(len); });
+      bpsi[b] = std::min(mass, p.density / s);
+    });
+  }
+
+  void init(const FluidParams<D>& params) {
+    p = params;
+    validate_params();
+    h = p.spacing;
+    H = 2.0 * h;  // support radius: 2 spacings (sec. 2)
+    ker = CubicKernel<D>(H);
+    // The mass that gives rest density exactly on the initial lattice, and
+    // the factor that makes the Morris Laplacian exact for quadratics there
+    // (sec. 2: without it the effective viscosity is off by a fixed ratio
+    // that no refinement removes).
+    double wsum = 0.0, lap = 0.0;
+    const double eta2 = 0.01 * h * h;
+    for (const VecD<D>& r : lattice_offsets<D>(h, H)) {
+      const double len = r.norm();
+      wsum += ker.W(len);
+      if (len > 0.0) lap += -r.dot(ker.grad(r, len)) * len * len / (len * len + eta2);
+    }
+    mass = p.density / wsum;
+    // lap = -sum_j V (r . grad W) r^2 / (r^2 + eta^2) with V = 1 / wsum.
+    visc_scale = double(D) / (lap / wsum);
+    setup_grid();
+    sample_boundary();
+  }
+
+  void sync_out() {
+    const size_t n = x.size();
+    out.position = x;
+    for (int k = 0; k < D; ++k) {
+      out.velocity[k].resize(n);
+      for (size_t i = 0; i < n; ++i) out.velocity[k][i] = v[i][k];
+    }
+    if (rho.size() != n) rho.assign(n, p.density);
+    out.density = rho;
+    out.pressure = pres;
+    out.radius.assign(n, H);
+  }
+
+  // ------------------------------------------------------------------ step
+
+  void emit_inflows() {
+    for (const FluidInflow<D>& in : p.inflows) {
+      if (!(t >= in.start && t < in.end)) continue;
+      // Particles near the box: a new lattice point is emitted only once
+      // no particle is within a spacing of it, i.e. the particle emitted
+      // there before has moved on by one spacing.
+      std::vector<VecD<D>> near;
+      for (const VecD<D>& q : x) {
+        bool ok = true;
+        for (int k = 0; k < D; ++k) ok = ok && q[k] > in.lo[k] - h && q[k] < in.hi[k] + h;
+        if (ok) near.push_back(q);
+      }
+      std::array<int, D> n, idx{};
+      for (int k = 0; k < D; ++k) n[k] = std::max(1, int(std::floor((in.hi[k] - in.lo[k]) / h + 1e-9)));
+      const double limit2 = (h * (1.0 - 1e-6)) * (h * (1.0 - 1e-6));
+      while (true) {
+        VecD<D> q;
+        for (int k = 0; k < D; ++k) q[k] = in.lo[k] + (idx[k] + 0.5) * h;
+        bool free = placement_error(q).empty();
+        for (size_t j = 0; free && j < near.size(); ++j) free = (near[j] - q).squaredNorm() >= limit2;
+        if (free) {
+          x.push_back(q);
+          v.push_back(in.velocity);
+          pres.push_back(0.0);
+          ++stats.emitted;
+        }
+        int k = 0;
+        while (k < D && ++idx[k] >= n[k]) idx[k++] = 0;
+        if (k == D) break;
+      }
+    }
+  }
+
+  bool inside_active_inflow(const VecD<D>& q, VecD<D>& vel) const {
+    for (const FluidInflow<D>& in : p.inflows) {
+      if (!(t >= in.start && t < in.end)) continue;
+      bool ok = true;
+      for (int k = 0; k < D; ++k) ok = ok && q[k] >= in.lo[k] && q[k] <= in.hi[k];
+      if (ok) {
+        vel = in.velocity;
+        return true;
+      }
+    }
+    return false;
+  }
+
+  void sort_and_search() {
+    const size_t n = x.size();
+    const std::vector<uint32_t> perm = sort_by_cell(x, fcell_start);
+    {
+      std::vector<VecD<D>> x2(n), v2(n);
+      std::vector<double> p2(n);
+      for (size_t i = 0; i < n; ++i) {
+        x2[i] = x[perm[i]];
+        v2[i] = v[perm[i]];
+        p2[i] = pres[perm[i]];
+      }
+      x.swap(x2);
+      v.swap(v2);
+      pres.swap(p2);
+    }
+    std::vector<uint32_t> nc(n), bc(n);
+    parallel(n, [&](size_t i) {
+      uint32_t a = 0, b = 0;
+      for_near(x[i], x, fcell_start, [&](uint32_t j, const VecD<D>&, double) { a += j != i; });
+      if (!bx.empty()) for_near(x[i], bx, bcell_start, [&](uint32_t, const VecD<D>&, double) { ++b; });
+      nc[i] = a;
+      bc[i] = b;
+    });
+    nstart.assign(n + 1, 0);
+    bstart.assign(n + 1, 0);
+    for (size_t i = 0; i < n; ++i) {
+      nstart[i + 1] = nstart[i] + nc[i];
+      bstart[i + 1] = bstart[i] + bc[i];
+    }
+    nidx.resize(nstart[n]);
+    ngrad.resize(nstart[n]);
+    bidx.resize(bstart[n]);
+    bgrad.resize(bstart[n]);
+    rho.resize(n);
+    parallel(n, [&](size_t i) {
+      uint32_t a = nstart[i], b = bstart[i];
+      double s = mass * ker.W(0.0);
+      for_near(x[i], x, fcell_start, [&](uint32_t j, const VecD<D>& r, double len) {
+        if (j == i) return;
+        nidx[a] = j;
+        ngrad[a++] = ker.grad(r, len);
+        s += mass * ker.W(len);
+      });
+      if (!bx.empty())
+        for_near(x[i], bx, bcell_start, [&](uint32_t j, const VecD<D>& r, double len) {
+          bidx[b] = j;
+          bgrad[b++] = ker.grad(r, len);
+          s += bpsi[j] * ker.W(len);
+        });
+      rho[i] = s;  // the SPH density sum (eq. 2 of sec. 3)
+    });
+  }
+
+  double choose_dt(double remaining) const {
+    double vmax = 0.0;
+    for (const VecD<D>& w : v) vmax = std::max(vmax, w.norm());
+    double dt = p.max_dt;
+    if (vmax > 0.0) dt = std::min(dt, p.cfl * h / vmax);
+    // Two more bounds of explicit SPH (sec. 3): the body force, dt <=
+    // 0.25 sqrt(h / |g|), and the explicit viscosity, dt <= 0.125 h^2 / nu.
+    const double g = p.gravity.norm();
+    if (g > 0.0) dt = std::min(dt, 0.25 * std::sqrt(h / g));
+    if (p.viscosity > 0.0) dt = std::min(dt, 0.125 * h * h / (p.viscosity * visc_scale));
+    // Land on the target: one step if it fits, two equal ones if the
+    // remainder would be a sliver.
+    if (remaining <= dt * (1.0 + 1e-12)) return remaining;
+    if (remaining < 2.0 * dt) return 0.5 * remaining;
+    return dt;
+  }
+
+  void step(double dt) {
+    const Clock::time_point t0 = Clock::now();
+    emit_inflows();
+    sort_and_search();
+    const Clock::time_point t1 = Clock::now();
+    const size_t n = x.size();
+    const double rho0 = p.density, dt2 = dt * dt;
+    const double eta2 = 0.01 * h * h;
+
+    // Non-pressure forces and the predicted velocity v* (sec. 3).
+    vadv.resize(n);
+    dii.resize(n);
+    rho_adv.resize(n);
+    aii.resize(n);
+    in_inflow.assign(n, 0);
+    parallel(n, [&](size_t i) {
+      VecD<D> a = p.gravity;
+      if (p.viscosity > 0.0) {
+        // Morris et al. 1997: nu lap(u)_i = sum_j 2 nu V_j (r_ij . grad W_ij)
+        // / (r_ij^2 + eta^2) (u_i - u_j), scaled as in init().
+        VecD<D> lap = VecD<D>::Zero();
+        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+          const uint32_t j = nidx[e];
+          const VecD<D> r = displacement(x[i], x[j]);
+          lap += (2.0 * mass / rho[j]) * r.dot(ngrad[e]) / (r.squaredNorm() + eta2) * (v[i] - v[j]);
+        }
+        a += p.viscosity * visc_scale * lap;
+      }
+      vadv[i] = v[i] + dt * a;
+      VecD<D> vin;
+      if (!p.inflows.empty() && inside_active_inflow(x[i], vin)) {
+        vadv[i] = vin;
+        in_inflow[i] = 1;
+      }
+    });
+    // The pressure Poisson equation lap p = (rho0 - rho_adv) / dt^2 (sec. 3)
+    // with the SPH Laplacian of Cummins and Rudman / Morris:
+    //   lap p_i = -sum_j c_ij (p_i - p_j),
+    //   c_ij = 2 V_j (-(r_ij . grad W_ij)) / (r_ij^2 + eta^2) >= 0,
+    // an M-matrix (no checkerboard mode: the composed div(grad) of IISPH,
+    // tried first, has one, and the warm start carried it from step to step
+    // into a 0.2 m/s churn of a tank at rest; docs/fluids.md sec. 3). A
+    // boundary particle takes p_b = p_i + rho0 g . (x_b - x_i), the
+    // hydrostatic extrapolation of Adami et al. 2012, so its term is known
+    // and moves to the right-hand side: the wall's dp/dn = rho0 g . n.
+    lapc.resize(nidx.size());
+    ap_rhs.resize(n);
+    parallel(n, [&](size_t i) {
+      double diag = 0.0, div = 0.0, wall = 0.0;
+      for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+        const uint32_t j = nidx[e];
+        const VecD<D> r = displacement(x[i], x[j]);
+        const double c = 2.0 * mass / rho0 * -r.dot(ngrad[e]) / (r.squaredNorm() + eta2);
+        lapc[e] = c;
+        diag += c;
+        div += mass * (vadv[i] - vadv[j]).dot(ngrad[e]);
+      }
+      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) {
+        const uint32_t b = bidx[e];
+        const VecD<D> r = x[i] - bx[b];
+        const double c = 2.0 * bpsi[b] / rho0 * -r.dot(bgrad[e]) / (r.squaredNorm() + eta2);
+        wall += c * rho0 * p.gravity.dot(bx[b] - x[i]);
+        div += bpsi[b] * vadv[i].dot(bgrad[e]);
+      }
+      // Continuity over the step with v*: rho_adv = rho + dt sum m (v*_i -
+      // v*_j) . grad W_ij + dt sum psi v*_i . grad W_ib (walls at rest).
+      rho_adv[i] = rho[i] + dt * div;
+      aii[i] = diag;
+      ap_rhs[i] = wall;  // the boundary part of sum c (p_i - p_b), moved over
+      pres[i] = p.periodic ? pres[i] : std::max(0.0, pres[i]);  // warm start: the last step's pressure
+    });
+    const Clock::time_point t2 = Clock::now();
+
+    acc.resize(n);
+    p_rho2.resize(n);
+    int it = 0;
+    double mean_err = 0.0;
+    auto pressure_acc = [&]() {
+      parallel(n, [&](size_t i) { p_rho2[i] = pres[i] / (rho[i] * rho[i]); });
+      parallel(n, [&](size_t i) {
+        // a_i = -sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij, with the
+        // boundary particles' extrapolated p_b (>= 0) and rho_i.
+        VecD<D> a = VecD<D>::Zero();
+        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) a -= mass * (p_rho2[i] + p_rho2[nidx[e]]) * ngrad[e];
+        for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) {
+          const uint32_t b = bidx[e];
+          const double pb = std::max(0.0, pres[i] + rho0 * p.gravity.dot(bx[b] - x[i]));
+          a -= bpsi[b] * (p_rho2[i] + pb / (rho[i] * rho[i])) * bgrad[e];
+        }
+        acc[i] = a;
+      });
+    };
+    std::vector<double> src(n);
+    for (size_t i = 0; i < n; ++i) src[i] = (rho0 - rho_adv[i]) / dt2;
+    if (p.periodic && n > 0) {
+      // A periodic box cannot change its volume: the mean of the source is
+      // outside the range of the Laplacian (whose rows sum to zero).
+      double mean = 0.0;
+      for (size_t i = 0; i < n; ++i) mean += src[i];
+      mean /= double(n);
+      for (size_t i = 0; i < n; ++i) src[i] -= mean;
+    }
+    // Free-surface particles (SPH density below 0.95 rho0: the support is
+    // cut by the surface) hold p = 0, a Dirichlet row (sec. 3). The rest
+    // is solved by conjugate gradients with a Jacobi preconditioner: with
+    // V_j = m / rho0 the matrix sum_j c_ij (p_i - p_j) is symmetric and, with
+    // Dirichlet rows, positive definite (an M-matrix). Dot products are
+    // summed serially, so the result is the same for any thread count.
+    std::vector<char> surface(n, 0);
+    // A particle with (almost) no fluid neighbours has an empty row: it is
+    // a Dirichlet row too. A closed tank has no Dirichlet row at all; the
+    // diagonal is raised by 1e-6 of itself so the matrix stays definite.
+    double max_diag = 0.0;
+    for (size_t i = 0; i < n; ++i) max_diag = std::max(max_diag, aii[i]);
+    for (size_t i = 0; i < n; ++i) {
+      surface[i] = !p.periodic && (rho[i] < 0.95 * rho0 || in_inflow[i] || aii[i] < 0.05 * max_diag);
+      if (!p.periodic) aii[i] *= 1.0 + 1e-6;
+    }
+    std::vector<double> rvec(n), z(n), dir(n), Ad(n);
+    auto apply = [&](const std::vector<double>& u, std::vector<double>& out_) {
+      parallel(n, [&](size_t i) {
+        if (surface[i]) {
+          out_[i] = u[i];
+          return;
+        }
+        double sum = aii[i] * u[i];
+        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e)
+          if (!surface[nidx[e]]) sum -= lapc[e] * u[nidx[e]];
+        out_[i] = sum;
+      });
+    };
+    auto dot = [&](const std::vector<double>& u, const std::vector<double>& w) {
+      double sum = 0.0;
+      for (size_t i = 0; i < n; ++i) sum += u[i] * w[i];
+      return sum;
+    };
+    for (size_t i = 0; i < n; ++i)
+      if (surface[i]) pres[i] = 0.0;
+    apply(pres, Ad);
+    for (size_t i = 0; i < n; ++i) {
+      const double rhs = surface[i] ? 0.0 : -src[i] + ap_rhs[i];
+      rvec[i] = rhs - Ad[i];
+      z[i] = aii[i] > 0.0 && !surface[i] ? rvec[i] / aii[i] : rvec[i];
+    }
+    dir = z;
+    double rz = dot(rvec, z);
+    const double scale = dt2 / rho0;  // residual in relative density units
+    for (it = 0; it < p.max_iterations; ++it) {
+      mean_err = n ? std::sqrt(dot(rvec, rvec) / double(n)) * scale : 0.0;
+      if (mean_err < p.density_tolerance) break;
+      apply(dir, Ad);
+      const double dAd = dot(dir, Ad);
+      if (!(dAd > 0.0)) break;
+      const double alpha = rz / dAd;
+      for (size_t i = 0; i < n; ++i) {
+        pres[i] += alpha * dir[i];
+        rvec[i] -= alpha * Ad[i];
+        z[i] = aii[i] > 0.0 && !surface[i] ? rvec[i] / aii[i] : rvec[i];
+      }
+      const double rz2 = dot(rvec, z);
+      if (!(rz > 0.0) || !std::isfinite(rz2)) break;
+      const double beta = rz2 / rz;
+      rz = rz2;
+      for (size_t i = 0; i < n; ++i) dir[i] = z[i] + beta * dir[i];
+    }
+    // Negative pressure would pull particles together (the tensile
+    // instability of SPH); off the periodic case it is clipped to 0.
+    if (!p.periodic)
+      for (size_t i = 0; i < n; ++i) pres[i] = std::max(0.0, pres[i]);
+    const int iterations = std::min(it, p.max_iterations);
+    pressure_acc();
+    const Clock::time_point t3 = Clock::now();
+
+    // Symplectic Euler, then the walls' and obstacles' safety net (sec. 4).
+    std::vector<char> keep(n, 1);
+    parallel(n, [&](size_t i) { vadv[i] = in_inflow[i] ? vadv[i] : VecD<D>(vadv[i] + dt * acc[i]); });
+    parallel(n, [&](size_t i) {
+      v[i] = vadv[i];
+      if (p.xsph > 0.0 && !in_inflow[i]) {
+        // XSPH (Monaghan 1989): v_i += eps sum_j 2 m / (rho_i + rho_j)
+        // (v_j - v_i) W_ij, a velocity filter that damps the particles'
+        // relative jitter (sec. 3).
+        VecD<D> dv = VecD<D>::Zero();
+        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+          const uint32_t j = nidx[e];
+          dv += (2.0 * mass / (rho[i] + rho[j]) * ker.W(displacement(x[i], x[j]).norm())) * (vadv[j] - vadv[i]);
+        }
+        v[i] += p.xsph * dv;
+      }
+      x[i] += dt * v[i];
+      if (p.periodic) {
+        for (int k = 0; k < D; ++k) {
+          const double L = p.domain_hi[k] - p.domain_lo[k];
+          x[i][k] -= L * std::floor((x[i][k] - p.domain_lo[k]) / L);
+          if (x[i][k] >= p.domain_hi[k]) x[i][k] = p.domain_lo[k];
+        }
+        return;
+      }
+      const double margin = 1e-3 * h;
+      for (int k = 0; k < D; ++k) {
+        if (x[i][k] < p.domain_lo[k] + margin) {
+          if (!p.walls[2 * k]) {
+            if (x[i][k] < p.domain_lo[k]) keep[i] = 0;
+          } else {
+            x[i][k] = p.domain_lo[k] + margin;
+            v[i][k] = std::max(0.0, v[i][k]);
+          }
+        }
+        if (x[i][k] > p.domain_hi[k] - margin) {
+          if (!p.walls[2 * k + 1]) {
+            if (x[i][k] > p.domain_hi[k]) keep[i] = 0;
+          } else {
+            x[i][k] = p.domain_hi[k] - margin;
+            v[i][k] = std::min(0.0, v[i][k]);
+          }
+        }
+      }
+      for (size_t o = 0; o < p.obstacles.size(); ++o) {
+        const double d = p.obstacles[o].distance(x[i]);
+        if (d < 0.0) {
+          const VecD<D> nrm = obstacle_normal(o, x[i]);
+          x[i] += (margin - d) * nrm;
+          const double vn = v[i].dot(nrm);
+          if (vn < 0.0) v[i] -= vn * nrm;
+        }
+      }
+    });
+    t += dt;
+    for (size_t i = 0; i < n; ++i)
+      for (int k = 0; k < D; ++k)
+        if (!std::isfinite(x[i][k]) || !std::isfinite(v[i][k]))
+          throw Error("fluid: " + std::string(std::isfinite(x[i][k]) ? "velocity" : "position") + " of particle " +
+                      std::to_string(i) + " is not finite at t = " + format_number(t) + " s (step " +
+                      std::to_string(stats.steps + 1) + ", component " + std::to_string(k) + ")");
+    size_t m = 0;
+    for (size_t i = 0; i < n; ++i)
+      if (keep[i]) {
+        x[m] = x[i];
+        v[m] = v[i];
+        pres[m] = pres[i];
+        rho[m] = rho[i];
+        ++m;
+      }
+    stats.removed += n - m;
+    x.resize(m);
+    v.resize(m);
+    pres.resize(m);
+    rho.resize(m);
+
+    ++stats.steps;
+    stats.last_dt = dt;
+    stats.iterations += size_t(iterations);
+    stats.last_iterations = iterations;
+    stats.last_density_error = mean_err;
+    double vmax = 0.0;
+    for (const VecD<D>& w : v) vmax = std::max(vmax, w.norm());
+    stats.max_speed = vmax;
+    stats.seconds_neighbors += std::chrono::duration<double>(t1 - t0).count();
+    stats.seconds_assembly += std::chrono::duration<double>(t2 - t1).count();
+    stats.seconds_solve += std::chrono::duration<double>(t3 - t2).count();
+  }
+};
+
+template <int D>
+FluidSolver<D>::FluidSolver(const FluidParams<D>& params, std::vector<VecD<D>> fluid_positions)
+    : impl_(new Impl) {
+  try {
+    impl_->init(params);
+    impl_->check_placement(fluid_positions, "fluid");
+    impl_->x = std::move(fluid_positions);
+    impl_->v.assign(impl_->x.size(), VecD<D>::Zero());
+    impl_->pres.assign(impl_->x.size(), 0.0);
+    impl_->sync_out();
+  } catch (...) {
+    delete impl_;
+    throw;
+  }
+}
+
+template <int D>
+FluidSolver<D>::~FluidSolver() {
+  delete impl_;
+}
+
+template <int D>
+FluidSolver<D>::FluidSolver(FluidSolver&& o) noexcept : impl_(o.impl_) {
+  o.impl_ = nullptr;
+}
+
+template <int D>
+FluidSolver<D>& FluidSolver<D>::operator=(FluidSolver&& o) noexcept {
+  std::swap(impl_, o.impl_);
+  return *this;
+}
+
+template <int D>
+void FluidSolver<D>::advance_to(double t) {
+  Impl& s = *impl_;
+  if (!std::isfinite(t) || t < s.t)
+    throw Error("fluid: advance_to(" + format_number(t) + ") is before the current time " + format_number(s.t) +
+                " s or not finite");
+  const Clock::time_point t0 = Clock::now();
+  while (s.t < t) {
+    const double dt = s.choose_dt(t - s.t);
+    s.step(dt);
+    if (t - s.t < 1e-12 * std::max(1.0, std::abs(t))) s.t = t;
+  }
+  s.t = t;
+  s.sync_out();
+  s.stats.seconds_total += seconds_since(t0);
+}
+
+template <int D>
+double FluidSolver<D>::time() const {
+  return impl_->t;
+}
+template <int D>
+const FluidParams<D>& FluidSolver<D>::params() const {
+  return impl_->p;
+}
+template <int D>
+const FluidParticles<D>& FluidSolver<D>::particles() const {
+  return impl_->out;
+}
+template <int D>
+const FluidStats& FluidSolver<D>::stats() const {
+  return impl_->stats;
+}
+
+template <int D>
+void FluidSolver<D>::restore(double time, const std::vector<VecD<D>>& positions,
+                             const std::vector<VecD<D>>& velocities) {
+  Impl& s = *impl_;
+  if (!std::isfinite(time)) throw Error("fluid restore: time is not finite");
+  if (positions.size() != velocities.size())
+    throw Error("fluid restore: " + std::to_string(positions.size()) + " positions but " +
+                std::to_string(velocities.size()) + " velocities");
+  for (size_t i = 0; i < velocities.size(); ++i)
+    if (!velocities[i].allFinite())
+      throw Error("fluid restore: velocity of particle " + std::to_string(i) + " is not finite");
+  s.check_placement(positions, "fluid restore");
+  s.t = time;
+  s.x = positions;
+  s.v = velocities;
+  s.pres.assign(positions.size(), 0.0);
+  s.rho.assign(positions.size(), s.p.density);
+  s.sync_out();
+}
+
+template <int D>
+double FluidSolver<D>::cfl_limit() {
+  // Measured (docs/fluids.md sec. 6): the 2D dam break runs at 0.5 with its
+  // front within 1% of the 0.25 run; beyond it the symplectic step with a
+  // 2-spacing kernel support starts to jitter at the surge front.
+  return 0.5;
+}
+
+template <int D>
+std::vector<VecD<D>> sample_fluid_region(const FluidParams<D>& params,
+                                         const std::function<bool(const VecD<D>&)>& inside) {
+  const double h = params.spacing;
+  if (!(h > 0.0) || !std::isfinite(h))
+    throw Error("fluid: FluidParams.spacing must be positive and finite, got " + format_number(h));
+  std::array<int, D> n, idx{};
+  size_t total = 1;
+  for (int k = 0; k < D; ++k) {
+    const double L = params.domain_hi[k] - params.domain_lo[k];
+    if (!(L > 0.0) || !std::isfinite(L)) throw Error("fluid: FluidParams.domain_hi must exceed domain_lo");
+    n[k] = int(std::floor(L / h + 1e-9));
+    if (n[k] <= 0) return {};
+    total *= size_t(n[k]);
+  }
+  if (total > (size_t(1) << 31))
+    throw Error("fluid: FluidParams.spacing " + format_number(h) + " gives " + std::to_string(total) +
+                " lattice cells, more than 2^31");
+  std::vector<VecD<D>> out;
+  while (true) {
+    VecD<D> q;
+    for (int k = 0; k < D; ++k) q[k] = params.domain_lo[k] + (idx[k] + 0.5) * h;
+    bool ok = inside(q);
+    for (size_t o = 0; ok && o < params.obstacles.size(); ++o)
+      ok = params.obstacles[o].distance(q) >= 0.5 * h * (1.0 - 1e-9);
+    if (ok) out.push_back(q);
+    int k = 0;
+    while (k < D && ++idx[k] >= n[k]) idx[k++] = 0;
+    if (k == D) break;
+  }
+  return out;
+}
+
+template class FluidSolver<2>;
+template class FluidSolver<3>;
+template std::vector<VecD<2>> sample_fluid_region(const FluidParams<2>&, const std::function<bool(const VecD<2>&)>&);
+template std::vector<VecD<3>> sample_fluid_region(const FluidParams<3>&, const std::function<bool(const VecD<3>&)>&);
+
+}  // namespace pbls

@@ -1,0 +1,72 @@
+/// @file fluid_validation.h
+/// @brief The three validation cases of the incompressible solver
+/// (fluid_solver.h, docs/fluids.md sec. 5), shared by `pbls bench fluid-*`
+/// and tests/fluids/test_fluid_solver.cpp so the test and the benchmark run
+/// the same set-up at different resolutions.
+#pragma once
+
+#include "pbls/fluids/fluid_solver.h"
+
+#include <array>
+#include <vector>
+
+namespace pbls {
+
+/// A tank of width `height` (2D; 3D: a square footprint of that width)
+/// filled to `height` and left at rest under g = 9.81 for `end_time`.
+struct HydrostaticResult {
+  size_t particles = 0;
+  double spacing = 0.0;
+  /// RMS over the particles of p - rho g depth, over rho g H, at the end
+  /// (depth below the initial surface).
+  double pressure_rel_rms = 0.0;
+  /// The same restricted to particles deeper than 3 spacings (the free
+  /// surface layer, where the SPH density sum is truncated, left out).
+  double pressure_rel_rms_interior = 0.0;
+  /// RMS speed over sqrt(g H): the largest sampled after t = 1 s, and at the end.
+  double rms_velocity_ratio_max = 0.0;
+  double rms_velocity_ratio_end = 0.0;
+  double surface_drop = 0.0;  ///< (initial - final) mean height of the top layer, in spacings
+  FluidStats stats;
+};
+template <int D>
+HydrostaticResult run_hydrostatic_tank(double height, int cells, double end_time, double cfl = 0.25);
+
+/// The 2D Taylor-Green vortex on the periodic unit square: u = U sin(kx)
+/// cos(ky), v = -U cos(kx) sin(ky), k = 2 pi, U = 1, nu = U / (k Re) ...
+/// here nu = 1 / Re with L = 1. The kinetic energy decays as exp(-4 nu k^2 t).
+struct TaylorGreenResult {
+  size_t particles = 0;
+  double spacing = 0.0, dt = 0.0;
+  std::vector<double> times, energy_ratio, exact_ratio;
+  /// max over the sample times of |E/E0 - exact| / exact.
+  double max_rel_error = 0.0;
+  FluidStats stats;
+};
+/// `cells` particles per side; `max_dt` > 0 fixes the step (else the CFL
+/// and viscous bounds choose it).
+TaylorGreenResult run_taylor_green(int cells, double reynolds, double end_time, double max_dt = 0.0);
+
+/// Martin and Moyce (1952): a column of width a and height 2a released at
+/// t = 0 against the left wall of a tank 6a long and 3a high (3D: 0.5a deep
+/// with walls front and back). The surge front z (the largest x of a
+/// particle plus half a spacing) as Z = z / a at T = t sqrt(2 g / a).
+struct DamBreakResult {
+  size_t particles = 0;
+  double a = 0.0, spacing = 0.0;
+  std::vector<double> T, Z, Z_experiment;
+  double max_rel_diff = 0.0;  ///< max over T <= 3.33 of |Z - Z_exp| / Z_exp
+  double seconds = 0.0;
+  FluidStats stats;
+};
+/// The experiment's (T, Z) pairs as the issue quotes them.
+const std::vector<std::array<double, 2>>& martin_moyce_data();
+template <int D>
+DamBreakResult run_dam_break(double a, int cells_per_a, double cfl = 0.25, double T_end = 3.33);
+
+extern template HydrostaticResult run_hydrostatic_tank<2>(double, int, double, double);
+extern template HydrostaticResult run_hydrostatic_tank<3>(double, int, double, double);
+extern template DamBreakResult run_dam_break<2>(double, int, double, double);
+extern template DamBreakResult run_dam_break<3>(double, int, double, double);
+
+}  // namespace pbls
