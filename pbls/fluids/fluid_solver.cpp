@@ -600,14 +600,12 @@ struct FluidSolver<D>::Impl {
     //   c_ij = 2 V_j (-(r_ij . grad W_ij)) / (r_ij^2 + eta^2) >= 0,
     // an M-matrix (no checkerboard mode: the composed div(grad) of IISPH,
     // tried first, has one, and the warm start carried it from step to step
-    // into a 0.2 m/s churn of a tank at rest; docs/fluids.md sec. 3). A
-    // boundary particle takes p_b = p_i + rho0 g . (x_b - x_i), the
-    // hydrostatic extrapolation of Adami et al. 2012, so its term is known
-    // and moves to the right-hand side: the wall's dp/dn = rho0 g . n.
+    // into a 0.2 m/s churn of a tank at rest; docs/fluids.md sec. 3). The
+    // wall treatment is NOT yet stable: see docs/fluids.md sec. 4.
     lapc.resize(nidx.size());
     ap_rhs.resize(n);
     parallel(n, [&](size_t i) {
-      double diag = 0.0, div = 0.0, wall = 0.0;
+      double diag = 0.0, div = 0.0;
       for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
         const uint32_t j = nidx[e];
         const VecD<D> r = displacement(x[i], x[j]);
@@ -616,18 +614,15 @@ struct FluidSolver<D>::Impl {
         diag += c;
         div += mass * (vadv[i] - vadv[j]).dot(ngrad[e]);
       }
-      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) {
-        const uint32_t b = bidx[e];
-        const VecD<D> r = x[i] - bx[b];
-        const double c = 2.0 * bpsi[b] / rho0 * -r.dot(bgrad[e]) / (r.squaredNorm() + eta2);
-        wall += c * rho0 * p.gravity.dot(bx[b] - x[i]);
-        div += bpsi[b] * vadv[i].dot(bgrad[e]);
-      }
+      // Walls: p_b = p_i in the Laplacian (zero flux), the wall's push
+      // entering through the source, whose boundary divergence term is the
+      // compression v* makes against the wall (sec. 4).
+      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) div += bpsi[bidx[e]] * vadv[i].dot(bgrad[e]);
       // Continuity over the step with v*: rho_adv = rho + dt sum m (v*_i -
       // v*_j) . grad W_ij + dt sum psi v*_i . grad W_ib (walls at rest).
       rho_adv[i] = rho[i] + dt * div;
       aii[i] = diag;
-      ap_rhs[i] = wall;  // the boundary part of sum c (p_i - p_b), moved over
+      ap_rhs[i] = 0.0;
       pres[i] = p.periodic ? pres[i] : std::max(0.0, pres[i]);  // warm start: the last step's pressure
     });
     const Clock::time_point t2 = Clock::now();
@@ -708,7 +703,7 @@ struct FluidSolver<D>::Impl {
     const double scale = dt2 / rho0;  // residual in relative density units
     for (it = 0; it < p.max_iterations; ++it) {
       mean_err = n ? std::sqrt(dot(rvec, rvec) / double(n)) * scale : 0.0;
-      if (mean_err < p.density_tolerance) break;
+      if (mean_err < 0.1 * p.density_tolerance) break;  // RMS, so a tenth of the mean bound
       apply(dir, Ad);
       const double dAd = dot(dir, Ad);
       if (!(dAd > 0.0)) break;
