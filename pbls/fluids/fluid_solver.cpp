@@ -105,7 +105,7 @@ struct FluidSolver<D>::Impl {
   FluidStats stats;
   FluidParticles<D> out;  // the public copy, synced after every change
 
-  double h = 0.0, H = 0.0, mass = 0.0, visc_scale = 1.0;
+  double h = 0.0, H = 0.0, mass = 0.0, visc_scale = 1.0, grad_scale = 1.0, wall_scale = 1.0;
   CubicKernel<D> ker{1.0};
 
   // Fluid state (in cell order after each step's sort).
@@ -424,6 +424,40 @@ struct FluidSolver<D>::Impl {
     mass = p.density / wsum;
     // lap = -sum_j V (r . grad W) r^2 / (r^2 + eta^2) with V = 1 / wsum.
     visc_scale = double(D) / (lap / wsum);
+    // The SPH gradient and divergence on the lattice: for f = x_0 both give
+    // M = -sum_j V dW(r) r_x^2 / r instead of 1; dividing by M makes them
+    // exact for linear fields there, as the scaled Laplacian is for
+    // quadratics, so that the pressure the Poisson solve returns is the one
+    // the force needs (sec. 3).
+    double M = 0.0;
+    for (const VecD<D>& r : lattice_offsets<D>(h, H)) {
+      const double len = r.norm();
+      if (len > 0.0) M += -ker.dW(len) * r[0] * r[0] / len / wsum;
+    }
+    grad_scale = 1.0 / M;
+    // The wall's source: a fluid particle h/2 above a flat wall of boundary
+    // lattice, at rest under g. The zero-flux Laplacian row needs the source
+    // rho0 |g| sum_j c_ij (y_j - y_i) for the hydrostatic pressure; the
+    // boundary divergence gives |g| (-B_y), B = sum_b psi grad W_ib.
+    // wall_scale is their ratio (sec. 4).
+    {
+      double flux = 0.0, By = 0.0;
+      const VecD<D> xi = VecD<D>::Zero();
+      for (const VecD<D>& r : lattice_offsets<D>(h, 2.0 * H)) {
+        VecD<D> xj = r;
+        xj[D - 1] += 0.0;
+        const VecD<D> d = xi - xj;
+        const double len = d.norm();
+        if (len <= 0.0 || len >= H) continue;
+        if (xj[D - 1] >= 0.0) {
+          const double c = visc_scale * 2.0 / wsum * -d.dot(ker.grad(d, len)) / (len * len + eta2);
+          flux += c * (xj[D - 1] - xi[D - 1]);
+        } else {
+          By += mass * ker.grad(d, len)[D - 1];
+        }
+      }
+      wall_scale = By < 0.0 ? p.density * flux / (-By) : 1.0;
+    }
     setup_grid();
     sample_boundary();
   }
@@ -609,15 +643,15 @@ struct FluidSolver<D>::Impl {
       for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
         const uint32_t j = nidx[e];
         const VecD<D> r = displacement(x[i], x[j]);
-        const double c = 2.0 * mass / rho0 * -r.dot(ngrad[e]) / (r.squaredNorm() + eta2);
+        const double c = visc_scale * 2.0 * mass / rho0 * -r.dot(ngrad[e]) / (r.squaredNorm() + eta2);
         lapc[e] = c;
         diag += c;
-        div += mass * (vadv[i] - vadv[j]).dot(ngrad[e]);
+        div += grad_scale * mass * (vadv[i] - vadv[j]).dot(ngrad[e]);
       }
       // Walls: p_b = p_i in the Laplacian (zero flux), the wall's push
       // entering through the source, whose boundary divergence term is the
       // compression v* makes against the wall (sec. 4).
-      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) div += bpsi[bidx[e]] * vadv[i].dot(bgrad[e]);
+      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) div += wall_scale * bpsi[bidx[e]] * vadv[i].dot(bgrad[e]);
       // Continuity over the step with v*: rho_adv = rho + dt sum m (v*_i -
       // v*_j) . grad W_ij + dt sum psi v*_i . grad W_ib (walls at rest).
       rho_adv[i] = rho[i] + dt * div;
@@ -643,7 +677,7 @@ struct FluidSolver<D>::Impl {
           const double pb = std::max(0.0, pres[i] + rho0 * p.gravity.dot(bx[b] - x[i]));
           a -= bpsi[b] * (p_rho2[i] + pb / (rho[i] * rho[i])) * bgrad[e];
         }
-        acc[i] = a;
+        acc[i] = grad_scale * a;
       });
     };
     std::vector<double> src(n);
