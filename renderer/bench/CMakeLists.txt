@@ -8,6 +8,7 @@ add_library(pbls_bench STATIC
   bench_convert.cpp
   bench_core.cpp
   bench_evolution.cpp
+  bench_fluid.cpp
   bench_poisson.cpp
   bench_chapter7_wcsph.cpp
   bench_chapter7_filter.cpp

@@ -17,6 +17,10 @@ int bench_chapter7_filter(int argc, char** argv);
 int bench_chapter7_walls(int argc, char** argv);
 int bench_chapter7_eigen(int argc, char** argv);
 int bench_chapter7_poisson(int argc, char** argv);
+int bench_fluid_taylor_green(int argc, char** argv);
+int bench_fluid_tank(int argc, char** argv);
+int bench_fluid_dam_break(int argc, char** argv);
+int bench_fluid_speed(int argc, char** argv);
 
 namespace {
 
@@ -40,6 +44,12 @@ const Benchmark kBenchmarks[] = {
      bench_chapter7_eigen},
     {"chapter7-poisson", "MLS Poisson orders 1D/2D/3D (Dirichlet points outside), time per particle per solver",
      bench_chapter7_poisson},
+    {"fluid-taylor-green", "incompressible fluid: Taylor-Green energy decay, orders in h and dt", bench_fluid_taylor_green},
+    {"fluid-tank", "incompressible fluid: hydrostatic tank at rest for 10 s (pressure, RMS speed)", bench_fluid_tank},
+    {"fluid-dam-break", "incompressible fluid: dam break against Martin and Moyce (1952), 2D and 3D",
+     bench_fluid_dam_break},
+    {"fluid-speed", "incompressible fluid: particle-steps/s per thread, stage shares, 1e4 to 1e5 particles (3D)",
+     bench_fluid_speed},
     {"vs-openvdb", "against OpenVDB at matched resolution: rays, silhouettes, Enright, bytes (--markdown FILE)",
      bench_vs_openvdb},
     {"claims", "frame claims (pbls render, pbls farm): claim + release time per frame on a folder", bench_claims},
