@@ -96,12 +96,11 @@ TEST_CASE("fluid solver: a NaN during the run names the particle and the time") 
 
 TEST_CASE("fluid solver: Taylor-Green vortex energy decay, periodic") {
   // Re = 100, nu = 0.01, k = 2 pi: E/E0 = exp(-4 nu k^2 t), 0.73 at t = 0.2.
-  // Tolerance 5%: measured 2.0% at 32^2 and the error falls with h
-  // (docs/fluids.md sec. 5); a viscosity off by a fifth (the unscaled Morris
-  // Laplacian's lattice error is of that size) moves E/E0 by ~6%.
+  // Tolerance 3%: measured 2.0% at 32^2 (docs/fluids.md sec. 5). A
+  // viscosity 20% too large fails it (seen), a 5% bound did not.
   const TaylorGreenResult r = run_taylor_green(32, 100.0, 0.2);
   INFO("max relative error " << r.max_rel_error);
-  CHECK(r.max_rel_error < 0.05);
+  CHECK(r.max_rel_error < 0.03);
   CHECK(r.energy_ratio.back() < 0.8);  // it decays at all
 }
 
