@@ -5,6 +5,7 @@
 add_library(pbls_evolution STATIC
   advection.cpp
   csg.cpp
+  fluid_surface.cpp
   marching.cpp
   normal_flow.cpp
   reinitialize.cpp

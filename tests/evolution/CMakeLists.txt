@@ -3,6 +3,7 @@
 pbls_add_test_suite(test_evolution
   test_advection.cpp
   test_csg.cpp
+  test_fluid_surface.cpp
   test_marching.cpp
   test_normal_flow.cpp
   test_resampling.cpp

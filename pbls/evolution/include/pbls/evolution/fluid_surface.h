@@ -1,0 +1,69 @@
+/// @file fluid_surface.h
+/// @brief The free surface of a particle fluid as a point-based level set,
+/// straight from the particles (no mesh, no grid): what a scene's fluid
+/// sequence renders and writes to its point caches (docs/method.md sec. 9).
+///
+/// Each particle stands for one cell of volume h^3 (h the spacing). The
+/// smoothed indicator of the fluid is
+///   F(x) = h^3 sum_i W(|x - x_i|),  W the Wendland C2 kernel of support
+///   R_F = 3 h normalised to unit integral, W(r) = 21 / (2 pi R_F^3)
+///   (1 - r/R_F)^4 (4 r/R_F + 1)  (int over the ball of 4 pi r^2 (1-q)^4
+///   (4q+1) dr = 2 pi R_F^3 / 21),
+/// so int F = N h^3, the fluid's volume, exactly. Inside a uniform lattice
+/// F = 1 up to the lattice sum's aliasing (R_F = 3 h, not 2 h: the sum
+/// over a cubic lattice then varies by 0.3%, not 3%, and the inversion
+/// below, flat near F = 1, turns a 3% excess into points a kernel radius
+/// too deep: the zero set moved out by 0.05 h, measured); at a flat face F = 1/2 on the
+/// face of the particles' cells (W is even), so {F = 1/2} is the surface.
+/// Smoothing a curved body shrinks that level set: to leading order the
+/// convolution is the heat flow for a time sigma^2 / 2 (sigma^2 the
+/// kernel's variance per axis), which moves a level set inwards by
+/// delta = sigma^2 kappa / 2, kappa the sum of the principal curvatures
+/// (2 / r on a ball of radius r). For this W, <r^2> = R_F^2 / 5, so
+/// sigma^2 = R_F^2 / 15. The builder subtracts delta from the
+/// distances (kappa from the MLS fits), which turns the O(h^2 kappa) volume
+/// error of the plain threshold into a higher-order one (the tests measure
+/// the order).
+///
+/// Points of the level set: every particle, then the nodes of a lattice of
+/// spacing h within `band` of a near-surface particle where F < 1/2 (the
+/// outside of the surface). Initial values: the distance d at which the
+/// smoothed indicator of a half-space equals F (exact at a flat face,
+/// +-R_F beyond the kernel's reach); then the signed distance by
+/// marching (thesis sec. 3.2, redistance() in marching.h) from the
+/// projected zero set, and the curvature correction above. Each point gets
+/// a velocity: a particle its own; a lattice node the Wendland-weighted
+/// mean of the particles within band + h (for motion blur).
+#pragma once
+
+#include "pbls/core/level_set.h"
+#include "pbls/evolution/marching.h"
+
+#include <vector>
+
+namespace pbls {
+
+struct FluidSurfaceParams {
+  double spacing = 0.0;       ///< particle spacing h (> 0)
+  float radius_factor = 2.0f; ///< the level set's kernel radius R, in h
+  float band = 4.0f;          ///< how far outside the surface points are placed, in h
+  bool curvature_correction = true;  ///< subtract sigma^2 kappa / 2 (see the file comment)
+};
+
+struct FluidSurface {
+  LevelSet<3> level_set;  ///< in cell order; input_index() < particles marks a particle
+  size_t particles = 0;   ///< the first `particles` input points are the particles, in their order
+  RedistanceReport redistance;
+};
+
+/// pbls::Error for no particles, a spacing not positive and finite, a
+/// non-finite position or velocity (naming the particle), or sizes that
+/// differ (velocities may be empty: then every velocity is zero).
+FluidSurface build_fluid_surface(const std::vector<Vec3d>& positions, const std::vector<Vec3d>& velocities,
+                                 const FluidSurfaceParams& params);
+
+/// The level set's points in the order the builder gave them (particles
+/// first), for writing a point cache that rebuilds the same level set.
+PointCloud<3> input_order_points(const LevelSet<3>& ls);
+
+}  // namespace pbls

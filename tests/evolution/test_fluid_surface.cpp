@@ -1,0 +1,164 @@
+// The free-surface builder (pbls/evolution/fluid_surface.h) against
+// analytic shapes: particles on the lattice of spacing h filling a ball or a
+// box, the level set's volume against the fluid's N h^3 and its zero set
+// against the exact surface, at three spacings halving each time.
+#include "pbls/evolution/fluid_surface.h"
+#include "pbls/evolution/topology.h"
+#include "pbls/evolution/volume.h"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+
+using namespace pbls;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Cell centres (i + 1/2) h of the lattice where inside(x) holds, over [lo, hi]^3.
+std::vector<Vec3d> lattice(double h, double lo, double hi, const std::function<bool(const Vec3d&)>& inside) {
+  std::vector<Vec3d> x;
+  const int n0 = int(std::floor(lo / h)) - 1, n1 = int(std::ceil(hi / h)) + 1;
+  for (int k = n0; k <= n1; ++k)
+    for (int j = n0; j <= n1; ++j)
+      for (int i = n0; i <= n1; ++i) {
+        const Vec3d p((i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h);
+        if (inside(p)) x.push_back(p);
+      }
+  return x;
+}
+
+// Mean |phi| on the exact surface: at n points of a Fibonacci sphere.
+double ball_surface_error(const LevelSet<3>& ls, const Vec3d& c, double r) {
+  const int n = 400;
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - (2.0 * i + 1.0) / n, s = std::sqrt(1.0 - z * z), a = 2.399963229728653 * i;
+    const Vec3d p = c + r * Vec3d(s * std::cos(a), s * std::sin(a), z);
+    sum += std::abs(double(ls.value(p.cast<float>())));
+  }
+  return sum / n;
+}
+
+struct BallResult {
+  double volume_error;  // relative, against N h^3
+  double surface_error; // mean |phi| on the exact sphere, in units of r
+};
+
+BallResult ball(double h, bool correction) {
+  const Vec3d c(0.0137, -0.0071, 0.0093);  // off the lattice's symmetry
+  const double r = 0.3;
+  const auto x = lattice(h, -0.4, 0.4, [&](const Vec3d& p) { return (p - c).norm() < r; });
+  FluidSurfaceParams fp;
+  fp.spacing = h;
+  fp.curvature_correction = correction;
+  const FluidSurface s = build_fluid_surface(x, {}, fp);
+  const double fluid = double(x.size()) * h * h * h;
+  VolumeParams vp;
+  vp.coarse = false;
+  const double v = measure_volume(s.level_set, vp).volume;
+  return {v / fluid - 1.0, ball_surface_error(s.level_set, c, r) / r};
+}
+
+}  // namespace
+
+// Why these tolerances. The fluid is the union of the particles' cells; on
+// a ball that union is a staircase within h of the sphere, so the zero set
+// can only approach the sphere at first order in h: the test asks for an
+// observed order of at least 0.8 in the mean |phi| on the exact sphere
+// (measured 0.086 h, 0.086 h, 0.089 h at h = r/5, r/10, r/20: order 1.0).
+// The volume must track the fluid's N h^3 within 1% at every spacing (the
+// issue's bound; measured +0.30%, +0.29%, +0.17%). Without the curvature
+// correction the threshold's shrinkage shows: measured -0.32% at r/20, the
+// sign the heat-flow argument of fluid_surface.h predicts.
+TEST_CASE("fluid surface: a ball of particles, volume and surface against exact, convergence as h halves") {
+  BallResult b[3];
+  const double h0 = 0.3 / 5.0;
+  for (int k = 0; k < 3; ++k) {
+    b[k] = ball(h0 / double(1 << k), true);
+    std::printf("ball h = r/%d: volume %+.5f, mean |phi| on the sphere %.5f r\n", 5 << k, b[k].volume_error,
+                b[k].surface_error);
+    CHECK(std::abs(b[k].volume_error) < 0.01);
+  }
+  const double order1 = std::log2(b[0].surface_error / b[1].surface_error);
+  const double order2 = std::log2(b[1].surface_error / b[2].surface_error);
+  CHECK(order1 > 0.8);
+  CHECK(order2 > 0.8);
+  // At r/20 the surface is within 0.15 h of the sphere on average.
+  CHECK(b[2].surface_error < 0.15 * (h0 / 4) / 0.3);
+  const BallResult plain = ball(h0 / 4, false);
+  std::printf("without the curvature correction, r/20: volume %+.5f\n", plain.volume_error);
+  CHECK(plain.volume_error < 0.0);  // the shrinkage the correction removes
+  CHECK(plain.volume_error < b[2].volume_error);
+}
+
+// A box of side a filled exactly by the lattice: N h^3 = a^3. The faces are
+// flat, where the half-space inversion is exact: the zero set at each face
+// centre within 0.02 h (the lattice sum's aliasing, 0.3% of F at R_F = 3 h,
+// is 0.01 h there). The smoothing rounds the twelve edges and eight
+// corners, a volume loss of order h^2 / a^2 (measured +0.32%, +0.057%,
+// +0.022% at a/8, a/16, a/32: observed orders 2.5 and 1.4, the last one
+// where the quadrature's own error, about 1e-4, is reached): asked for an
+// order above 1 per halving and a loss within 1% from a / 16.
+TEST_CASE("fluid surface: a box of particles, faces exact and the edge rounding converging") {
+  const double a = 0.4;
+  double loss[3];
+  for (int k = 0; k < 3; ++k) {
+    const double h = a / double(8 << k);
+    const auto x = lattice(h, 0.0, a, [&](const Vec3d& p) {
+      return p[0] > 0 && p[0] < a && p[1] > 0 && p[1] < a && p[2] > 0 && p[2] < a;
+    });
+    REQUIRE(std::abs(double(x.size()) * h * h * h - a * a * a) < 1e-9);
+    FluidSurfaceParams fp;
+    fp.spacing = h;
+    const FluidSurface s = build_fluid_surface(x, {}, fp);
+    const float m = float(a / 2);
+    const Vec<3> faces[6] = {{0, m, m}, {float(a), m, m}, {m, 0, m}, {m, float(a), m}, {m, m, 0}, {m, m, float(a)}};
+    for (const Vec<3>& f : faces) CHECK(std::abs(s.level_set.value(f)) < 0.02 * h);
+    VolumeParams vp;
+    vp.coarse = false;
+    loss[k] = 1.0 - measure_volume(s.level_set, vp).volume / (a * a * a);
+    std::printf("box h = a/%d: volume loss %+.5f\n", 8 << k, loss[k]);
+    if (k > 0) CHECK(std::abs(loss[k]) < 0.01);
+  }
+  CHECK(loss[0] > loss[1]);
+  CHECK(std::log2(loss[0] / loss[1]) > 1.0);
+  CHECK(std::log2(loss[1] / loss[2]) > 1.0);
+}
+
+TEST_CASE("fluid surface: two separate blobs are two components; touching ones are one") {
+  const double h = 0.02, r = 0.1;
+  for (const double gap : {0.1, -0.02}) {  // centre distance 2 r + gap
+    const Vec3d c0(0, 0, 0), c1(2 * r + gap, 0.003, -0.002);
+    const auto x = lattice(h, -0.2, 0.5, [&](const Vec3d& p) { return (p - c0).norm() < r || (p - c1).norm() < r; });
+    std::vector<Vec3d> v(x.size(), Vec3d(1.0, -2.0, 0.5));
+    FluidSurfaceParams fp;
+    fp.spacing = h;
+    const FluidSurface s = build_fluid_surface(x, v, fp);
+    const ComponentCount cc = count_components(s.level_set);
+    CHECK(cc.bodies.size() == (gap > 0 ? 2u : 1u));
+    CHECK(cc.cavities.empty());
+    // Every point carries a velocity; a uniform flow is reproduced exactly
+    // (a weighted mean of equal vectors).
+    REQUIRE(s.level_set.points().has_velocity());
+    for (size_t i = 0; i < s.level_set.size(); i += 97)
+      CHECK((s.level_set.points().velocity_of(i) - Vec<3>(1.0f, -2.0f, 0.5f)).norm() < 1e-5f);
+    // The particles come first in input order, with their own positions.
+    const PointCloud<3> in = input_order_points(s.level_set);
+    REQUIRE(s.particles == x.size());
+    for (size_t i = 0; i < x.size(); i += 31) CHECK((in.position(i) - x[i].cast<float>()).norm() == 0.0f);
+  }
+}
+
+TEST_CASE("fluid surface: bad input is an error naming the particle") {
+  FluidSurfaceParams fp;
+  fp.spacing = 0.1;
+  std::vector<Vec3d> x = {Vec3d(0, 0, 0), Vec3d(0.1, 0, 0), Vec3d(NAN, 0, 0)};
+  CHECK_THROWS_WITH(build_fluid_surface(x, {}, fp), doctest::Contains("particle 2 has a non-finite position"));
+  CHECK_THROWS_WITH(build_fluid_surface({}, {}, fp), doctest::Contains("no particles"));
+  fp.spacing = 0.0;
+  CHECK_THROWS_WITH(build_fluid_surface({Vec3d(0, 0, 0)}, {}, fp), doctest::Contains("spacing"));
+}
