@@ -15,6 +15,7 @@ add_library(pbls_render STATIC
   renderer.cpp
   scene.cpp
   scene_file.cpp
+  scene_fluid.cpp
   scene_sequence.cpp
   scene_shapes.cpp
   segment_dolbow.cpp
@@ -24,4 +25,4 @@ add_library(pbls::render ALIAS pbls_render)
 target_include_directories(pbls_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pbls_render
   PUBLIC pbls::core pbls::evolution pbls::mesh pbls::shading pbls::imaging Eigen3::Eigen
-  PRIVATE pbls::io embree nlohmann_json::nlohmann_json TBB::tbb pbls_options)
+  PRIVATE pbls::io pbls::fluids embree nlohmann_json::nlohmann_json TBB::tbb pbls_options)

@@ -453,6 +453,17 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, c
   }
   if (const auto ls = root.find("lights"))
     for (const JsonValue& l : ls->elements()) detail::read_type(l, detail::light_types()).read(l, b);
+  // The shape a fluid draws has no source of its own: know it before the
+  // shapes are read (a name, or an index as text).
+  if (root.raw().contains("sequence") && root.raw()["sequence"].is_object() &&
+      root.raw()["sequence"].contains("fluid") && root.raw()["sequence"]["fluid"].is_object()) {
+    const auto& f = root.raw()["sequence"]["fluid"];
+    if (f.contains("level_set")) {
+      const auto& l = f["level_set"];
+      if (l.is_string()) b.fluid_shape = l.get<std::string>();
+      else if (l.is_number_unsigned()) b.fluid_shape = "#" + std::to_string(l.get<uint64_t>());
+    }
+  }
   if (const auto ss = root.find("shapes")) {
     const auto shapes = ss->elements();
     for (size_t k = 0; k < shapes.size(); ++k) detail::read_shape(shapes[k], b, k);

@@ -12,6 +12,8 @@
 #include "pbls/base/type_table.h"
 #include "pbls/evolution/simulation.h"
 #include "pbls/core/shapes.h"
+#include "pbls/evolution/fluid_surface.h"
+#include "pbls/fluids/fluid_solver.h"
 
 #include <filesystem>
 #include <functional>
@@ -45,6 +47,13 @@ struct SceneBuilder {
   std::shared_ptr<const LevelSet<3>> simulated;
   size_t simulated_shape = size_t(-1);
   std::shared_ptr<LevelSetReuse> reuse;  ///< LoadOptions::reuse
+  /// The shape /sequence/fluid/level_set names (a name, or an index as
+  /// text; empty: no fluid), found before the shapes are read: that shape
+  /// has no source of its own (scene_fluid.cpp).
+  std::string fluid_shape;
+  /// Frame 0's free surface, for the fluid's shape when no simulated level
+  /// set is handed in; filled by read_fluid.
+  std::shared_ptr<std::function<LevelSet<3>()>> fluid_surface = std::make_shared<std::function<LevelSet<3>()>>();
 
   /// The file named by v (a string), found in `dir` or on the data search
   /// path (pbls/base/data_path.h); an error at v listing every place
@@ -75,6 +84,9 @@ const TypeTable<OperationReader>& operation_types();  // scene_sequence.cpp
 using AnimationReader = void (*)(const JsonValue& v, const CameraParams& cam, CameraAnimation& a);
 const TypeTable<AnimationReader>& animation_types();  // scene_sequence.cpp
 
+/// An analytic shape (/shapes/N/shape and the like): pbls/core/shapes.h.
+ShapePtr<3> read_analytic_shape(const JsonValue& v);
+
 /// {"axis": [x, y, z], "degrees": d}, right-handed.
 Mat3f read_rotation(const JsonValue& r);
 
@@ -103,8 +115,24 @@ std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuil
                                                    nlohmann::json* identity = nullptr,
                                                    std::shared_ptr<SourceLog>* log = nullptr);
 
+/// A /sequence/fluid: the solver's parameters (obstacles as signed
+/// distances), the surface builder's, and the initial particles.
+struct FluidPlan {
+  FluidParams<3> params;
+  FluidSurfaceParams surface;
+  /// The particles of every region at the start (sample_fluid_region), in
+  /// region order; errors are located at the region's or obstacle's key.
+  std::function<std::vector<Vec3d>()> initial;
+};
+
+/// FNV-1a, 64 bits, as hex: the point caches' sequence fingerprint.
+std::string fingerprint(const std::string& text);
+
 /// What a simulated sequence runs (sequence.cpp reads it from "simulation").
 struct SimulationPlan {
+  /// Set for a /sequence/fluid: then `operations`, `events` and `initial`
+  /// are empty, and the sequence steps the fluid (scene_fluid.cpp).
+  std::shared_ptr<const FluidPlan> fluid;
   std::shared_ptr<const JsonDocument> doc;  ///< keeps the closures' JsonValues valid
   size_t shape = 0;                         ///< index in /shapes of the simulated level set
   std::function<LevelSet<3>()> initial;     ///< that shape's level set at the sequence's start
@@ -121,6 +149,12 @@ struct SimulationPlan {
   /// caches carry it so a cache of an edited scene is not resumed from.
   std::string key;
 };
+
+/// Whether shape v (at `index` in /shapes) is the one /sequence/fluid draws.
+bool is_fluid_shape(const JsonValue& v, const SceneBuilder& b, size_t index);
+/// Reads /sequence/fluid into a plan whose `fluid` is set.
+std::shared_ptr<const SimulationPlan> read_fluid(const JsonValue& v, SceneBuilder& b, const Sequence& seq,
+                                                 std::shared_ptr<const JsonDocument> doc);
 
 /// Reads /sequence (after the camera and shapes): frames, timing, the
 /// camera's animation and the simulation.

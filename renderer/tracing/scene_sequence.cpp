@@ -73,6 +73,14 @@ CameraParams animate_camera(const CameraParams& base, const CameraAnimation& ani
 
 namespace detail {
 
+std::string fingerprint(const std::string& text) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  char b[20];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
 namespace {
 
 void read_turntable(const JsonValue& v, const CameraParams& cam, CameraAnimation& a) {
@@ -168,15 +176,6 @@ LevelSet<3> stand_in() {
   LevelSetParams lp;
   lp.radius = 1.0f;
   return LevelSet<3>(sample_shape<3>(Sphere<3>(Vec3d::Zero(), 1.0), sp), lp);
-}
-
-// FNV-1a, 64 bits: a cheap fingerprint (not a security hash).
-std::string fingerprint(const std::string& text) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-  char b[20];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
-  return b;
 }
 
 // A continuous operation goes to pbls::Simulation as text, which reads and
@@ -298,7 +297,10 @@ std::shared_ptr<const Sequence> read_sequence(const JsonValue& v, SceneBuilder& 
   seq->steps_per_frame = int(v.integer_or("steps_per_frame", 1, 1, 1000000));
   seq->base_camera = base_camera;
   seq->camera = animation;
-  if (const auto sim = v.find("simulation")) seq->simulation = read_simulation(*sim, b, *seq, std::move(doc));
+  const auto sim = v.find("simulation"), fluid = v.find("fluid");
+  if (sim && fluid) v.fail("give one of 'simulation' (a level set's evolution) and 'fluid'");
+  if (sim) seq->simulation = read_simulation(*sim, b, *seq, std::move(doc));
+  if (fluid) seq->simulation = read_fluid(*fluid, b, *seq, std::move(doc));
   return seq;
 }
 

@@ -90,6 +90,8 @@ const TypeTable<AnalyticShapeReader>& analytic_shape_types() {
   return table;
 }
 
+ShapePtr<3> read_analytic_shape(const JsonValue& v) { return read_analytic(v); }
+
 std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuilder& b, nlohmann::json* identity,
                                                    std::shared_ptr<SourceLog>* log) {
   // Four sources. "points" is a PLY file (a string) on its own, and a
@@ -252,7 +254,18 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
   gp.tolerance = v.real_or("tolerance", 0.0f, 0.0, 1e9);
   nlohmann::json identity;
   std::shared_ptr<SourceLog> log;
-  auto source = read_level_set_source(v, b, &identity, &log);
+  std::function<LevelSet<3>()> source;
+  if (is_fluid_shape(v, b, index)) {
+    // Drawn from the fluid's particles (scene_fluid.cpp): no source here.
+    for (const char* k : {"shape", "points", "mesh", "vdb"})
+      if (v.has(k))
+        v.fail_member(k, "this level set is the surface of /sequence/fluid, built from its particles; remove '" +
+                             std::string(k) + "' (the fluid's initial water is its 'regions')");
+    identity = {{"fluid", true}};
+    source = [slot = b.fluid_surface] { return (*slot)(); };
+  } else {
+    source = read_level_set_source(v, b, &identity, &log);
+  }
   b.level_sets[index] = {source, identity};
   Scene& scene = *b.job.scene;
   BuildStats& stats = b.job.build;

@@ -16,6 +16,9 @@
 #include "pbls/base/interrupt.h"
 #include "pbls/io/ply.h"
 #include "pbls/evolution/simulation.h"
+#include "pbls/evolution/fluid_surface.h"
+#include "pbls/fluids/fluid_solver.h"
+#include "pbls/base/format.h"
 
 #include <algorithm>
 #include <cctype>
@@ -70,6 +73,20 @@ void write_point_cache(const std::string& path, const LevelSet<3>& ls, int frame
   write_ply<3>(path, ls.points(), info);
 }
 
+void write_fluid_cache(const std::string& path, const PointCloud<3>& points, float kernel_radius, size_t particles,
+                       int frame, double time, const std::string& key) {
+  PlyInfo info;
+  char b[40];
+  std::snprintf(b, sizeof b, "%.9g", double(kernel_radius));
+  info.comments["kernel_radius"] = b;
+  info.comments["pbls_frame"] = std::to_string(frame);
+  std::snprintf(b, sizeof b, "%.17g", time);
+  info.comments["pbls_time"] = b;
+  info.comments["pbls_particles"] = std::to_string(particles);
+  if (!key.empty()) info.comments["pbls_sequence"] = key;
+  write_ply<3>(path, points, info);
+}
+
 PointCache read_point_cache(const std::string& path) {
   PlyInfo info;
   PointCloud<3> cloud = read_ply<3>(path, &info);
@@ -85,10 +102,16 @@ PointCache read_point_cache(const std::string& path) {
     lp.radius = std::stof(*radius);
     if (const std::string* f = comment("pbls_frame")) c.frame = std::stoi(*f);
     if (const std::string* t = comment("pbls_time")) c.time = std::stod(*t);
+    if (const std::string* n = comment("pbls_particles")) c.particles = std::stoll(*n);
   } catch (const std::exception&) {
     throw Error(path + ": a point cache comment is not a number");
   }
   if (const std::string* k = comment("pbls_sequence")) c.key = *k;
+  if (c.particles > (long long)cloud.size() || c.particles == 0 || c.particles < -1)
+    throw Error(path + ": pbls_particles " + std::to_string(c.particles) + " is not in 1.." +
+                std::to_string(cloud.size()) + " (the file's vertex count)");
+  if (c.particles > 0 && !cloud.has_velocity())
+    throw Error(path + ": a fluid's point cache needs vx, vy, vz");
   c.level_set = LevelSet<3>(std::move(cloud), lp);
   return c;
 }
@@ -96,8 +119,25 @@ PointCache read_point_cache(const std::string& path) {
 // ---------------------------------------------------------------------------
 // The simulation
 
+namespace {
+
+std::vector<Vec3d> fluid_positions(const FluidSolver<3>& f) { return f.particles().position; }
+std::vector<Vec3d> fluid_velocities(const FluidSolver<3>& f) {
+  std::vector<Vec3d> v(f.particles().size());
+  for (size_t i = 0; i < v.size(); ++i) v[i] = f.particles().velocity_of(i);
+  return v;
+}
+
+}  // namespace
+
 SequenceSimulation::SequenceSimulation(std::shared_ptr<const Sequence> sequence) : seq_(std::move(sequence)) {
   if (!seq_ || !seq_->simulation) throw Error("sequence: no simulation");
+  if (const auto& fluid = seq_->simulation->fluid) {
+    fluid_ = std::make_unique<FluidSolver<3>>(fluid->params, fluid->initial());
+    if (seq_->start != 0.0) fluid_->restore(seq_->start, fluid_positions(*fluid_), fluid_velocities(*fluid_));
+    snap_fluid();
+    return;
+  }
   restart(seq_->simulation->initial(), seq_->start);
   apply_events(seq_->start);
 }
@@ -108,6 +148,26 @@ SequenceSimulation::SequenceSimulation(std::shared_ptr<const Sequence> sequence,
   if (cache.frame < 0 || cache.frame >= seq_->frames) throw Error("sequence: the point cache's frame is not in the sequence");
   frame_ = cache.frame;
   const double t = seq_->time_of(frame_);
+  if (const auto& fluid = seq_->simulation->fluid) {
+    if (cache.particles <= 0) throw Error("sequence: the point cache holds no fluid particles (no pbls_particles)");
+    // The particles are the points whose input index (file order) is below
+    // the count; restored in file order.
+    const LevelSet<3>& ls = cache.level_set;
+    const size_t n = size_t(cache.particles);
+    std::vector<Vec3d> x(n), v(n);
+    for (size_t i = 0; i < ls.size(); ++i) {
+      const uint32_t j = ls.input_index()[i];
+      if (j >= n) continue;
+      x[j] = ls.points().position(i).cast<double>();
+      v[j] = ls.points().velocity_of(i).cast<double>();
+    }
+    // The solver validates its parameters and the first particles; the
+    // cached state then replaces them.
+    fluid_ = std::make_unique<FluidSolver<3>>(fluid->params, std::vector<Vec3d>{});
+    fluid_->restore(t, x, v);
+    current_ = std::make_shared<const LevelSet<3>>(std::move(cache.level_set));
+    return;
+  }
   const auto& events = seq_->simulation->events;
   // Events up to the cache's time were applied before it was written.
   const double slack = 1e-6 / (seq_->fps * seq_->steps_per_frame);
@@ -145,6 +205,24 @@ void SequenceSimulation::advance() {
   if (frame_ + 1 >= seq_->frames) throw Error("sequence: no frame after the last");
   const double t0 = seq_->time_of(frame_), t1 = seq_->time_of(frame_ + 1);
   const int n = seq_->steps_per_frame;
+  if (fluid_) {
+    for (int j = 1; j <= n; ++j) {
+      check_interrupt();
+      const double next = j == n ? t1 : t0 + (t1 - t0) * double(j) / double(n);
+      try {
+        fluid_->advance_to(next);
+        validate(fluid_->particles(), "fluid");
+      } catch (const Error& e) {
+        // Nothing of frame k + 1 is written: its cache comes after this.
+        throw Error("frame " + std::to_string(frame_ + 1) + " (t = " + format_number(next) + " s): " + e.what());
+      }
+    }
+    if (fluid_->particles().size() == 0)
+      throw Error("frame " + std::to_string(frame_ + 1) + ": every fluid particle has left the domain");
+    ++frame_;
+    snap_fluid();
+    return;
+  }
   double t = t0;
   for (int j = 1; j <= n; ++j) {
     // Boundaries from the frame times, so that frame k ends at t_k exactly.
@@ -161,8 +239,46 @@ void SequenceSimulation::advance() {
 }
 
 std::shared_ptr<const LevelSet<3>> SequenceSimulation::level_set() {
-  if (!current_) current_ = std::make_shared<const LevelSet<3>>(sim_->level_set());
+  if (!current_) {
+    if (fluid_) {
+      const FluidParticles<3>& P = fluid_->particles();
+      std::vector<Vec3d> v(P.size());
+      for (size_t i = 0; i < P.size(); ++i) v[i] = P.velocity_of(i);
+      try {
+        current_ = std::make_shared<const LevelSet<3>>(
+            build_fluid_surface(P.position, v, seq_->simulation->fluid->surface).level_set);
+      } catch (const Error& e) {
+        throw Error("frame " + std::to_string(frame_) + ": " + e.what());
+      }
+    } else {
+      current_ = std::make_shared<const LevelSet<3>>(sim_->level_set());
+    }
+  }
   return current_;
+}
+
+void SequenceSimulation::write_cache(const std::string& path, const std::string& key) {
+  const std::shared_ptr<const LevelSet<3>> ls = level_set();
+  const double t = seq_->time_of(frame_);
+  if (fluid_)
+    write_fluid_cache(path, input_order_points(*ls), ls->radius(), fluid_->particles().size(), frame_, t, key);
+  else
+    write_point_cache(path, *ls, frame_, t, key);
+}
+
+void SequenceSimulation::snap_fluid() {
+  // What write_fluid_cache stores: the particles' positions and velocities
+  // as floats, taken from the cache's own cloud, so that the state a resume
+  // reads and the state the run continues from are the same numbers.
+  const std::shared_ptr<const LevelSet<3>> ls = level_set();
+  const PointCloud<3> cloud = input_order_points(*ls);
+  const size_t n = fluid_->particles().size();
+  std::vector<Vec3d> x(n), v(n);
+  for (size_t i = 0; i < n; ++i) {
+    x[i] = cloud.position(i).cast<double>();
+    v[i] = cloud.velocity_of(i).cast<double>();
+  }
+  fluid_->restore(seq_->time_of(frame_), x, v);
 }
 
 // ---------------------------------------------------------------------------
@@ -401,7 +517,7 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
       sim_t0 = Clock::now();
       const std::shared_ptr<const LevelSet<3>> ls = sim->level_set();
       report.simulation_seconds += seconds_since(sim_t0);
-      if (k != report.resumed_from) write_point_cache(frame_file(options.out, name, k, "ply").string(), *ls, k, t, *key);
+      if (k != report.resumed_from) sim->write_cache(frame_file(options.out, name, k, "ply").string(), *key);
       if (next < todo.size() && todo[next] == k) {
         ++next;
         if (options.simulate_only) {

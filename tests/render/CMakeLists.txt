@@ -7,11 +7,12 @@ pbls_add_test_suite(test_render
   test_regression.cpp
   test_scene_file.cpp
   test_sequence.cpp
+  test_fluid_scene.cpp
   test_pipeline.cpp
   test_data_path.cpp
   test_segment_dolbow.cpp
 )
-target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core pbls::evolution pbls::io TBB::tbb)
+target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core pbls::evolution pbls::io pbls::fluids TBB::tbb)
 # test_scene_file and test_data_path run the program on bad scenes;
 # test_data_path runs the mesh fetch script with CMake in its print mode.
 add_dependencies(test_render pbls)

@@ -73,6 +73,8 @@
 namespace pbls {
 template <int D>
 class Simulation;
+template <int D>
+class FluidSolver;
 }
 
 namespace pbls::render {
@@ -96,6 +98,9 @@ struct PointCache {
   int frame = -1;      ///< -1 when the file does not say
   double time = 0.0;
   std::string key;     ///< the pbls_sequence fingerprint; empty when absent
+  /// A fluid's cache (comment pbls_particles N): its first N points, in file
+  /// order, are the particles (positions and velocities); -1 when absent.
+  long long particles = -1;
 };
 
 /// Writes the level set's points (atomically) with the comments above.
@@ -103,6 +108,10 @@ struct PointCache {
 /// read back exactly.
 void write_point_cache(const std::string& path, const LevelSet<3>& ls, int frame, double time,
                        const std::string& key);
+/// A fluid's cache: `points` in the order given (the particles first, as
+/// input_order_points() returns them), with comment pbls_particles.
+void write_fluid_cache(const std::string& path, const PointCloud<3>& points, float kernel_radius, size_t particles,
+                       int frame, double time, const std::string& key);
 /// pbls::Error naming the file when it cannot be read or lacks a
 /// kernel_radius comment.
 PointCache read_point_cache(const std::string& path);
@@ -124,14 +133,22 @@ class SequenceSimulation {
   void advance();
   /// The level set at the current frame.
   std::shared_ptr<const LevelSet<3>> level_set();
+  /// Writes the current frame's point cache (write_point_cache, or
+  /// write_fluid_cache for a fluid).
+  void write_cache(const std::string& path, const std::string& key);
 
  private:
+  /// A fluid: rounds the state to the floats a cache holds and restores the
+  /// solver from them, so that a run resumed from a cache and the
+  /// uninterrupted run continue from the same state bit for bit.
+  void snap_fluid();
   void restart(LevelSet<3> ls, double t);
   /// Applies the pending events with at <= t (+ a rounding allowance).
   void apply_events(double t);
 
   std::shared_ptr<const Sequence> seq_;
   std::unique_ptr<Simulation<3>> sim_;
+  std::unique_ptr<FluidSolver<3>> fluid_;  ///< set instead of sim_ for a /sequence/fluid
   std::shared_ptr<const LevelSet<3>> current_;  ///< cached level_set() of this frame
   int frame_ = 0;
   size_t next_event_ = 0;

@@ -1,0 +1,225 @@
+// Fluid sequences (/sequence/fluid, renderer/tracing/scene_fluid.cpp): the
+// keys and their located errors, the point caches (particles with their
+// velocities first, then the free surface's points, all with values),
+// resuming bit for bit, --frames, and bad input refused before anything is
+// written. Nothing here depends on the solver's dynamics: the scenes hold
+// 64 particles and run a few frames.
+#include "render/tracing/sequence.h"
+
+#include "pbls/base/error.h"
+#include "pbls/fluids/particles.h"
+#include "pbls/io/ply.h"
+
+#include "render_test_util.h"
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+using namespace pbls;
+using namespace pbls::render;
+namespace fs = std::filesystem;
+using pbls::render::test::scratch_dir;
+using pbls::render::test::write_text;
+
+namespace {
+
+std::string read_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// A 0.2 m cube of water (spacing 0.05: 4 x 4 x 4 = 64 particles) in a
+// 0.4 m box; `fluid` replaces keys of the fluid object (a JSON fragment
+// that starts with a comma, or is empty).
+std::string fluid_scene(const std::string& fluid, const std::string& shape_extra = "") {
+  return std::string(R"({
+    "film": {"resolution": [6, 4]}, "integrator": {"type": "normals", "spp": 1},
+    "camera": {"type": "pinhole", "eye": [0.2, 0.3, 1.5], "target": [0.2, 0.1, 0.2]},
+    "materials": {"water": {"type": "dielectric", "ior": 1.33}},
+    "shapes": [{"type": "level_set", "name": "water", "material": "water")") + shape_extra + R"(}],
+    "sequence": {"frames": 4, "fps": 20, "fluid": {
+      "level_set": "water",
+      "domain": {"min": [0, 0, 0], "max": [0.4, 0.4, 0.4]},
+      "regions": [{"shape": {"type": "box", "center": [0.1, 0.1, 0.1], "half_extents": [0.1, 0.1, 0.1]}}],
+      "spacing": 0.05)" + fluid + R"(}}})";
+}
+
+}  // namespace
+
+TEST_CASE("fluid scene: the caches hold the particles with velocities and the surface's values; Open3D's PLY") {
+  const fs::path dir = scratch_dir("fluid_caches");
+  write_text(dir / "tank.json", fluid_scene(R"(, "obstacles": [{"shape": {"type": "sphere", "center": [0.3, 0.05, 0.3], "radius": 0.08}}],
+      "inflows": [{"min": [0.3, 0.3, 0.3], "max": [0.4, 0.4, 0.4], "velocity": [0, -1, 0], "end": 0.1}],
+      "gravity": [0, -9.81, 0], "density": 1000, "viscosity": 1e-6, "cfl": 0.5, "max_dt": 0.005)"));
+  SequenceOptions opt;
+  opt.out = dir / "out";
+  opt.simulate_only = true;
+  const SequenceReport r = render_sequence((dir / "tank.json").string(), opt);
+  CHECK(r.simulated_steps == 3);
+  for (int k = 0; k < 4; ++k) {
+    const fs::path ply = frame_file(opt.out, "tank", k, "ply");
+    REQUIRE(fs::exists(ply));
+    const PointCache c = read_point_cache(ply.string());
+    CHECK(c.frame == k);
+    CHECK(c.time == doctest::Approx(k / 20.0));
+    // Frame 0: the 64 particles of the box region, on the lattice.
+    if (k == 0) CHECK(c.particles == 64);
+    CHECK(c.particles >= 64);  // the inflow adds
+    CHECK(size_t(c.level_set.size()) > size_t(c.particles));  // the surface's own points follow
+    CHECK(c.level_set.points().has_velocity());
+    // The level set is a signed distance: negative at some particle,
+    // positive at some surface point, a zero crossing in between.
+    float lo = 1e9f, hi = -1e9f;
+    for (const float v : c.level_set.points().value) lo = std::min(lo, v), hi = std::max(hi, v);
+    CHECK(lo < 0.0f);
+    CHECK(hi > 0.0f);
+    // Binary little-endian PLY with one vertex element of floats, the
+    // layout Open3D's and CloudCompare's readers take.
+    const std::string bytes = read_bytes(ply);
+    const std::string header = bytes.substr(0, bytes.find("end_header"));
+    for (const char* line : {"format binary_little_endian 1.0", "element vertex", "property float x",
+                             "property float value", "property float vx", "property float vz",
+                             "comment pbls_particles"})
+      CHECK_MESSAGE(header.find(line) != std::string::npos, line);
+  }
+  // Frame 0's particle velocities are zero (the water starts at rest) and
+  // its first particle is the lattice cell centre (0.025, 0.025, 0.025).
+  const PointCache c0 = read_point_cache(frame_file(opt.out, "tank", 0, "ply").string());
+  const PointCloud<3>& pts = c0.level_set.points();
+  bool found = false;
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (c0.level_set.input_index()[i] == 0) {
+      found = true;
+      CHECK((pts.position(i) - Vec3f(0.025f, 0.025f, 0.025f)).norm() < 1e-6f);
+      CHECK(pts.velocity_of(i).norm() == 0.0f);
+    }
+  CHECK(found);
+}
+
+TEST_CASE("fluid scene: a run resumed from a point cache is bit-identical to the uninterrupted run; --frames") {
+  const fs::path dir = scratch_dir("fluid_resume");
+  write_text(dir / "drop.json", fluid_scene(R"(, "inflows": [{"min": [0.3, 0.3, 0.3], "max": [0.4, 0.4, 0.4],
+      "velocity": [0, -1, 0], "start": 0.04, "end": 0.12}], "max_dt": 0.004)"));
+  SequenceOptions opt;
+  opt.out = dir / "full";
+  opt.simulate_only = true;
+  const SequenceReport full = render_sequence((dir / "drop.json").string(), opt);
+  CHECK(full.resumed_from == -1);
+  // Interrupted after frame 1: frames 2 and 3 come from frame 1's cache.
+  const fs::path part = dir / "part";
+  fs::create_directories(part);
+  for (int k = 0; k <= 1; ++k) fs::copy_file(frame_file(opt.out, "drop", k, "ply"), frame_file(part, "drop", k, "ply"));
+  opt.out = part;
+  const SequenceReport resumed = render_sequence((dir / "drop.json").string(), opt);
+  CHECK(resumed.resumed_from == 1);
+  CHECK(resumed.simulated_steps == 2);
+  for (int k = 2; k < 4; ++k)
+    CHECK_MESSAGE(read_bytes(frame_file(part, "drop", k, "ply")) == read_bytes(frame_file(dir / "full", "drop", k, "ply")),
+                  "frame ", k);
+
+  // --frames 2 renders frame 2 alone (from frame 1's cache) and only it.
+  SequenceOptions one;
+  one.out = part;
+  one.frames = "2";
+  const SequenceReport r2 = render_sequence((dir / "drop.json").string(), one);
+  CHECK(r2.resumed_from == 2);  // its own cache exists: nothing to simulate
+  CHECK(r2.simulated_steps == 0);
+  CHECK(fs::exists(frame_file(part, "drop", 2, "exr")));
+  CHECK(fs::exists(frame_file(part, "drop", 2, "png")));
+  CHECK_FALSE(fs::exists(frame_file(part, "drop", 3, "exr")));
+  CHECK_FALSE(fs::exists(frame_file(part, "drop", 1, "exr")));
+  // --from-caches renders frame 3 from its cache, as the farm does.
+  one.frames = "3";
+  one.from_caches = true;
+  const SequenceReport r3 = render_sequence((dir / "drop.json").string(), one);
+  CHECK(r3.frames.at(0).rendered);
+  CHECK(fs::exists(frame_file(part, "drop", 3, "png")));
+}
+
+TEST_CASE("fluid scene: bad input is refused at its key, and nothing is written") {
+  const fs::path dir = scratch_dir("fluid_bad");
+  struct Case {
+    std::string name, fluid, shape_extra, message;
+  };
+  const std::vector<Case> cases = {
+      {"outside", R"(, "obstacles": [])", "", "/sequence/fluid/regions/0: the region holds fluid outside the domain"},
+      {"enclosed", R"(, "obstacles": [{"shape": {"type": "box", "center": [0.1, 0.1, 0.1], "half_extents": [0.15, 0.15, 0.15]}}])",
+       "", "/sequence/fluid/obstacles/0: the obstacle encloses all the fluid of region 0"},
+      {"cfl", R"(, "cfl": 1.5)", "", "/sequence/fluid/cfl: cfl 1.5 is above the solver's stability bound"},
+      {"inflow_cfl", R"(, "inflows": [{"min": [0.3, 0.3, 0.3], "max": [0.4, 0.4, 0.4], "velocity": [0, -20, 0]}])", "",
+       "/sequence/fluid/inflows/0/velocity: the inflow speed 20 times max_dt 0.01 moves 4 spacings a step, above the CFL bound"},
+      {"density", R"(, "density": -1)", "", "/sequence/fluid/density: the density must be positive, got -1"},
+      {"density0", R"(, "density": 0)", "", "/sequence/fluid/density: the density must be positive, got 0"},
+      {"viscosity", R"(, "viscosity": -0.1)", "", "/sequence/fluid/viscosity: the kinematic viscosity must be >= 0"},
+      {"unknown", R"(, "viscocity": 0.1)", "", "/sequence/fluid/viscocity: unknown key 'viscocity'"},
+      {"type", R"(, "cfl": "fast")", "", "/sequence/fluid/cfl: "},
+      {"source", "", R"(, "shape": {"type": "sphere", "radius": 1}, "spacing": 0.1)",
+       "/shapes/0/shape: this level set is the surface of /sequence/fluid"},
+  };
+  for (const Case& c : cases) {
+    const fs::path scene = dir / (c.name + ".json");
+    std::string text = fluid_scene(c.fluid, c.shape_extra);
+    if (c.name == "outside")  // the box region moved to stick out of the domain's -x face
+      text.replace(text.find("\"center\": [0.1, 0.1, 0.1]"), 25, "\"center\": [0.05, 0.1, 0.1]");
+    write_text(scene, text);
+    const std::string e = error_of([&] { load_scene(scene.string()); });
+    CHECK_MESSAGE(e.find(c.message) != std::string::npos, c.name, ": ", e);
+    // render_sequence validates before writing: the output folder stays empty.
+    SequenceOptions opt;
+    opt.out = dir / ("out_" + c.name);
+    CHECK_THROWS_AS(render_sequence(scene.string(), opt), Error);
+    CHECK_FALSE(fs::exists(opt.out));
+  }
+  // Spacing zero and negative: the fluid object holds "spacing" once, so
+  // these replace it.
+  for (const char* s : {"0", "-0.05"}) {
+    std::string text = fluid_scene("");
+    text.replace(text.find("\"spacing\": 0.05"), 15, std::string("\"spacing\": ") + s);
+    write_text(dir / "spacing.json", text);
+    const std::string e = error_of([&] { load_scene((dir / "spacing.json").string()); });
+    CHECK_MESSAGE(e.find("/sequence/fluid/spacing: the particle spacing must be positive, got " + std::string(s)) !=
+                      std::string::npos,
+                  e);
+  }
+  // An unknown face of the domain.
+  {
+    std::string text = fluid_scene("");
+    text.replace(text.find("\"max\": [0.4, 0.4, 0.4]}"), 23, "\"max\": [0.4, 0.4, 0.4], \"open\": [\"+w\"]}");
+    write_text(dir / "face.json", text);
+    CHECK(error_of([&] { load_scene((dir / "face.json").string()); }).find("/sequence/fluid/domain/open/0: unknown face '+w'") !=
+          std::string::npos);
+  }
+}
+
+TEST_CASE("fluid scene: a bad point cache and a NaN during the run name the frame or the particle") {
+  const fs::path dir = scratch_dir("fluid_bad_cache");
+  // A cache that claims more particles than it has vertices.
+  PointCloud<3> c;
+  c.enable_velocity();
+  for (int i = 0; i < 30; ++i) c.push_back(Vec3f(0.01f * float(i), 0, 0), 0.0f);
+  PlyInfo info;
+  info.comments["kernel_radius"] = "0.1";
+  info.comments["pbls_particles"] = "31";
+  write_ply<3>((dir / "c.ply").string(), c, info);
+  CHECK(error_of([&] { read_point_cache((dir / "c.ply").string()); }).find("pbls_particles 31 is not in 1..30") !=
+        std::string::npos);
+  // A NaN particle: the check the sequence runs after every step names it.
+  FluidParticles<3> p = make_fluid_particles<3>({Vec3d(0, 0, 0), Vec3d(0.1, 0, 0)}, 1000.0, 0.1);
+  p.velocity[1][1] = std::nan("");
+  CHECK(error_of([&] { validate(p, "fluid"); }).find("particle 1") != std::string::npos);
+}
