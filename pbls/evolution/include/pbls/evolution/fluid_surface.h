@@ -1,7 +1,7 @@
 /// @file fluid_surface.h
 /// @brief The free surface of a particle fluid as a point-based level set,
 /// straight from the particles (no mesh, no grid): what a scene's fluid
-/// sequence renders and writes to its point caches (docs/method.md sec. 9).
+/// sequence renders and writes to its point caches (docs/method.md sec. 5.6).
 ///
 /// Each particle stands for one cell of volume h^3 (h the spacing). The
 /// smoothed indicator of the fluid is
