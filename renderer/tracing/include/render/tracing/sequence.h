@@ -17,7 +17,11 @@
 /// have their own; comments kernel_radius, pbls_frame, pbls_time and
 /// pbls_sequence, a fingerprint of everything that decides the simulated
 /// level sets). Every file is written atomically. A scene's `points` key
-/// reads a cache as any other point file.
+/// reads a cache as any other point file. A fluid's cache (/sequence/fluid,
+/// write_fluid_cache) holds the particles first (x y z value vx vy vz),
+/// then the free surface's points, with comment pbls_particles N; the
+/// fluid continues every frame from exactly those floats, so a resumed run
+/// is bit-identical to an uninterrupted one.
 ///
 /// Skipping and resuming (unless `force`): a frame whose EXR and PNG both
 /// exist is not rendered again. The simulation starts from the cache of the
