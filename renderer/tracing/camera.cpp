@@ -24,16 +24,20 @@ Camera::Camera(const CameraParams& params, int width, int height) : p_(params), 
     throw Error("camera: aperture must be finite and non-negative");
   if (!(p_.focus_distance >= 0.0f) || !std::isfinite(p_.focus_distance))
     throw Error("camera: focus_distance must be finite and non-negative");
+  if (!std::isfinite(p_.shutter_open) || !std::isfinite(p_.shutter_close))
+    throw Error("camera: the shutter's open and close times must be finite");
+  if (!(p_.shutter_close >= p_.shutter_open)) throw Error("camera: the shutter closes before it opens");
   tan_half_ = std::tan(0.5f * p_.fov_degrees * kPi / 180.0f);
   aspect_ = float(width) / float(height);
   focus_ = p_.focus_distance > 0.0f ? p_.focus_distance : view.norm();
 }
 
-Ray Camera::generate_ray(const Vec2f& film, const Vec2f& lens_u) const {
+Ray Camera::generate_ray(const Vec2f& film, const Vec2f& lens_u, float time_u) const {
   const float sx = (2.0f * film.x() / float(w_) - 1.0f) * tan_half_ * aspect_;
   const float sy = (1.0f - 2.0f * film.y() / float(h_)) * tan_half_;
   const Vec3f dir = forward_ + sx * right_ + sy * up_;  // forward component 1
   Ray ray;
+  ray.time = time_u;
   if (p_.aperture_radius == 0.0f) {
     ray.o = p_.eye;
     ray.d = dir.normalized();

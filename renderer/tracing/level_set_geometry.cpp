@@ -53,6 +53,13 @@ LevelSetGeometry::LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set,
   sub_per_edge_ = kSubcellsPerCell * params_.brick_cells;
   sub_ = cell_ / float(kSubcellsPerCell);
   words_ = (sub_per_edge_ * sub_per_edge_ * sub_per_edge_ + 63) / 64;
+  if (ls_->points().has_velocity()) {
+    const auto& v = ls_->points().velocity;
+    for (size_t i = 0; i < ls_->size(); ++i)
+      for (int a = 0; a < 3; ++a) max_speed_[a] = std::max(max_speed_[a], std::abs(v[size_t(a)][i]));
+    if (!max_speed_.allFinite()) throw Error("level-set geometry: a point velocity is not finite");
+    has_velocity_ = max_speed_ != Vec3f::Zero();
+  }
   build_bricks();
   if (params_.packed_gather) packed_ = std::make_shared<const Packed>(Packed{SegmentDolbow::pack(*ls_)});
   build_seconds_ = seconds_since(t0);
@@ -386,6 +393,110 @@ Vec3f LevelSetGeometry::normal(const Vec3f& x, const Vec3f& fallback) const {
 }
 
 // ---------------------------------------------------------------------------
+// Motion (see the header).
+
+bool LevelSetGeometry::velocity_at(const Vec3f& x, Vec3f* u) const {
+  // The weights of eq. 2.9 (LevelSet::sums_scalar's loop) applied to v_j.
+  const PointCloud<3>& c = ls_->points();
+  if (!has_velocity_) return false;
+  const float R = ls_->radius();
+  double W = 0.0;
+  Eigen::Vector3d U = Eigen::Vector3d::Zero();
+  ls_->grid().for_each_range(x, ls_->grid().cell_size(), [&](uint32_t b, uint32_t e) {
+    for (uint32_t i = b; i < e; ++i) {
+      float r2 = 0.0f;
+      for (int k = 0; k < 3; ++k) {
+        const float dk = x[k] - c.pos[size_t(k)][i];
+        r2 += dk * dk;
+      }
+      const float ri = per_point_radius_ ? c.radius[i] : R;
+      if (r2 >= ri * ri) continue;
+      const double w = wendland_q(std::sqrt(r2) / ri);
+      W += w;
+      for (int k = 0; k < 3; ++k) U[k] += w * double(c.velocity[size_t(k)][i]);
+    }
+  });
+  if (!(W > 0.0)) return false;
+  *u = (U / W).cast<float>();
+  return true;
+}
+
+float LevelSetGeometry::value_at_time(const Vec3f& x, float tau) const {
+  if (tau == 0.0f || !has_velocity_) return value(x);
+  Vec3f u;
+  if (!velocity_at(x, &u)) return kUndefined;
+  return value(x - tau * u);
+}
+
+Vec3f LevelSetGeometry::normal_at_time(const Vec3f& x, float tau, const Vec3f& fallback) const {
+  if (tau == 0.0f || !has_velocity_) return normal(x, fallback);
+  Vec3f u;
+  if (!velocity_at(x, &u)) return fallback;
+  return normal(x - tau * u, fallback);
+}
+
+Box<3> LevelSetGeometry::brick_box_at(uint32_t brick, float tau) const {
+  Box<3> box = brick_box(brick);
+  const Vec3f grow = std::abs(tau) * max_speed_;
+  box.lo -= grow;
+  box.hi += grow;
+  return box;
+}
+
+bool LevelSetGeometry::intersect_brick_at(uint32_t brick, float tau, const Vec3f& o, const Vec3f& d, float tnear,
+                                          float tfar, float* t_hit, MarchCounters* counters) const {
+  if (tau == 0.0f || !has_velocity_) return intersect_brick(brick, o, d, tnear, tfar, t_hit, counters);
+  const Box<3> box = brick_box_at(brick, tau);
+  float t0 = tnear, t1 = tfar;
+  for (int a = 0; a < 3; ++a) {
+    const float inv = 1.0f / d[a];
+    float ta = (box.lo[a] - o[a]) * inv, tb = (box.hi[a] - o[a]) * inv;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (!(t0 < t1)) return false;
+  const float dn = d.norm();
+  if (!(dn > 0.0f)) return false;
+  MarchCounters local;
+  MarchCounters& cnt = counters ? *counters : local;
+  ++cnt.bricks;
+  const float inv_dn = 1.0f / dn;
+  // As in intersect_brick: a quarter sub-cell where phi is undefined. phi(., tau)
+  // is Lipschitz with constant about 1 + |tau| |Du| near the zero set, so
+  // the static step fraction (0.75 of |phi|) keeps its margin while the
+  // shutter's motion gradient |tau Du| is well below 1/3.
+  const float blind_step = 0.25f * sub_ * inv_dn;
+  auto phi = [&](float tt) { return value_at_time(o + tt * d, tau); };
+  int budget = params_.max_steps;
+  float t = t0, f = phi(t);
+  ++cnt.evaluations;
+  for (;;) {
+    if (--budget < 0) return false;
+    const bool valid = f < kUndefined;
+    const float dt = valid ? (params_.step_fraction * std::abs(f) + min_step_) * inv_dn : blind_step;
+    float tn = t + dt;
+    const bool last = !(tn < t1);
+    if (last) tn = t1;
+    if (!(tn > t)) return false;
+    const float fn = phi(tn);
+    ++cnt.evaluations;
+    if (valid && fn < kUndefined && ((f < 0.0f) != (fn < 0.0f))) {
+      const float th = refine(phi, dn, t, f, tn, fn, cnt);
+      if (th > tnear && th < tfar) {
+        *t_hit = th;
+        ++cnt.hits;
+        return true;
+      }
+      if (!std::isnan(th) && th >= tfar) return false;
+    }
+    if (last) return false;
+    t = tn;
+    f = fn;
+  }
+}
+
+// ---------------------------------------------------------------------------
 // Marching.
 
 template <class Phi>
@@ -566,11 +677,11 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
 }
 
 bool LevelSetGeometry::intersect_brute_force(const Vec3f& o, const Vec3f& d, float tnear, float tfar,
-                                             float* t_hit) const {
+                                             float* t_hit, float tau) const {
   bool hit = false;
   for (uint32_t b = 0; b < bricks_.size(); ++b) {
     float t;
-    if (intersect_brick(b, o, d, tnear, tfar, &t)) {
+    if (intersect_brick_at(b, tau, o, d, tnear, tfar, &t)) {
       tfar = t;
       hit = true;
     }

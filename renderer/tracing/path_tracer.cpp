@@ -140,8 +140,9 @@ class PathTracer final : public Integrator {
             const Vec3f wi = frame.to_local(ls->wi);
             const Spectrum f = m->eval(wo, wi);
             if (!is_black(f)) {
-              const Ray shadow = std::isfinite(ls->dist) ? scene_.spawn_ray_to(hit, hit.p + ls->dist * ls->wi)
-                                                         : scene_.spawn_ray(hit, ls->wi);
+              Ray shadow = std::isfinite(ls->dist) ? scene_.spawn_ray_to(hit, hit.p + ls->dist * ls->wi)
+                                                   : scene_.spawn_ray(hit, ls->wi);
+              shadow.time = ray.time;  // a path lives at its camera ray's instant (motion blur)
               ++counters.rays;
               if (!scene_.occluded(shadow, &counters.march)) {
                 const float w = ls->delta ? 1.0f : power_heuristic(p_pick * ls->pdf, m->pdf(wo, wi));
@@ -163,6 +164,7 @@ class PathTracer final : public Integrator {
       // inside glass are not killed for it (as pbrt-v4 does).
       if (bs->eta != 1.0f) eta_scale *= bs->eta * bs->eta;
       ray = scene_.spawn_ray(hit, frame.to_world(bs->wi).normalized());
+      ray.time = camera_ray.time;
       if (depth + 1 >= p_.rr_depth) {
         const float q = std::max(0.0f, 1.0f - (beta * eta_scale).maxCoeff());
         if (u_rr < q) break;

@@ -29,6 +29,11 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
   if (s.tile_size < 1) throw Error("render: tile_size must be at least 1");
   if (camera.width() != s.width || camera.height() != s.height)
     throw Error("render: the camera was set up for another resolution");
+  // Moving geometry was placed over the scene's shutter; a camera with
+  // another would blur over the wrong interval.
+  if (scene.has_motion() && (camera.params().shutter_open != scene.shutter_open() ||
+                             camera.params().shutter_close != scene.shutter_close()))
+    throw Error("render: the camera's shutter is not the one the scene's moving geometry was built for");
   const auto t0 = Clock::now();
   RenderLayers out;
   out.color = Image(s.width, s.height, 3);
@@ -37,6 +42,7 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
   if (s.normal) out.normal = Image(s.width, s.height, 3);
   if (s.depth) out.depth = Image(s.width, s.height, 1);
   const bool want_first = s.albedo || s.normal || s.depth;
+  const bool shutter = camera.params().has_shutter();
 
   const int tx = (s.width + s.tile_size - 1) / s.tile_size;
   const int ty = (s.height + s.tile_size - 1) / s.tile_size;
@@ -63,8 +69,12 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
           sampler.start(Vec2i(x, y), i);
           const Vec2f offset = filter.sample(sampler.get_pixel_2d());
           const Vec2f lens = sampler.get_2d();
+          // The time over the shutter, drawn only when it is open: a closed
+          // shutter leaves every later dimension where it was, so the image
+          // is bit-identical to one rendered without a shutter.
+          const float time = shutter ? sampler.get_1d() : 0.0f;
           const Ray ray =
-              camera.generate_ray(Vec2f(float(x) + 0.5f + offset.x(), float(y) + 0.5f + offset.y()), lens);
+              camera.generate_ray(Vec2f(float(x) + 0.5f + offset.x(), float(y) + 0.5f + offset.y()), lens, time);
           FirstHit first;
           Spectrum L = integrator.li(ray, sampler, tally.trace, want_first ? &first : nullptr);
           if (!is_finite(L)) {

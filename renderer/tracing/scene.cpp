@@ -38,9 +38,30 @@ struct QueryContext {
   MarchCache cache;  // the last level-set sample along this ray
 };
 
+// Motion over the shutter (Scene::set_shutter): ray time u in [0, 1] is the
+// instant tau = open + u (close - open), seconds relative to the frame, and
+// Embree's time step k of a two-step geometry is u = k (its default time
+// range [0, 1]), i.e. tau = open at step 0 and close at step 1.
+struct Shutter {
+  float open = 0.0f, close = 0.0f;
+  float at(float u) const { return open + u * (close - open); }
+  float step(unsigned k) const { return k == 0 ? open : close; }
+};
+
 struct SphereData {
-  Vec3f center = Vec3f::Zero();
+  Vec3f center = Vec3f::Zero();  // at the frame's time (tau = 0)
   float radius = 1.0f;
+  Vec3f velocity = Vec3f::Zero();
+  Shutter shutter;
+  Vec3f center_at(float tau) const { return center + tau * velocity; }
+};
+
+// A level set's user geometry: the bricks, and how far its points move.
+struct LevelSetUser {
+  const LevelSetGeometry* geometry = nullptr;
+  Shutter shutter;
+  bool moving = false;       // the points carry velocities and some instant is not tau = 0
+  Vec3f grow = Vec3f::Zero();  // per axis, max |v_a| max |tau|: how far the zero set moves
 };
 
 struct Geom {
@@ -49,7 +70,7 @@ struct Geom {
   bool two_sided = false;
   std::shared_ptr<const MeshShading> shading;       // Mesh: per-corner normals and uvs, in world space
   Vec3f normal = Vec3f(0, 0, 1);                    // Quad: front normal
-  SphereData sphere;                                // Sphere
+  SphereData sphere;                                // Sphere (its motion too)
   std::shared_ptr<const LevelSetGeometry> level_set;  // LevelSet
   Mat3f normal_matrix = Mat3f::Identity();          // LevelSet: object-to-world normals
   float offset = 0.0f;                              // LevelSet: spawn offset, world units
@@ -74,14 +95,17 @@ void fill_ray(const Ray& r, RTCRay& out) {
 
 void sphere_bounds(const RTCBoundsFunctionArguments* args) {
   const auto* s = static_cast<const SphereData*>(args->geometryUserPtr);
-  const float pad = 1e-6f * (s->center.cwiseAbs().maxCoeff() + s->radius);
+  // Embree interpolates the bounds of the two time steps linearly, which
+  // encloses a sphere whose centre moves linearly exactly.
+  const Vec3f c = s->center_at(s->shutter.step(args->timeStep));
+  const float pad = 1e-6f * (c.cwiseAbs().maxCoeff() + s->radius);
   RTCBounds* b = args->bounds_o;
-  b->lower_x = s->center.x() - s->radius - pad;
-  b->lower_y = s->center.y() - s->radius - pad;
-  b->lower_z = s->center.z() - s->radius - pad;
-  b->upper_x = s->center.x() + s->radius + pad;
-  b->upper_y = s->center.y() + s->radius + pad;
-  b->upper_z = s->center.z() + s->radius + pad;
+  b->lower_x = c.x() - s->radius - pad;
+  b->lower_y = c.y() - s->radius - pad;
+  b->lower_z = c.z() - s->radius - pad;
+  b->upper_x = c.x() + s->radius + pad;
+  b->upper_y = c.y() + s->radius + pad;
+  b->upper_z = c.z() + s->radius + pad;
 }
 
 // Roots of |o + t d - c| = r. The discriminant is formed from the distance
@@ -108,7 +132,9 @@ bool sphere_roots(const SphereData& s, const Vec3f& o, const Vec3f& d, float* t0
 
 template <bool Occlusion, class Args>
 void sphere_query(const Args* args) {
-  const auto* s = static_cast<const SphereData*>(args->geometryUserPtr);
+  const auto* moving = static_cast<const SphereData*>(args->geometryUserPtr);
+  SphereData at_time = *moving;
+  const SphereData* s = moving;
   RTCRayN* ray;
   RTCHitN* hit = nullptr;
   if constexpr (Occlusion) {
@@ -124,6 +150,10 @@ void sphere_query(const Args* args) {
     const Vec3f d(RTCRayN_dir_x(ray, N, i), RTCRayN_dir_y(ray, N, i), RTCRayN_dir_z(ray, N, i));
     const float tnear = RTCRayN_tnear(ray, N, i);
     float& tfar = RTCRayN_tfar(ray, N, i);
+    if (moving->velocity != Vec3f::Zero()) {
+      at_time.center = moving->center_at(moving->shutter.at(RTCRayN_time(ray, N, i)));
+      s = &at_time;
+    }
     float t0, t1;
     if (!sphere_roots(*s, o, d, &t0, &t1)) continue;
     const float t = (t0 > tnear && t0 < tfar) ? t0 : ((t1 > tnear && t1 < tfar) ? t1 : kInf);
@@ -153,8 +183,13 @@ void sphere_occluded(const RTCOccludedFunctionNArguments* args) { sphere_query<t
 void level_set_bounds(const RTCBoundsFunctionArguments* args) {
   // Embree: the userPtr of rtcSetGeometryBoundsFunction is not passed here;
   // geometryUserPtr (rtcSetGeometryUserData) is.
-  const auto* g = static_cast<const LevelSetGeometry*>(args->geometryUserPtr);
-  const Box<3> b = g->brick_bounds(args->primID);
+  const auto* u = static_cast<const LevelSetUser*>(args->geometryUserPtr);
+  Box<3> b = u->geometry->brick_bounds(args->primID);
+  // Moving points: the zero set at tau lies within |u(x) tau| of the zero
+  // set at 0, per axis (LevelSetGeometry::value_at_time), so one static box
+  // grown by that much holds it at every instant of the shutter.
+  b.lo -= u->grow;
+  b.hi += u->grow;
   RTCBounds* o = args->bounds_o;
   o->lower_x = b.lo.x();
   o->lower_y = b.lo.y();
@@ -166,7 +201,8 @@ void level_set_bounds(const RTCBoundsFunctionArguments* args) {
 
 template <bool Occlusion, class Args>
 void level_set_query(const Args* args) {
-  const auto* g = static_cast<const LevelSetGeometry*>(args->geometryUserPtr);
+  const auto* user = static_cast<const LevelSetUser*>(args->geometryUserPtr);
+  const LevelSetGeometry* g = user->geometry;
   // Embree hands back the context we passed in, so it may be written.
   QueryContext* ctx = reinterpret_cast<QueryContext*>(args->context);
   MarchCounters* counters = ctx->counters;
@@ -189,12 +225,21 @@ void level_set_query(const Args* args) {
     const float tnear = RTCRayN_tnear(ray, N, i);
     float& tfar = RTCRayN_tfar(ray, N, i);
     float t;
-    if (!g->intersect_brick(args->primID, o, d, tnear, tfar, &t, counters, N == 1 ? &ctx->cache : nullptr)) continue;
+    // tau = 0 (no velocities, or the frame's own instant) is the static
+    // Dolbow interpolant, marched as ever; other instants march phi(x, tau).
+    const float tau = user->moving ? user->shutter.at(RTCRayN_time(ray, N, i)) : 0.0f;
+    if (tau == 0.0f) {
+      if (!g->intersect_brick(args->primID, o, d, tnear, tfar, &t, counters, N == 1 ? &ctx->cache : nullptr))
+        continue;
+    } else if (!g->intersect_brick_at(args->primID, tau, o, d, tnear, tfar, &t, counters)) {
+      continue;
+    }
     if constexpr (Occlusion) {
       tfar = -kInf;
     } else {
       tfar = t;
-      const Vec3f n = g->normal(o + t * d, -d.normalized());
+      const Vec3f n = tau == 0.0f ? g->normal(o + t * d, -d.normalized())
+                                  : g->normal_at_time(o + t * d, tau, -d.normalized());
       RTCHitN_Ng_x(hit, N, i) = n.x();
       RTCHitN_Ng_y(hit, N, i) = n.y();
       RTCHitN_Ng_z(hit, N, i) = n.z();
@@ -231,6 +276,8 @@ struct Scene::Impl {
   RTCScene scene = nullptr;
   std::vector<Geom> geoms;
   std::vector<std::unique_ptr<SphereData>> sphere_data;  // stable addresses for Embree
+  std::vector<std::unique_ptr<LevelSetUser>> level_set_users;
+  Shutter shutter;
   std::map<const LevelSetGeometry*, RTCScene> level_set_scenes;
   std::mutex error_mutex;
   std::string errors;
@@ -286,6 +333,25 @@ Scene::~Scene() {
   if (impl_->device) rtcReleaseDevice(impl_->device);
 }
 
+void Scene::set_shutter(float open, float close) {
+  if (!std::isfinite(open) || !std::isfinite(close) || !(close >= open))
+    throw Error("scene: a shutter needs finite open <= close");
+  if (geometry_added_) throw Error("scene: the shutter must be set before geometry is added");
+  shutter_[0] = open;
+  shutter_[1] = close;
+  impl_->shutter = Shutter{open, close};
+}
+
+bool Scene::moves(const Vec3f& velocity, int emitter, const char* what) {
+  geometry_added_ = true;
+  if (!velocity.allFinite()) throw Error(std::string("scene: a ") + what + "'s velocity must be finite");
+  if (velocity == Vec3f::Zero()) return false;
+  if (emitter >= 0) throw Error(std::string("scene: an emitting ") + what + " cannot move (lights have no time)");
+  const bool open = shutter_[1] > shutter_[0];
+  has_motion_ = has_motion_ || open;
+  return open;
+}
+
 int Scene::add_material(MaterialPtr material) {
   if (!material) throw Error("scene: null material");
   materials_.push_back(std::move(material));
@@ -299,8 +365,12 @@ int Scene::add_light(LightPtr light) {
 }
 
 uint32_t Scene::add_mesh(const TriangleMesh& mesh, const Transform& object_to_world, int material, int emitter,
-                         bool two_sided, const MeshShading* shading) {
+                         bool two_sided, const MeshShading* shading, const Vec3f& velocity) {
   if (mesh.faces.empty()) throw Error("scene: a mesh needs triangles");
+  // Two time steps (vertices at open and close) when it moves while the
+  // shutter is open; one, placed at open, otherwise.
+  const bool moving = moves(velocity, emitter, "mesh");
+  const unsigned steps = moving ? 2u : 1u;
   for (const Face& f : mesh.faces)
     for (uint32_t i : f)
       if (i >= mesh.vertices.size()) throw Error("scene: a mesh index is out of range");
@@ -315,15 +385,22 @@ uint32_t Scene::add_mesh(const TriangleMesh& mesh, const Transform& object_to_wo
   const bool mirror = xf.linear.determinant() < 0.0f;
   const int c1 = mirror ? 2 : 1, c2 = mirror ? 1 : 2;
   RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                        3 * sizeof(float), mesh.num_vertices()));
+  rtcSetGeometryTimeStepCount(g, steps);
+  float* v[2] = {nullptr, nullptr};
+  for (unsigned k = 0; k < steps; ++k)
+    v[k] = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, k, RTC_FORMAT_FLOAT3,
+                                                       3 * sizeof(float), mesh.num_vertices()));
   auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                              3 * sizeof(uint32_t), mesh.num_faces()));
   impl_->check("allocating a triangle mesh");
+  const bool displaced = velocity != Vec3f::Zero();
   for (size_t i = 0; i < mesh.num_vertices(); ++i) {
     const Vec3f p = mesh.vertices[i].cast<float>();
     const Vec3f q = identity ? p : xf.point(p);
-    for (int k = 0; k < 3; ++k) v[3 * i + size_t(k)] = q[k];
+    for (unsigned s = 0; s < steps; ++s) {
+      const Vec3f qs = displaced ? Vec3f(q + impl_->shutter.step(s) * velocity) : q;
+      for (int k = 0; k < 3; ++k) v[s][3 * i + size_t(k)] = qs[k];
+    }
   }
   for (size_t f = 0; f < mesh.num_faces(); ++f) {
     idx[3 * f] = mesh.faces[f][0];
@@ -357,6 +434,7 @@ uint32_t Scene::add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& 
                          bool two_sided) {
   const Vec3f n = edge_u.cross(edge_v);
   if (!(n.norm() > 0.0f) || !corner.allFinite() || !n.allFinite()) throw Error("scene: degenerate quad");
+  geometry_added_ = true;
   RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_QUAD);
   auto* v = static_cast<float*>(
       rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4));
@@ -376,11 +454,16 @@ uint32_t Scene::add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& 
   return impl_->attach(g, std::move(info), "adding a quad");
 }
 
-uint32_t Scene::add_sphere(const Vec3f& center, float radius, int material, int emitter) {
+uint32_t Scene::add_sphere(const Vec3f& center, float radius, int material, int emitter, const Vec3f& velocity) {
   if (!(radius > 0.0f) || !std::isfinite(radius) || !center.allFinite())
     throw Error("scene: a sphere needs a finite centre and a positive radius");
-  impl_->sphere_data.push_back(std::make_unique<SphereData>(SphereData{center, radius}));
+  const bool moving = moves(velocity, emitter, "sphere");
+  SphereData data{center, radius, Vec3f::Zero(), impl_->shutter};
+  if (moving) data.velocity = velocity;
+  else data.center = center + impl_->shutter.open * velocity;  // a still at the shutter's instant
+  impl_->sphere_data.push_back(std::make_unique<SphereData>(data));
   RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_USER);
+  rtcSetGeometryTimeStepCount(g, moving ? 2u : 1u);
   rtcSetGeometryUserPrimitiveCount(g, 1);
   rtcSetGeometryUserData(g, impl_->sphere_data.back().get());
   rtcSetGeometryBoundsFunction(g, sphere_bounds, nullptr);
@@ -390,13 +473,19 @@ uint32_t Scene::add_sphere(const Vec3f& center, float radius, int material, int 
   info.kind = GeometryKind::Sphere;
   info.material = material;
   info.emitter = emitter;
-  info.sphere = SphereData{center, radius};
+  info.sphere = data;
   return impl_->attach(g, std::move(info), "adding a sphere");
 }
 
 uint32_t Scene::add_level_set(std::shared_ptr<const LevelSetGeometry> geometry, const Transform& object_to_world,
-                              int material, int emitter) {
+                              int material, int emitter, const Vec3f& velocity) {
   if (!geometry) throw Error("scene: null level-set geometry");
+  const bool moving = moves(velocity, emitter, "level set");
+  if (geometry->has_velocity()) {
+    if (emitter >= 0) throw Error("scene: an emitting level set cannot move (lights have no time)");
+    geometry_added_ = true;
+    has_motion_ = has_motion_ || shutter_[1] > shutter_[0];
+  }
   const float det = object_to_world.linear.determinant();
   if (!std::isfinite(det) || std::abs(det) < 1e-12f || !object_to_world.translation.allFinite())
     throw Error("scene: a level set's transform must be finite and invertible");
@@ -405,9 +494,16 @@ uint32_t Scene::add_level_set(std::shared_ptr<const LevelSetGeometry> geometry, 
   if (!child) {
     child = rtcNewScene(impl_->device);
     rtcSetSceneBuildQuality(child, RTC_BUILD_QUALITY_HIGH);
+    auto user = std::make_unique<LevelSetUser>();
+    user->geometry = geometry.get();
+    user->shutter = impl_->shutter;
+    const float reach = std::max(std::abs(impl_->shutter.open), std::abs(impl_->shutter.close));
+    user->moving = geometry->has_velocity() && reach > 0.0f;
+    if (user->moving) user->grow = reach * geometry->max_speed();
     RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_USER);
     rtcSetGeometryUserPrimitiveCount(g, unsigned(geometry->num_bricks()));
-    rtcSetGeometryUserData(g, const_cast<LevelSetGeometry*>(geometry.get()));
+    rtcSetGeometryUserData(g, user.get());
+    impl_->level_set_users.push_back(std::move(user));
     rtcSetGeometryBoundsFunction(g, level_set_bounds, nullptr);
     rtcSetGeometryIntersectFunction(g, level_set_intersect);
     rtcSetGeometryOccludedFunction(g, level_set_occluded);
@@ -423,11 +519,18 @@ uint32_t Scene::add_level_set(std::shared_ptr<const LevelSetGeometry> geometry, 
   }
   RTCGeometry inst = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_INSTANCE);
   rtcSetGeometryInstancedScene(inst, child);
-  float xfm[12];  // 3x4 column major
-  for (int c = 0; c < 3; ++c)
-    for (int r = 0; r < 3; ++r) xfm[3 * c + r] = object_to_world.linear(r, c);
-  for (int r = 0; r < 3; ++r) xfm[9 + r] = object_to_world.translation[r];
-  rtcSetGeometryTransform(inst, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+  // A rigid velocity moves the instance: two transforms, at open and close,
+  // which Embree interpolates linearly (exact for a translation).
+  const unsigned steps = moving ? 2u : 1u;
+  rtcSetGeometryTimeStepCount(inst, steps);
+  for (unsigned k = 0; k < steps; ++k) {
+    float xfm[12];  // 3x4 column major
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) xfm[3 * c + r] = object_to_world.linear(r, c);
+    const Vec3f tr = object_to_world.translation + impl_->shutter.step(k) * velocity;
+    for (int r = 0; r < 3; ++r) xfm[9 + r] = tr[r];
+    rtcSetGeometryTransform(inst, k, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+  }
   Geom info;
   info.kind = GeometryKind::LevelSet;
   info.material = material;
@@ -512,7 +615,7 @@ bool Scene::intersect(const Ray& ray, SurfaceHit* hit, MarchCounters* counters) 
       h.ng = h.ns = g.normal;
       break;
     case GeometryKind::Sphere:
-      h.ng = h.ns = ((h.p - g.sphere.center) / g.sphere.radius).normalized();
+      h.ng = h.ns = ((h.p - g.sphere.center_at(g.sphere.shutter.at(ray.time))) / g.sphere.radius).normalized();
       break;
     case GeometryKind::LevelSet: {
       // The callback wrote the object-space Dolbow normal.

@@ -99,6 +99,15 @@ void read_camera(const JsonValue& v, CameraParams& cam, CameraAnimation& anim) {
   }
   cam.up = v.vec3_or("up", Vec3f(0, 1, 0));
   cam.fov_degrees = v.real_or("fov", 40.0f, 1e-3, 179.0);
+  if (const auto sh = v.find("shutter")) {
+    // [open, close], seconds relative to the frame's time; a year either
+    // way is far past any exposure and keeps float times exact enough.
+    const auto e = sh->elements();
+    if (e.size() != 2) sh->fail("a shutter is [open, close], two numbers of seconds relative to the frame's time");
+    cam.shutter_open = e[0].real(-3e7, 3e7);
+    cam.shutter_close = e[1].real(-3e7, 3e7);
+    if (!(cam.shutter_close >= cam.shutter_open)) e[1].fail("the shutter closes before it opens");
+  }
   kind.read(v, cam);
   read_camera_animation(v, cam, anim);
   if (anim.type == CameraAnimation::Type::Keyframes) {
@@ -442,6 +451,8 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, c
     version->fail("this renderer reads scene format version 1");
   CameraAnimation animation;
   detail::read_camera(root.at("camera"), job.camera, animation);
+  // Before any geometry: moving shapes are placed over this interval.
+  job.scene->set_shutter(job.camera.shutter_open, job.camera.shutter_close);
   // A render carries its variance layer unless the film's "layers" leave it out.
   job.settings.variance = true;
   if (const auto f = root.find("film")) detail::read_film(*f, job);

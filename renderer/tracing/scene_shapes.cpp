@@ -243,8 +243,17 @@ std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuil
 
 namespace {
 
+// A shape's optional "velocity": world units per second, a rigid motion over
+// the camera's shutter (docs/tracing.md sec. 9).
+Vec3f read_velocity(const JsonValue& v) {
+  const Vec3f u = v.vec3_or("velocity", Vec3f::Zero());
+  if (!u.allFinite() || u.cwiseAbs().maxCoeff() > 1e12f) v.at("velocity").fail("a velocity must be finite");
+  return u;
+}
+
 void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
   const int material = b.material(v);
+  const Vec3f velocity = read_velocity(v);
   const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
   LevelSetGeometryParams gp;
   gp.brick_cells = int(v.integer_or("brick_cells", gp.brick_cells, 1, 4));
@@ -262,7 +271,7 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
   // Tracing parameters are part of what a kept geometry is.
   const std::string reuse_key = identity.dump() + " " + std::to_string(gp.brick_cells) + " " +
                                 std::to_string(gp.min_step) + " " + std::to_string(gp.tolerance);
-  b.heavy.push_back([&scene, &stats, builder, index, v, source, log, gp, xf, material, reuse_key] {
+  b.heavy.push_back([&scene, &stats, builder, index, v, source, log, gp, xf, material, reuse_key, velocity] {
     const auto t0 = Clock::now();
     const bool simulated = builder->simulated && builder->simulated_shape == index;
     LevelSetReuse* reuse = simulated ? nullptr : builder->reuse.get();
@@ -297,7 +306,7 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
       if (reuse) reuse->geometry.emplace(reuse_key, geometry);
     }
     try {
-      scene.add_level_set(geometry, xf, material);
+      scene.add_level_set(geometry, xf, material, -1, velocity);
     } catch (const Error& e) {
       v.fail(e.what());
     }
@@ -313,7 +322,8 @@ void read_mesh_shape(const JsonValue& v, SceneBuilder& b, size_t) {
   const bool smooth = v.boolean_or("smooth", true);
   const bool two_sided = v.boolean_or("two_sided", false);
   const Transform xf = v.has("transform") ? read_transform(v.at("transform"), false) : Transform{};
-  b.heavy.push_back([&scene, file, path, smooth, two_sided, xf, material] {
+  const Vec3f velocity = read_velocity(v);
+  b.heavy.push_back([&scene, file, path, smooth, two_sided, xf, material, velocity] {
     // Drawn as the file has it: no repair_mesh(), whose re-orientation of
     // open patches is a guess the conversion needs and a renderer must
     // not make for a sheet the file orients on purpose.
@@ -325,7 +335,7 @@ void read_mesh_shape(const JsonValue& v, SceneBuilder& b, size_t) {
       file.fail("mesh " + std::string(e.what()));
     }
     if (!smooth) shading.normals.clear();
-    scene.add_mesh(mesh, xf, material, -1, two_sided, &shading);
+    scene.add_mesh(mesh, xf, material, -1, two_sided, &shading, velocity);
   });
 }
 
@@ -334,7 +344,8 @@ void read_sphere_shape(const JsonValue& v, SceneBuilder& b, size_t) {
   const int material = b.material(v);
   const Vec3f c = v.vec3_or("center", Vec3f::Zero());
   const float r = v.at("radius").real(1e-9, 1e9);
-  b.heavy.push_back([&scene, c, r, material] { scene.add_sphere(c, r, material); });
+  const Vec3f velocity = read_velocity(v);
+  b.heavy.push_back([&scene, c, r, material, velocity] { scene.add_sphere(c, r, material, -1, velocity); });
 }
 
 void read_quad_shape(const JsonValue& v, SceneBuilder& b, size_t) {

@@ -41,6 +41,24 @@
 /// about 200), and the samples inside the run sum over those; samples on a
 /// brick's faces, which the neighbouring brick sees too, use the core's
 /// LevelSet::dolbow so that both sides get the same bits.
+///
+/// Motion (docs/tracing.md sec. 9). When the points carry velocities v_j
+/// (PointCloud::velocity, e.g. from a PLY point cache's vx, vy, vz), the
+/// level set at tau seconds from the frame's time is
+///   phi(x, tau) = phi(x - u(x) tau, 0),  u(x) = sum_j w_j(x) v_j / sum_j w_j(x),
+/// the surface advected for tau by the Dolbow-weighted point velocity u,
+/// with the same weights w_j as eq. 2.9. It is exact for a rigid
+/// translation (all v_j equal) and first order in tau otherwise (a
+/// semi-Lagrangian step that reads u at the arrival point). At tau = 0 it
+/// is the Dolbow interpolant itself, marched by intersect_brick. Since u(x)
+/// is a convex combination of the v_j, the zero set at tau lies within
+/// |tau| max_j |v_j,a| of the zero set at 0 along each axis a, so each
+/// brick grown by that much holds it; intersect_brick_at marches there
+/// without the sub-cell masks (which hold for tau = 0 only). Where no
+/// support reaches x, u(x) and so phi(x, tau) are undefined: the motion
+/// over the shutter must stay below the points' band (a kernel radius and
+/// more), as a fluid's CFL condition keeps a frame's motion below a
+/// spacing.
 #pragma once
 
 #include "pbls/core/level_set.h"
@@ -130,6 +148,24 @@ class LevelSetGeometry {
 
   /// phi(x), the Dolbow value (+infinity where no support reaches x).
   float value(const Vec3f& x) const;
+
+  /// True when the points carry velocities, not all zero (file comment).
+  bool has_velocity() const { return has_velocity_; }
+  /// Per axis, the largest |v_j,a| over the points (zero without velocities).
+  const Vec3f& max_speed() const { return max_speed_; }
+  /// u(x), the Dolbow-weighted point velocity; false (u untouched) where no
+  /// support reaches x.
+  bool velocity_at(const Vec3f& x, Vec3f* u) const;
+  /// phi(x, tau) = phi(x - u(x) tau) (file comment); +infinity where
+  /// undefined. tau = 0, or no velocities: value(x).
+  float value_at_time(const Vec3f& x, float tau) const;
+  /// The normalised gradient of phi at x - u(x) tau: grad phi(x, tau) without
+  /// the (I - tau Du) factor, which the zero set's normal needs only to first
+  /// order in tau (the same omission as eq. 2.11's weight derivatives).
+  Vec3f normal_at_time(const Vec3f& x, float tau, const Vec3f& fallback) const;
+  /// The box in which the zero set of phi(., tau) inside brick `brick`'s
+  /// reach can lie: brick_box grown by |tau| max_speed().
+  Box<3> brick_box_at(uint32_t brick, float tau) const;
   /// Unit outward normal: the normalised Dolbow gradient at x; if it
   /// vanishes, `fallback`.
   Vec3f normal(const Vec3f& x, const Vec3f& fallback) const;
@@ -141,10 +177,16 @@ class LevelSetGeometry {
   /// undefined never bracket a crossing.
   bool intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit,
                        MarchCounters* counters = nullptr, MarchCache* cache = nullptr) const;
+  /// The same for phi(., tau) inside brick_box_at(brick, tau): sphere
+  /// tracing and regula falsi on value_at_time, every sample through the
+  /// level set's own evaluation. tau = 0 is intersect_brick.
+  bool intersect_brick_at(uint32_t brick, float tau, const Vec3f& o, const Vec3f& d, float tnear, float tfar,
+                          float* t_hit, MarchCounters* counters = nullptr) const;
 
   /// First crossing over all bricks without Embree, visiting each brick the
-  /// ray's slab test accepts. For tests; O(number of bricks).
-  bool intersect_brute_force(const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit) const;
+  /// ray's slab test accepts, at instant tau. For tests; O(number of bricks).
+  bool intersect_brute_force(const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit,
+                             float tau = 0.0f) const;
 
  private:
   struct Brick {
@@ -176,6 +218,8 @@ class LevelSetGeometry {
   std::shared_ptr<const Packed> packed_;
   Box<3> bounds_;
   double build_seconds_ = 0.0;
+  bool has_velocity_ = false;
+  Vec3f max_speed_ = Vec3f::Zero();
 
 };
 

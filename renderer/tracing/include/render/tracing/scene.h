@@ -42,6 +42,21 @@ class Scene {
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
 
+  /// The camera's shutter, seconds relative to the frame's time (camera.h):
+  /// a ray's time u in [0, 1] is the instant open + u (close - open).
+  /// Must be set before the first add_* that is given a velocity. Moving
+  /// geometry (a velocity, or a level set whose points carry velocities)
+  /// is placed at p + v tau for that instant: with a shutter of zero length
+  /// at open (a still), otherwise by Embree's time-varying geometry (two
+  /// time steps, at open and close) or the level set's own motion
+  /// (LevelSetGeometry::value_at_time). Throws for a shutter that is not
+  /// finite or closes before it opens.
+  void set_shutter(float open, float close);
+  float shutter_open() const { return shutter_[0]; }
+  float shutter_close() const { return shutter_[1]; }
+  /// True once geometry that moves over an open shutter was added.
+  bool has_motion() const { return has_motion_; }
+
   int add_material(MaterialPtr material);
   int add_light(LightPtr light);
 
@@ -58,17 +73,25 @@ class Scene {
   /// and texture coordinates) is copied; without normals the mesh is
   /// shaded flat. A mirroring transform reverses each triangle's corners so
   /// that counter-clockwise faces stay counter-clockwise.
+  ///
+  /// `velocity` (world units per second) moves the whole mesh, sphere or
+  /// level-set instance rigidly over the shutter. Emitters may not move
+  /// (light sampling has no time).
   uint32_t add_mesh(const TriangleMesh& mesh, const Transform& object_to_world, int material, int emitter = -1,
-                    bool two_sided = false, const MeshShading* shading = nullptr);
+                    bool two_sided = false, const MeshShading* shading = nullptr,
+                    const Vec3f& velocity = Vec3f::Zero());
   /// The parallelogram corner + a u + b v, (a, b) in [0, 1]^2; its front
   /// (normal) side is edge_u x edge_v.
   uint32_t add_quad(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v, int material, int emitter = -1,
                     bool two_sided = true);
-  uint32_t add_sphere(const Vec3f& center, float radius, int material, int emitter = -1);
+  uint32_t add_sphere(const Vec3f& center, float radius, int material, int emitter = -1,
+                      const Vec3f& velocity = Vec3f::Zero());
   /// A level set placed by `object_to_world` (any invertible affine map).
-  /// Several instances may share one LevelSetGeometry.
+  /// Several instances may share one LevelSetGeometry. Point velocities
+  /// (LevelSetGeometry::has_velocity) are in the level set's own
+  /// coordinates and move with the transform; `velocity` is in world units.
   uint32_t add_level_set(std::shared_ptr<const LevelSetGeometry> geometry, const Transform& object_to_world,
-                         int material, int emitter = -1);
+                         int material, int emitter = -1, const Vec3f& velocity = Vec3f::Zero());
   /// Builds the BVH. Must be called after the last add_* and before any query.
   void commit();
 
@@ -101,6 +124,12 @@ class Scene {
   std::vector<MaterialPtr> materials_;
   std::vector<LightPtr> lights_;
   SceneStats stats_;
+  float shutter_[2] = {0.0f, 0.0f};
+  bool has_motion_ = false;
+  bool geometry_added_ = false;
+  /// Checks a velocity for add_*; true when the geometry moves while the
+  /// shutter is open.
+  bool moves(const Vec3f& velocity, int emitter, const char* what);
 };
 
 }  // namespace pbls::render
