@@ -53,12 +53,22 @@ LevelSetGeometry::LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set,
   sub_per_edge_ = kSubcellsPerCell * params_.brick_cells;
   sub_ = cell_ / float(kSubcellsPerCell);
   words_ = (sub_per_edge_ * sub_per_edge_ * sub_per_edge_ + 63) / 64;
-  if (ls_->points().has_velocity()) {
+  if (ls_->points().has_velocity() && !ls_->empty()) {
     const auto& v = ls_->points().velocity;
-    for (size_t i = 0; i < ls_->size(); ++i)
-      for (int a = 0; a < 3; ++a) max_speed_[a] = std::max(max_speed_[a], std::abs(v[size_t(a)][i]));
-    if (!max_speed_.allFinite()) throw Error("level-set geometry: a point velocity is not finite");
-    has_velocity_ = max_speed_ != Vec3f::Zero();
+    vmin_ = Vec3f::Constant(kInf);
+    vmax_ = Vec3f::Constant(-kInf);
+    for (size_t i = 0; i < ls_->size(); ++i) {
+      for (int a = 0; a < 3; ++a) {
+        const float va = v[size_t(a)][i];
+        if (!std::isfinite(va))
+          throw Error("level-set geometry: the velocity of point " + std::to_string(ls_->input_index()[i]) +
+                      " is not finite");
+        vmin_[a] = std::min(vmin_[a], va);
+        vmax_[a] = std::max(vmax_[a], va);
+      }
+    }
+    vcentre_ = 0.5f * (vmin_ + vmax_);
+    has_velocity_ = vmin_ != Vec3f::Zero() || vmax_ != Vec3f::Zero();
   }
   build_bricks();
   if (params_.packed_gather) packed_ = std::make_shared<const Packed>(Packed{SegmentDolbow::pack(*ls_)});
@@ -423,24 +433,36 @@ bool LevelSetGeometry::velocity_at(const Vec3f& x, Vec3f* u) const {
 
 float LevelSetGeometry::value_at_time(const Vec3f& x, float tau) const {
   if (tau == 0.0f || !has_velocity_) return value(x);
+  // One fixed-point step of x0 = x - tau u(x0) from x0 = x - tau c.
   Vec3f u;
-  if (!velocity_at(x, &u)) return kUndefined;
+  if (!velocity_at(x - tau * vcentre_, &u)) return kUndefined;
   return value(x - tau * u);
 }
 
 Vec3f LevelSetGeometry::normal_at_time(const Vec3f& x, float tau, const Vec3f& fallback) const {
   if (tau == 0.0f || !has_velocity_) return normal(x, fallback);
   Vec3f u;
-  if (!velocity_at(x, &u)) return fallback;
+  if (!velocity_at(x - tau * vcentre_, &u)) return fallback;
   return normal(x - tau * u, fallback);
 }
 
-Box<3> LevelSetGeometry::brick_box_at(uint32_t brick, float tau) const {
-  Box<3> box = brick_box(brick);
-  const Vec3f grow = std::abs(tau) * max_speed_;
-  box.lo -= grow;
-  box.hi += grow;
+Box<3> LevelSetGeometry::moved(Box<3> box, float tau) const {
+  if (tau == 0.0f || !has_velocity_) return box;
+  for (int a = 0; a < 3; ++a) {
+    const float p = tau * vmin_[a], q = tau * vmax_[a];
+    // Rounding of x - tau u in float: a few ulps of the coordinates.
+    const float ulp = 4.0f * std::numeric_limits<float>::epsilon() *
+                      (std::max(std::abs(box.lo[a]), std::abs(box.hi[a])) + std::max(std::abs(p), std::abs(q)));
+    box.lo[a] += std::min(p, q) - ulp;
+    box.hi[a] += std::max(p, q) + ulp;
+  }
   return box;
+}
+
+Box<3> LevelSetGeometry::brick_box_at(uint32_t brick, float tau) const { return moved(brick_box(brick), tau); }
+
+Box<3> LevelSetGeometry::brick_bounds_at(uint32_t brick, float tau) const {
+  return moved(brick_bounds(brick), tau);
 }
 
 bool LevelSetGeometry::intersect_brick_at(uint32_t brick, float tau, const Vec3f& o, const Vec3f& d, float tnear,

@@ -56,12 +56,13 @@ struct SphereData {
   Vec3f center_at(float tau) const { return center + tau * velocity; }
 };
 
-// A level set's user geometry: the bricks, and how far its points move.
+// A level set's user geometry: the bricks, and the instants its points move
+// over (LevelSetGeometry::value_at_time).
 struct LevelSetUser {
   const LevelSetGeometry* geometry = nullptr;
   Shutter shutter;
-  bool moving = false;       // the points carry velocities and some instant is not tau = 0
-  Vec3f grow = Vec3f::Zero();  // per axis, max |v_a| max |tau|: how far the zero set moves
+  bool moving = false;  // the points carry velocities and some instant is not tau = 0
+  bool steps = false;   // two time steps (the shutter is open), else one at open
 };
 
 struct Geom {
@@ -184,12 +185,12 @@ void level_set_bounds(const RTCBoundsFunctionArguments* args) {
   // Embree: the userPtr of rtcSetGeometryBoundsFunction is not passed here;
   // geometryUserPtr (rtcSetGeometryUserData) is.
   const auto* u = static_cast<const LevelSetUser*>(args->geometryUserPtr);
-  Box<3> b = u->geometry->brick_bounds(args->primID);
-  // Moving points: the zero set at tau lies within |u(x) tau| of the zero
-  // set at 0, per axis (LevelSetGeometry::value_at_time), so one static box
-  // grown by that much holds it at every instant of the shutter.
-  b.lo -= u->grow;
-  b.hi += u->grow;
+  // Moving points: the brick moved by the velocities' range at the time
+  // step's instant; Embree's linear interpolation of the two steps' boxes
+  // holds the instants between (LevelSetGeometry::brick_box_at).
+  const Box<3> b = !u->moving ? u->geometry->brick_bounds(args->primID)
+                              : u->geometry->brick_bounds_at(args->primID, u->steps ? u->shutter.step(args->timeStep)
+                                                                                    : u->shutter.open);
   RTCBounds* o = args->bounds_o;
   o->lower_x = b.lo.x();
   o->lower_y = b.lo.y();
@@ -497,10 +498,10 @@ uint32_t Scene::add_level_set(std::shared_ptr<const LevelSetGeometry> geometry, 
     auto user = std::make_unique<LevelSetUser>();
     user->geometry = geometry.get();
     user->shutter = impl_->shutter;
-    const float reach = std::max(std::abs(impl_->shutter.open), std::abs(impl_->shutter.close));
-    user->moving = geometry->has_velocity() && reach > 0.0f;
-    if (user->moving) user->grow = reach * geometry->max_speed();
+    user->moving = geometry->has_velocity() && (impl_->shutter.open != 0.0f || impl_->shutter.close != 0.0f);
+    user->steps = user->moving && impl_->shutter.close > impl_->shutter.open;
     RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_USER);
+    rtcSetGeometryTimeStepCount(g, user->steps ? 2u : 1u);
     rtcSetGeometryUserPrimitiveCount(g, unsigned(geometry->num_bricks()));
     rtcSetGeometryUserData(g, user.get());
     impl_->level_set_users.push_back(std::move(user));

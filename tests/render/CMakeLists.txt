@@ -10,6 +10,7 @@ pbls_add_test_suite(test_render
   test_pipeline.cpp
   test_data_path.cpp
   test_segment_dolbow.cpp
+  test_motion_blur.cpp
 )
 target_link_libraries(test_render PRIVATE pbls::render pbls::imaging pbls::shading pbls::core pbls::evolution pbls::io TBB::tbb)
 # test_scene_file and test_data_path run the program on bad scenes;

@@ -45,20 +45,25 @@
 /// Motion (docs/tracing.md sec. 9). When the points carry velocities v_j
 /// (PointCloud::velocity, e.g. from a PLY point cache's vx, vy, vz), the
 /// level set at tau seconds from the frame's time is
-///   phi(x, tau) = phi(x - u(x) tau, 0),  u(x) = sum_j w_j(x) v_j / sum_j w_j(x),
-/// the surface advected for tau by the Dolbow-weighted point velocity u,
-/// with the same weights w_j as eq. 2.9. It is exact for a rigid
-/// translation (all v_j equal) and first order in tau otherwise (a
-/// semi-Lagrangian step that reads u at the arrival point). At tau = 0 it
-/// is the Dolbow interpolant itself, marched by intersect_brick. Since u(x)
-/// is a convex combination of the v_j, the zero set at tau lies within
-/// |tau| max_j |v_j,a| of the zero set at 0 along each axis a, so each
-/// brick grown by that much holds it; intersect_brick_at marches there
-/// without the sub-cell masks (which hold for tau = 0 only). Where no
-/// support reaches x, u(x) and so phi(x, tau) are undefined: the motion
-/// over the shutter must stay below the points' band (a kernel radius and
-/// more), as a fluid's CFL condition keeps a frame's motion below a
-/// spacing.
+///   phi(x, tau) = phi(x - tau u(x - tau c), 0),
+///   u(y) = sum_j w_j(y) v_j / sum_j w_j(y),
+/// the surface advected for tau by the Dolbow-weighted point velocity u
+/// (the weights w_j of eq. 2.9), c the centre of the points' velocity range
+/// (per axis, (min_j v_j,a + max_j v_j,a) / 2). The departure point x0 of
+/// the surface point that reaches x solves x0 = x - tau u(x0); x - tau c is
+/// the first guess and one fixed-point step from it gives x0 up to
+/// tau^2 |Du| |u - c|: exact for a rigid translation (all v_j equal, u = c)
+/// and first order in tau otherwise. Reading u at x - tau c rather than at
+/// x keeps it defined where the bulk of the points has gone: u is defined
+/// only within a kernel radius of some point, so what must stay within the
+/// points' band is the motion relative to c, |u - c| |tau|, not the motion
+/// itself (a fluid's CFL condition keeps it below a spacing per frame).
+/// At tau = 0 it is the Dolbow interpolant itself, marched by
+/// intersect_brick. Since u is a convex combination of the v_j, the zero
+/// set at tau lies in the zero set at 0 moved by tau [min_j v_j,a,
+/// max_j v_j,a] along each axis a, so each brick moved so (brick_box_at)
+/// holds it; intersect_brick_at marches there without the sub-cell masks
+/// (which hold for tau = 0 only).
 #pragma once
 
 #include "pbls/core/level_set.h"
@@ -151,21 +156,29 @@ class LevelSetGeometry {
 
   /// True when the points carry velocities, not all zero (file comment).
   bool has_velocity() const { return has_velocity_; }
-  /// Per axis, the largest |v_j,a| over the points (zero without velocities).
-  const Vec3f& max_speed() const { return max_speed_; }
+  /// Per axis, the smallest and largest v_j,a over the points (zero
+  /// without velocities).
+  const Vec3f& min_velocity() const { return vmin_; }
+  const Vec3f& max_velocity() const { return vmax_; }
   /// u(x), the Dolbow-weighted point velocity; false (u untouched) where no
   /// support reaches x.
   bool velocity_at(const Vec3f& x, Vec3f* u) const;
-  /// phi(x, tau) = phi(x - u(x) tau) (file comment); +infinity where
-  /// undefined. tau = 0, or no velocities: value(x).
+  /// phi(x, tau) (file comment); +infinity where undefined. tau = 0, or no
+  /// velocities: value(x).
   float value_at_time(const Vec3f& x, float tau) const;
-  /// The normalised gradient of phi at x - u(x) tau: grad phi(x, tau) without
-  /// the (I - tau Du) factor, which the zero set's normal needs only to first
-  /// order in tau (the same omission as eq. 2.11's weight derivatives).
+  /// The normalised gradient of phi at the departure point x - tau u: the
+  /// gradient of phi(., tau) without the factor (I - tau Du)^T, which the
+  /// normal needs only to first order in tau (the same omission as eq.
+  /// 2.11's weight derivatives).
   Vec3f normal_at_time(const Vec3f& x, float tau, const Vec3f& fallback) const;
-  /// The box in which the zero set of phi(., tau) inside brick `brick`'s
-  /// reach can lie: brick_box grown by |tau| max_speed().
+  /// brick_box moved by tau [min_velocity, max_velocity] (interval
+  /// arithmetic), which holds the brick's part of the zero set of
+  /// phi(., tau); brick_bounds_at is brick_bounds moved the same way.
+  /// Linear in tau's sign-definite halves, and the lower corner concave and
+  /// the upper convex in tau, so the boxes at two instants interpolated
+  /// linearly hold every instant between them (Embree's time steps).
   Box<3> brick_box_at(uint32_t brick, float tau) const;
+  Box<3> brick_bounds_at(uint32_t brick, float tau) const;
   /// Unit outward normal: the normalised Dolbow gradient at x; if it
   /// vanishes, `fallback`.
   Vec3f normal(const Vec3f& x, const Vec3f& fallback) const;
@@ -219,7 +232,8 @@ class LevelSetGeometry {
   Box<3> bounds_;
   double build_seconds_ = 0.0;
   bool has_velocity_ = false;
-  Vec3f max_speed_ = Vec3f::Zero();
+  Vec3f vmin_ = Vec3f::Zero(), vmax_ = Vec3f::Zero(), vcentre_ = Vec3f::Zero();
+  Box<3> moved(Box<3> box, float tau) const;
 
 };
 
