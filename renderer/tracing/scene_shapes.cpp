@@ -244,7 +244,7 @@ std::function<LevelSet<3>()> read_level_set_source(const JsonValue& v, SceneBuil
 namespace {
 
 // A shape's optional "velocity": world units per second, a rigid motion over
-// the camera's shutter (docs/tracing.md sec. 9).
+// the camera's shutter (docs/tracing.md sec. 4).
 Vec3f read_velocity(const JsonValue& v) {
   const Vec3f u = v.vec3_or("velocity", Vec3f::Zero());
   if (!u.allFinite() || u.cwiseAbs().maxCoeff() > 1e12f) v.at("velocity").fail("a velocity must be finite");

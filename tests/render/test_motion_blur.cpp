@@ -1,4 +1,4 @@
-// Motion blur (docs/tracing.md sec. 9): a sphere moving across the view at a
+// Motion blur (docs/tracing.md sec. 4): a sphere moving across the view at a
 // known speed while the shutter is open, as an analytic sphere, a triangle
 // mesh, a level set moved rigidly and a level set whose points carry the
 // velocity (read from a PLY point cache). The coverage of each pixel (the
@@ -149,7 +149,12 @@ int check_scanline(const Image& img, RayOf&& ray_of, Expect&& expect, double r_l
 
 TEST_CASE("motion blur: a moving sphere's silhouette matches its analytic coverage") {
   const fs::path dir = scratch_dir("motion_blur");
-  const std::string white = R"("white": {"type": "diffuse", "albedo": 1})";
+  // A black backdrop (albedo 0: no coverage) far behind gives the BVH an
+  // inner node, so the moving shape's own bounds are tested (a BVH of one
+  // leaf would test none, hiding bounds that do not follow the motion).
+  const std::string white = R"("white": {"type": "diffuse", "albedo": 1}, "black": {"type": "diffuse", "albedo": 0})";
+  const std::string backdrop =
+      R"({"type": "quad", "corner": [-20, -20, -30], "edge_u": [40, 0, 0], "edge_v": [0, 40, 0], "material": "black"}, )";
   const Eigen::Vector3d c0(kCenterX, 0, 0), v(kSpeed, 0, 0);
   std::string shape;
   double r_lo = kRadius, r_hi = kRadius;
@@ -193,7 +198,7 @@ TEST_CASE("motion blur: a moving sphere's silhouette matches its analytic covera
     std::tie(r_lo, r_hi) = level_set_radius_bracket();
   }
   CAPTURE(shape);
-  write_text(dir / "scene.json", scene_with(white, shape, R"("integrator": {"type": "normals", "spp": 256},)"));
+  write_text(dir / "scene.json", scene_with(white, backdrop + shape, R"("integrator": {"type": "normals", "spp": 256},)"));
   const RenderJob job = load_scene((dir / "scene.json").string());
   REQUIRE(job.camera.has_shutter());
   const RenderLayers out = render_job(job, {}).layers;
@@ -298,4 +303,69 @@ TEST_CASE("motion blur: renders are the same for any thread count") {
   const RenderLayers two = test::render_file((dir / "scene.json").string(), {}, 2);
   CHECK(one.color.data() == two.color.data());
   CHECK(test::image_mean(one.color) > 0.1);
+}
+
+TEST_CASE("motion blur: point velocities move a level set exactly when uniform, to first order when sheared") {
+  // Points moving with their velocities v_j = A x_j + b carry the sphere
+  // |x - c0| = r to the ellipsoid M (x - c0) + c0 + tau (A c0 + b), M = I + tau A,
+  // whose ray from its centre m along unit d meets it at r / |M^-1 d|. The
+  // level set's phi(x, tau) (level_set_geometry.h) is exact for A = 0 and
+  // first order in tau otherwise, on top of the static interpolant's own
+  // error (measured at tau = 0).
+  const Vec3d c0(0.2, -0.1, 0.0);
+  auto max_error = [&](const Eigen::Matrix3d& A, const Eigen::Vector3d& b, double tau) {
+    PointCloud<3> cloud = sphere_points(c0);
+    cloud.enable_velocity();
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const Eigen::Vector3d x(cloud.pos[0][i], cloud.pos[1][i], cloud.pos[2][i]);
+      const Eigen::Vector3d u = A * x + b;
+      for (int k = 0; k < 3; ++k) cloud.velocity[size_t(k)][i] = float(u[k]);
+    }
+    LevelSetParams lp;
+    lp.radius = 2.0f * kSpacing;
+    const LevelSetGeometry g(std::make_shared<const LevelSet<3>>(std::move(cloud), lp));
+    REQUIRE(g.has_velocity());
+    const Eigen::Matrix3d M = Eigen::Matrix3d::Identity() + tau * A;
+    const Eigen::Vector3d m = c0 + tau * (A * c0 + b);
+    double err = 0.0;
+    const int n = 200;
+    for (int i = 0; i < n; ++i) {
+      const double z = 1.0 - (2.0 * i + 1.0) / n, s = std::sqrt(1.0 - z * z), phi = 2.399963229728653 * i;
+      const Eigen::Vector3d d(s * std::cos(phi), s * std::sin(phi), z);
+      float t;
+      REQUIRE(g.intersect_brute_force(m.cast<float>(), d.cast<float>(), 0.0f, 10.0f, &t, float(tau)));
+      err = std::max(err, std::abs(double(t) - kRadius / (M.inverse() * d).norm()));
+    }
+    return err;
+  };
+  const Eigen::Vector3d b(0.7, -0.4, 0.3);
+  const double still = max_error(Eigen::Matrix3d::Zero(), b, 0.0);
+  // A uniform velocity: within the static error (plus float rounding of the
+  // moved positions, 1e-6).
+  for (double tau : {-0.3, 0.25}) {
+    const double e = max_error(Eigen::Matrix3d::Zero(), b, tau);
+    CAPTURE(tau);
+    CHECK(e <= still + 1e-6);
+  }
+  // A shear u = (1.5 y, 0, 0) + b: the errors at tau, tau / 2, tau / 4
+  // vanish at least linearly in tau. Two parts: tau |Du| delta, delta the
+  // offset of the Dolbow-weighted mean of the points' positions from the
+  // evaluation point (the weighted velocity reproduces constants, not
+  // linear fields; delta shrinks with the spacing), and the fixed-point
+  // step's tau^2 |Du| |u - c|. Measured orders are near 1 (1.2 and 1.0 at
+  // this spacing); the bounds [0.8, 2.4] admit either part dominating and
+  // reject an error that does not vanish with tau. The static error
+  // (`still`) is well below the smallest of them.
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  A(0, 1) = 1.5;
+  const double e1 = max_error(A, b, 0.2), e2 = max_error(A, b, 0.1), e3 = max_error(A, b, 0.05);
+  MESSAGE("static error ", still, "; sheared: ", e1, ", ", e2, ", ", e3);
+  REQUIRE(e3 > 5.0 * still);
+  const double p1 = std::log2(e1 / e2), p2 = std::log2(e2 / e3);
+  CHECK(p1 >= 0.8);
+  CHECK(p1 <= 2.4);
+  CHECK(p2 >= 0.8);
+  CHECK(p2 <= 2.4);
+  // And small: below a tenth of a spacing at a motion of 0.2 s x 1.5 / s.
+  CHECK(e1 < 0.1 * kSpacing);
 }

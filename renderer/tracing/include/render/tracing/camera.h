@@ -7,7 +7,7 @@
 ///
 /// The shutter is open over [shutter_open, shutter_close], seconds relative
 /// to the frame's time (the instant the scene was built for). A ray's time
-/// in [0, 1] is its place in that interval (docs/tracing.md sec. 9); an
+/// in [0, 1] is its place in that interval (docs/tracing.md sec. 4); an
 /// interval of zero length means no motion blur, and no sample is drawn
 /// for the time then, so such a render is bit-identical to one without a
 /// shutter.

@@ -42,7 +42,7 @@
 /// brick's faces, which the neighbouring brick sees too, use the core's
 /// LevelSet::dolbow so that both sides get the same bits.
 ///
-/// Motion (docs/tracing.md sec. 9). When the points carry velocities v_j
+/// Motion (docs/tracing.md sec. 4). When the points carry velocities v_j
 /// (PointCloud::velocity, e.g. from a PLY point cache's vx, vy, vz), the
 /// level set at tau seconds from the frame's time is
 ///   phi(x, tau) = phi(x - tau u(x - tau c), 0),
