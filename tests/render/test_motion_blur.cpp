@@ -149,12 +149,15 @@ int check_scanline(const Image& img, RayOf&& ray_of, Expect&& expect, double r_l
 
 TEST_CASE("motion blur: a moving sphere's silhouette matches its analytic coverage") {
   const fs::path dir = scratch_dir("motion_blur");
-  // A black backdrop (albedo 0: no coverage) far behind gives the BVH an
-  // inner node, so the moving shape's own bounds are tested (a BVH of one
-  // leaf would test none, hiding bounds that do not follow the motion).
+  // A black backdrop (albedo 0: no coverage) far behind, and a second
+  // moving sphere behind the camera: Embree keeps one BVH per kind of
+  // geometry (static or moving, triangles or user), and a BVH of a single
+  // leaf tests no box, which would hide bounds that do not follow the
+  // motion. With these the moving shape's own bounds are tested.
   const std::string white = R"("white": {"type": "diffuse", "albedo": 1}, "black": {"type": "diffuse", "albedo": 0})";
   const std::string backdrop =
-      R"({"type": "quad", "corner": [-20, -20, -30], "edge_u": [40, 0, 0], "edge_v": [0, 40, 0], "material": "black"}, )";
+      R"({"type": "quad", "corner": [-20, -20, -30], "edge_u": [40, 0, 0], "edge_v": [0, 40, 0], "material": "black"},
+         {"type": "sphere", "center": [0, 0, 20], "radius": 0.5, "material": "black", "velocity": [2, 0, 0]}, )";
   const Eigen::Vector3d c0(kCenterX, 0, 0), v(kSpeed, 0, 0);
   std::string shape;
   double r_lo = kRadius, r_hi = kRadius;
