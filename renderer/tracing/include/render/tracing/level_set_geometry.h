@@ -52,8 +52,11 @@
 /// (per axis, (min_j v_j,a + max_j v_j,a) / 2). The departure point x0 of
 /// the surface point that reaches x solves x0 = x - tau u(x0); x - tau c is
 /// the first guess and one fixed-point step from it gives x0 up to
-/// tau^2 |Du| |u - c|: exact for a rigid translation (all v_j equal, u = c)
-/// and first order in tau otherwise. Reading u at x - tau c rather than at
+/// tau^2 |Du| |u - c|. u is a Shepard mean, which reproduces constants but
+/// not linear fields (an offset delta of the weighted mean position that
+/// shrinks with the spacing), adding tau |Du| delta. So the motion is exact
+/// for a rigid translation (all v_j equal, u = c) and first order in tau
+/// otherwise (a test measures both). Reading u at x - tau c rather than at
 /// x keeps it defined where the bulk of the points has gone: u is defined
 /// only within a kernel radius of some point, so what must stay within the
 /// points' band is the motion relative to c, |u - c| |tau|, not the motion
