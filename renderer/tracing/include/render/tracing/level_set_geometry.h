@@ -41,6 +41,32 @@
 /// about 200), and the samples inside the run sum over those; samples on a
 /// brick's faces, which the neighbouring brick sees too, use the core's
 /// LevelSet::dolbow so that both sides get the same bits.
+///
+/// Motion (docs/tracing.md sec. 4). When the points carry velocities v_j
+/// (PointCloud::velocity, e.g. from a PLY point cache's vx, vy, vz), the
+/// level set at tau seconds from the frame's time is
+///   phi(x, tau) = phi(x - tau u(x - tau c), 0),
+///   u(y) = sum_j w_j(y) v_j / sum_j w_j(y),
+/// the surface advected for tau by the Dolbow-weighted point velocity u
+/// (the weights w_j of eq. 2.9), c the centre of the points' velocity range
+/// (per axis, (min_j v_j,a + max_j v_j,a) / 2). The departure point x0 of
+/// the surface point that reaches x solves x0 = x - tau u(x0); x - tau c is
+/// the first guess and one fixed-point step from it gives x0 up to
+/// tau^2 |Du| |u - c|. u is a Shepard mean, which reproduces constants but
+/// not linear fields (an offset delta of the weighted mean position that
+/// shrinks with the spacing), adding tau |Du| delta. So the motion is exact
+/// for a rigid translation (all v_j equal, u = c) and first order in tau
+/// otherwise (a test measures both). Reading u at x - tau c rather than at
+/// x keeps it defined where the bulk of the points has gone: u is defined
+/// only within a kernel radius of some point, so what must stay within the
+/// points' band is the motion relative to c, |u - c| |tau|, not the motion
+/// itself (a fluid's CFL condition keeps it below a spacing per frame).
+/// At tau = 0 it is the Dolbow interpolant itself, marched by
+/// intersect_brick. Since u is a convex combination of the v_j, the zero
+/// set at tau lies in the zero set at 0 moved by tau [min_j v_j,a,
+/// max_j v_j,a] along each axis a, so each brick moved so (brick_box_at)
+/// holds it; intersect_brick_at marches there without the sub-cell masks
+/// (which hold for tau = 0 only).
 #pragma once
 
 #include "pbls/core/level_set.h"
@@ -130,6 +156,32 @@ class LevelSetGeometry {
 
   /// phi(x), the Dolbow value (+infinity where no support reaches x).
   float value(const Vec3f& x) const;
+
+  /// True when the points carry velocities, not all zero (file comment).
+  bool has_velocity() const { return has_velocity_; }
+  /// Per axis, the smallest and largest v_j,a over the points (zero
+  /// without velocities).
+  const Vec3f& min_velocity() const { return vmin_; }
+  const Vec3f& max_velocity() const { return vmax_; }
+  /// u(x), the Dolbow-weighted point velocity; false (u untouched) where no
+  /// support reaches x.
+  bool velocity_at(const Vec3f& x, Vec3f* u) const;
+  /// phi(x, tau) (file comment); +infinity where undefined. tau = 0, or no
+  /// velocities: value(x).
+  float value_at_time(const Vec3f& x, float tau) const;
+  /// The normalised gradient of phi at the departure point x - tau u: the
+  /// gradient of phi(., tau) without the factor (I - tau Du)^T, which the
+  /// normal needs only to first order in tau (the same omission as eq.
+  /// 2.11's weight derivatives).
+  Vec3f normal_at_time(const Vec3f& x, float tau, const Vec3f& fallback) const;
+  /// brick_box moved by tau [min_velocity, max_velocity] (interval
+  /// arithmetic), which holds the brick's part of the zero set of
+  /// phi(., tau); brick_bounds_at is brick_bounds moved the same way.
+  /// Linear in tau's sign-definite halves, and the lower corner concave and
+  /// the upper convex in tau, so the boxes at two instants interpolated
+  /// linearly hold every instant between them (Embree's time steps).
+  Box<3> brick_box_at(uint32_t brick, float tau) const;
+  Box<3> brick_bounds_at(uint32_t brick, float tau) const;
   /// Unit outward normal: the normalised Dolbow gradient at x; if it
   /// vanishes, `fallback`.
   Vec3f normal(const Vec3f& x, const Vec3f& fallback) const;
@@ -141,10 +193,16 @@ class LevelSetGeometry {
   /// undefined never bracket a crossing.
   bool intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit,
                        MarchCounters* counters = nullptr, MarchCache* cache = nullptr) const;
+  /// The same for phi(., tau) inside brick_box_at(brick, tau): sphere
+  /// tracing and regula falsi on value_at_time, every sample through the
+  /// level set's own evaluation. tau = 0 is intersect_brick.
+  bool intersect_brick_at(uint32_t brick, float tau, const Vec3f& o, const Vec3f& d, float tnear, float tfar,
+                          float* t_hit, MarchCounters* counters = nullptr) const;
 
   /// First crossing over all bricks without Embree, visiting each brick the
-  /// ray's slab test accepts. For tests; O(number of bricks).
-  bool intersect_brute_force(const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit) const;
+  /// ray's slab test accepts, at instant tau. For tests; O(number of bricks).
+  bool intersect_brute_force(const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit,
+                             float tau = 0.0f) const;
 
  private:
   struct Brick {
@@ -176,6 +234,9 @@ class LevelSetGeometry {
   std::shared_ptr<const Packed> packed_;
   Box<3> bounds_;
   double build_seconds_ = 0.0;
+  bool has_velocity_ = false;
+  Vec3f vmin_ = Vec3f::Zero(), vmax_ = Vec3f::Zero(), vcentre_ = Vec3f::Zero();
+  Box<3> moved(Box<3> box, float tau) const;
 
 };
 
