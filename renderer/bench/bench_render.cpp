@@ -238,6 +238,9 @@ int bench_render(int argc, char** argv) {
       .integer(16, 1 << 14)
       .default_text("the fewest whose chordal error is at most the level set's measured surface error");
   args.add_flag("--packed-gather", "level sets gather from a packed copy of their points (64 more bytes per point)");
+  args.add_flag("--compare-grid-gather",
+                "also trace the level set gathering from the grid's rows instead of the per-thread brick cache "
+                "(contender level_set_grid_gather)");
   args.add_flag("--json", "print the whole result as JSON (else a summary)");
   args.parse(argc, argv);
   const double h = args.number("spacing");
@@ -286,6 +289,18 @@ int bench_render(int argc, char** argv) {
   cgp.min_step = float(min_step_factor) * conv_ls->radius();
   auto conv_geom = std::make_shared<const render::LevelSetGeometry>(conv_ls, cgp);
 
+  // The same level set and bricks, gathering from the grid's rows (the
+  // marcher before the brick cache), for a before/after in one run.
+  const bool compare_grid = args.flag("compare-grid-gather");
+  render::LevelSetGeometryParams ggp = gp;
+  ggp.brick_cache = false;
+  std::shared_ptr<const render::LevelSetGeometry> grid_geom;
+  if (compare_grid) grid_geom = std::make_shared<const render::LevelSetGeometry>(ls, ggp);
+  render::Scene grid_scene(max_threads);
+  if (grid_geom) {
+    grid_scene.add_level_set(grid_geom, render::Transform{}, 0);
+    grid_scene.commit();
+  }
   render::Scene ls_scene(max_threads), conv_scene(max_threads), prod_scene(max_threads);
   ls_scene.add_level_set(geom, render::Transform{}, 0);
   ls_scene.commit();
@@ -372,6 +387,7 @@ int bench_render(int argc, char** argv) {
     add_vdb("openvdb_default", grid, 0);
     add_vdb("openvdb_secant", grid, secant);
     add_vdb("openvdb_equal_error", eq_grid, secant);
+    if (compare_grid) add_scene("level_set_grid_gather", grid_scene);
     // Interleaved, so that a change in the machine's load hits all alike.
     for (int r = 0; r < reps; ++r)
       for (Contender& c : cs) {
@@ -409,6 +425,7 @@ int bench_render(int argc, char** argv) {
         {"refinements_per_hit", hits > 0 ? double(m.refinements) / hits : 0.0},
         {"points_gathered_per_run", m.gathers ? double(m.gathered) / double(m.gathers) : 0.0},
         {"runs_per_hit", hits > 0 ? double(m.gathers) / hits : 0.0},
+        {"brick_blocks_built_per_run", m.gathers ? double(m.block_builds) / double(m.gathers) : 0.0},
         {"bricks_marched_per_ray", double(m.bricks) / rays}};
     scenes[v.name] = js;
     char line[512];
@@ -434,6 +451,8 @@ int bench_render(int argc, char** argv) {
         {"bricks", geom->num_bricks()},
         {"brick_cells", brick_cells},
         {"packed_gather", gp.packed_gather},
+        {"brick_cache", gp.brick_cache},
+        {"brick_cache_bytes_per_thread_max", "kBrickCacheSlots blocks, not per level set"},
         {"marched_subcell_fraction", geom->marched_fraction()},
         {"min_step", geom->min_step()},
         {"tolerance", geom->tolerance()},

@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -53,6 +54,8 @@ LevelSetGeometry::LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set,
   sub_per_edge_ = kSubcellsPerCell * params_.brick_cells;
   sub_ = cell_ / float(kSubcellsPerCell);
   words_ = (sub_per_edge_ * sub_per_edge_ * sub_per_edge_ + 63) / 64;
+  static std::atomic<uint64_t> next_id{1};
+  id_ = next_id.fetch_add(1, std::memory_order_relaxed);
   build_bricks();
   if (params_.packed_gather) packed_ = std::make_shared<const Packed>(Packed{SegmentDolbow::pack(*ls_)});
   build_seconds_ = seconds_since(t0);
@@ -515,7 +518,22 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
       auto phi = [&](float tt) {
         if (tt == t0 || tt == t1) return value(o + tt * d);
         if (!gathered) {
-          segment.gather(*ls_, o + t_enter * d, o + run_end * d, packed_ ? &packed_->records : nullptr);
+          if (params_.brick_cache) {
+            // The brick's block, from this thread's cache or built now; its
+            // content depends only on the brick, so renders stay the same
+            // for any thread count and any order of rays.
+            thread_local std::vector<SegmentDolbow::Block> blocks(kBrickCacheSlots);
+            SegmentDolbow::Block& blk = blocks[brick % uint32_t(kBrickCacheSlots)];
+            if (blk.owner != id_ || blk.key != brick) {
+              SegmentDolbow::build_block(*ls_, bricks_[brick].c, params_.brick_cells, box, blk);
+              blk.owner = id_;
+              blk.key = brick;
+              ++cnt.block_builds;
+            }
+            segment.gather_block(blk, o + t_enter * d, o + run_end * d);
+          } else {
+            segment.gather(*ls_, o + t_enter * d, o + run_end * d, packed_ ? &packed_->records : nullptr);
+          }
           gathered = true;
           ++cnt.gathers;
           cnt.gathered += segment.size();

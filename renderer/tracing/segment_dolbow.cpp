@@ -61,6 +61,66 @@ PBLS_TARGET_AVX2_FMA void gather_row_avx2(const float* px, const float* py, cons
   }
 }
 
+// The groups of 8 of a block holding a point j with |x_j - [a, a + ab]|^2 <
+// r_j^2 (1 + 2e-6), the row filter's test: appends the groups' first entries.
+PBLS_TARGET_AVX2_FMA void select_groups_avx2(const float* px, const float* py, const float* pz, const float* pr2,
+                                             const Vec3f& a, const Vec3f& ab, float inv_l2, uint32_t end,
+                                             std::vector<uint32_t>& groups) {
+  const __m256 ax = _mm256_set1_ps(a.x()), ay = _mm256_set1_ps(a.y()), az = _mm256_set1_ps(a.z());
+  const __m256 bx = _mm256_set1_ps(ab.x()), by = _mm256_set1_ps(ab.y()), bz = _mm256_set1_ps(ab.z());
+  const __m256 il2 = _mm256_set1_ps(inv_l2), zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
+  const __m256 scale = _mm256_set1_ps(1.0f + 2e-6f);
+  // Blocks are padded to a multiple of 8 with r^2 = 0, which never passes.
+  for (uint32_t i = 0; i < end; i += 8) {
+    const __m256 dx = _mm256_sub_ps(_mm256_loadu_ps(px + i), ax);
+    const __m256 dy = _mm256_sub_ps(_mm256_loadu_ps(py + i), ay);
+    const __m256 dz = _mm256_sub_ps(_mm256_loadu_ps(pz + i), az);
+    __m256 t = _mm256_mul_ps(_mm256_fmadd_ps(dz, bz, _mm256_fmadd_ps(dy, by, _mm256_mul_ps(dx, bx))), il2);
+    t = _mm256_min_ps(_mm256_max_ps(t, zero), one);
+    const __m256 ex = _mm256_fnmadd_ps(t, bx, dx), ey = _mm256_fnmadd_ps(t, by, dy), ez = _mm256_fnmadd_ps(t, bz, dz);
+    const __m256 d2 = _mm256_fmadd_ps(ez, ez, _mm256_fmadd_ps(ey, ey, _mm256_mul_ps(ex, ex)));
+    const __m256 r2 = _mm256_mul_ps(_mm256_loadu_ps(pr2 + i), scale);
+    if (_mm256_movemask_ps(_mm256_cmp_ps(d2, r2, _CMP_LT_OQ)) != 0) groups.push_back(i);
+  }
+}
+
+// value_avx2's sums over the selected groups of 8 of a block, in place.
+PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow::Block& b,
+                                             const std::vector<uint32_t>& groups) {
+  const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
+  const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
+  __m256 P = _mm256_setzero_ps(), W = _mm256_setzero_ps();
+  const float* px = b.x.data();
+  const float* py = b.y.data();
+  const float* pz = b.z.data();
+  const float* pr2 = b.r2.data();
+  const float* pinv_r = b.inv_r.data();
+  const float* c[10];
+  for (int k = 0; k < 10; ++k) c[k] = b.c[k].data();
+  for (const uint32_t i : groups) {
+    const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(px + i));
+    const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(py + i));
+    const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(pz + i));
+    const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+    const __m256 in = _mm256_cmp_ps(r2, _mm256_loadu_ps(pr2 + i), _CMP_LT_OQ);
+    const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(r2), _mm256_loadu_ps(pinv_r + i));
+    const __m256 a = _mm256_sub_ps(one, q);
+    const __m256 a2 = _mm256_mul_ps(a, a);
+    const __m256 w = _mm256_and_ps(in, _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one)));
+    __m256 S = _mm256_fmadd_ps(dx, _mm256_fmadd_ps(_mm256_loadu_ps(c[4] + i), dx, _mm256_loadu_ps(c[1] + i)),
+                               _mm256_loadu_ps(c[0] + i));
+    S = _mm256_fmadd_ps(dy, _mm256_fmadd_ps(_mm256_loadu_ps(c[5] + i), dy, _mm256_loadu_ps(c[2] + i)), S);
+    S = _mm256_fmadd_ps(dz, _mm256_fmadd_ps(_mm256_loadu_ps(c[6] + i), dz, _mm256_loadu_ps(c[3] + i)), S);
+    S = _mm256_fmadd_ps(_mm256_loadu_ps(c[7] + i), _mm256_mul_ps(dx, dy), S);
+    S = _mm256_fmadd_ps(_mm256_loadu_ps(c[8] + i), _mm256_mul_ps(dy, dz), S);
+    S = _mm256_fmadd_ps(_mm256_loadu_ps(c[9] + i), _mm256_mul_ps(dx, dz), S);
+    P = _mm256_add_ps(P, _mm256_and_ps(in, _mm256_mul_ps(w, S)));
+    W = _mm256_add_ps(W, w);
+  }
+  const float sw = hsum(W), sp = hsum(P);
+  return sw > 0.0f ? sp / sw : kUndefined;
+}
+
 // The sums of SegmentDolbow::value over n (a multiple of 8) gathered points.
 PBLS_TARGET_AVX2_FMA float value_avx2(const Vec3f& x, size_t n, const float* px, const float* py, const float* pz,
                                       const float* pr2, const float* pinv_r, const std::vector<float>* c) {
@@ -120,6 +180,7 @@ SegmentDolbow::Records SegmentDolbow::pack(const LevelSet<3>& ls) {
 }
 
 void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b, const Records* records) {
+  block_ = nullptr;
   index_.clear();
   n_ = 0;
   const NeighborGrid<3>& grid = ls.grid();
@@ -213,7 +274,118 @@ void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b
   std::fill(inv_r_.begin() + std::ptrdiff_t(n_), inv_r_.end(), 0.0f);
 }
 
+void SegmentDolbow::build_block(const LevelSet<3>& ls, const int32_t cell_lo[3], int cells, const Box<3>& box,
+                                Block& block) {
+  block.n = 0;
+  const NeighborGrid<3>& grid = ls.grid();
+  const PointCloud<3>& pc = ls.points();
+  const bool per_point = pc.has_radius();
+  const auto& dims = grid.dims();
+  // A point's support (radius at most the grid's cell) reaches the brick
+  // only from the brick's cells and the layer of cells around them.
+  int lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = std::max(0, int(cell_lo[k]) - 1);
+    hi[k] = std::min(dims[k] - 1, int(cell_lo[k]) + cells);
+  }
+  std::vector<uint32_t>& keep = index_scratch();
+  keep.clear();
+  const float R = ls.radius();
+  for (int z = lo[2]; z <= hi[2]; ++z) {
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      const size_t row = (size_t(z) * size_t(dims[1]) + size_t(y)) * size_t(dims[0]);
+      if (lo[0] > hi[0]) continue;
+      const uint32_t begin = grid.cell_begin(row + size_t(lo[0])), end = grid.cell_end(row + size_t(hi[0]));
+      for (uint32_t i = begin; i < end; ++i) {
+        float d2 = 0.0f;
+        for (int k = 0; k < 3; ++k) {
+          const float p = pc.pos[k][i];
+          const float g = std::max(0.0f, std::max(box.lo[k] - p, p - box.hi[k]));
+          d2 += g * g;
+        }
+        const float r = per_point ? pc.radius[i] : R;
+        // 1 + 1e-4: a sample just outside the box by rounding of o + t d
+        // still finds every point whose support reaches it.
+        if (d2 < r * r * (1.0f + 1e-4f)) keep.push_back(i);
+      }
+    }
+  }
+  const size_t n = keep.size(), padded = (n + 7) / 8 * 8;
+  block.n = n;
+  auto fill = [&](std::vector<float>& dst, const float* src, float scale) {
+    dst.assign(padded, 0.0f);
+    for (size_t k = 0; k < n; ++k) dst[k] = scale * src[keep[k]];
+  };
+  fill(block.x, pc.pos[0].data(), 1.0f);
+  fill(block.y, pc.pos[1].data(), 1.0f);
+  fill(block.z, pc.pos[2].data(), 1.0f);
+  // The same expressions as gather()'s copy, so the same floats.
+  for (int k = 0; k < 10; ++k) fill(block.c[k], ls.coefficients(k).data(), k >= 4 && k < 7 ? 0.5f : 1.0f);
+  block.r2.assign(padded, 0.0f);
+  block.inv_r.assign(padded, 0.0f);
+  for (size_t k = 0; k < n; ++k) {
+    const float r = per_point ? pc.radius[keep[k]] : R;
+    block.r2[k] = r * r;
+    block.inv_r[k] = 1.0f / r;
+  }
+}
+
+std::vector<uint32_t>& SegmentDolbow::index_scratch() {
+  thread_local std::vector<uint32_t> v;
+  return v;
+}
+
+void SegmentDolbow::gather_block(const Block& block, const Vec3f& a, const Vec3f& b) {
+  groups_.clear();
+  block_ = &block;
+  const Vec3f ab = b - a;
+  const float l2 = ab.squaredNorm();
+  const float inv_l2 = l2 > 0.0f ? 1.0f / l2 : 0.0f;
+  const uint32_t n = uint32_t(block.n);
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) {
+    select_groups_avx2(block.x.data(), block.y.data(), block.z.data(), block.r2.data(), a, ab, inv_l2, n, groups_);
+    n_ = 8 * groups_.size();
+    return;
+  }
+#endif
+  for (uint32_t g = 0; g < n; g += 8) {
+    for (uint32_t i = g; i < g + 8 && i < n; ++i) {
+      const Vec3f d(block.x[i] - a.x(), block.y[i] - a.y(), block.z[i] - a.z());
+      const float t = std::clamp(d.dot(ab) * inv_l2, 0.0f, 1.0f);
+      if ((d - t * ab).squaredNorm() < block.r2[i] * (1.0f + 2e-6f)) {
+        groups_.push_back(g);
+        break;
+      }
+    }
+  }
+  n_ = 8 * groups_.size();
+}
+
 float SegmentDolbow::value(const Vec3f& x) const {
+  if (block_) {
+    const Block& b = *block_;
+#if PBLS_AVX2_KERNELS
+    if (use_avx2_fma()) return value_groups_avx2(x, b, groups_);
+#endif
+    float sw = 0.0f, sp = 0.0f;
+    for (const uint32_t g : groups_) {
+      for (uint32_t i = g; i < g + 8; ++i) {
+        const float dx = x.x() - b.x[i], dy = x.y() - b.y[i], dz = x.z() - b.z[i];
+        const float r2 = dx * dx + dy * dy + dz * dz;
+        if (!(r2 < b.r2[i])) continue;
+        const float q = std::sqrt(r2) * b.inv_r[i];
+        const float a = 1.0f - q, a2 = a * a;
+        const float w = a2 * a2 * (4.0f * q + 1.0f);
+        const float S = b.c[0][i] + dx * (b.c[1][i] + b.c[4][i] * dx) + dy * (b.c[2][i] + b.c[5][i] * dy) +
+                        dz * (b.c[3][i] + b.c[6][i] * dz) + b.c[7][i] * dx * dy + b.c[8][i] * dy * dz +
+                        b.c[9][i] * dx * dz;
+        sp += w * S;
+        sw += w;
+      }
+    }
+    return sw > 0.0f ? sp / sw : kUndefined;
+  }
   const size_t n = x_.size();
 #if PBLS_AVX2_KERNELS
   if (use_avx2_fma()) return value_avx2(x, n, x_.data(), y_.data(), z_.data(), r2_.data(), inv_r_.data(), c_);

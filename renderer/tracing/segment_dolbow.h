@@ -12,6 +12,7 @@
 
 #include "pbls/core/level_set.h"
 
+#include <cstdint>
 #include <vector>
 
 namespace pbls::render {
@@ -39,6 +40,30 @@ class SegmentDolbow {
   /// |x_j - [a, b]| < r_j (their kernel reaches the segment). With
   /// `records` (pack() of the same level set) the copies read from it.
   void gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b, const Records* records = nullptr);
+  /// A compact copy of the points whose support reaches a box (a brick),
+  /// in index order, in blocks of 8 (columns as in c_ below, padded with
+  /// entries of radius 0). gather_block() over a segment inside the box
+  /// selects the blocks of 8 holding a point whose support reaches the
+  /// segment, and value() then sums over those blocks in place: no copy,
+  /// and reads of a few kilobytes that stay in cache instead of the grid's
+  /// rows and fifteen scattered columns.
+  struct Block {
+    uint64_t owner = 0;     // LevelSetGeometry's id; 0: empty
+    uint32_t key = 0;       // brick index
+    size_t n = 0;           // points held
+    std::vector<float> x, y, z, r2, inv_r;
+    std::vector<float> c[10];
+  };
+  /// Fills `block` with the points of `ls` in the grid cells cell_lo - 1 to
+  /// cell_lo + cells (per axis; a brick of `cells` cells at cell_lo and
+  /// the cells its points' supports come from) whose distance to `box` is
+  /// below their radius (times 1 + 1e-4, against rounding).
+  static void build_block(const LevelSet<3>& ls, const int32_t cell_lo[3], int cells, const Box<3>& box,
+                          Block& block);
+  /// Selects the blocks of 8 of `block` that hold a point whose support
+  /// reaches [a, b] (|x_j - [a, b]| < r_j, as gather()). `block` must
+  /// outlive the calls of value() that follow.
+  void gather_block(const Block& block, const Vec3f& a, const Vec3f& b);
   size_t size() const { return n_; }
   /// phi at x, which must lie on the gathered segment; +infinity where no
   /// support reaches x.
@@ -52,6 +77,11 @@ class SegmentDolbow {
   std::vector<float> c_[10];
   std::vector<uint32_t> index_;
   size_t n_ = 0;
+  // After gather_block: the block and its selected groups of 8 (first
+  // entries); value() sums over those. Null after gather().
+  const Block* block_ = nullptr;
+  std::vector<uint32_t> groups_;
+  static std::vector<uint32_t>& index_scratch();
 };
 
 }  // namespace pbls::render

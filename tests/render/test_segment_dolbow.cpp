@@ -89,6 +89,8 @@ TEST_CASE("segment dolbow: the packed gather leaves every hit of the marcher unc
   for (const bool per_point : {false, true}) {
     auto ls = sphere_level_set(per_point);
     LevelSetGeometryParams plain_p, packed_p;
+    // The table is read only by the grid-row gather.
+    plain_p.brick_cache = packed_p.brick_cache = false;
     packed_p.packed_gather = true;
     const LevelSetGeometry plain(ls, plain_p), packed(ls, packed_p);
     CHECK(packed.memory_bytes() >= plain.memory_bytes() + ls->size() * SegmentDolbow::kRecord * sizeof(float));
@@ -111,5 +113,101 @@ TEST_CASE("segment dolbow: the packed gather leaves every hit of the marcher unc
       }
     }
     CHECK(hits > 100);
+  }
+}
+
+TEST_CASE("segment dolbow: the per-thread brick cache finds the grid gather's hits") {
+  // The block (SegmentDolbow::build_block) must hold every point whose
+  // support reaches the brick; summed in blocks of 8 in place, the values
+  // are the grid gather's up to float summation order (a few ulps of terms
+  // of size R = 0.1), so the hits agree to well within the marcher's
+  // tolerance (1e-4 R = 1e-5); a block that drops a point moves the zero
+  // set by up to about the point's weight times its fit's offset, 1e-3 R
+  // and more, and shows as a hit off by more than that or a lost hit.
+  for (const bool per_point : {false, true}) {
+    auto ls = sphere_level_set(per_point);
+    for (const int cells : {1, 3}) {
+      LevelSetGeometryParams grid_p, cache_p;
+      grid_p.brick_cells = cache_p.brick_cells = cells;
+      grid_p.brick_cache = false;
+      const LevelSetGeometry plain(ls, grid_p), cached(ls, cache_p);
+      CHECK(cached.memory_bytes() == plain.memory_bytes());
+      Rng rng(13);
+      int hits = 0;
+      MarchCounters cnt;
+      float worst = 0.0f;
+      for (int i = 0; i < 300; ++i) {
+        Vec3f o(rng.uniform(-1.0f, 1.0f), rng.uniform(-1.0f, 1.0f), rng.uniform(-1.0f, 1.0f));
+        o = 3.0f * o.normalized();
+        const Vec3f aim(rng.uniform(-1.1f, 1.1f), rng.uniform(-1.1f, 1.1f), rng.uniform(-1.1f, 1.1f));
+        const Vec3f d = (aim - o).normalized();
+        float ta = 0.0f, tb = 10.0f;
+        const bool ha = plain.intersect_brute_force(o, d, 0.0f, 10.0f, &ta);
+        bool hb = false;
+        for (uint32_t b = 0; b < cached.num_bricks(); ++b) {
+          float t;
+          if (cached.intersect_brick(b, o, d, 0.0f, tb, &t, &cnt)) {
+            tb = t;
+            hb = true;
+          }
+        }
+        REQUIRE(ha == hb);
+        if (ha) {
+          worst = std::max(worst, std::abs(ta - tb));
+          ++hits;
+        }
+      }
+      CHECK(hits > 100);
+      CHECK(worst <= cached.tolerance());
+      // The cache was used (blocks were built) and reused (fewer builds
+      // than gathers).
+      CHECK(cnt.block_builds > 0);
+      CHECK(cnt.block_builds < cnt.gathers);
+    }
+  }
+}
+
+TEST_CASE("segment dolbow: a brick block gives the grid gather's values, segments on the brick's faces too") {
+  for (const bool per_point : {false, true}) {
+    auto ls = sphere_level_set(per_point);
+    const LevelSetGeometry geom(ls);
+    Rng rng(5);
+    SegmentDolbow plain, from_block;
+    SegmentDolbow::Block blk;
+    int compared = 0, defined = 0;
+    for (int s = 0; s < 300; ++s) {
+      const uint32_t b = uint32_t(rng.uniform(0.0f, 1.0f) * float(geom.num_bricks() - 1));
+      const Box<3> box = geom.brick_box(b);
+      // brick_box's lowest corner is the brick's cell (the grid's origin
+      // plus c times the cell).
+      int32_t c[3];
+      for (int a = 0; a < 3; ++a)
+        c[a] = int32_t(std::lround((box.lo[a] - ls->grid().origin()[a]) / ls->grid().cell_size()));
+      SegmentDolbow::build_block(*ls, c, 1, box, blk);
+      // Ends anywhere in the closed box, a third of them on a face.
+      auto pick = [&] {
+        Vec3f x;
+        for (int a = 0; a < 3; ++a) x[a] = box.lo[a] + rng.uniform(0.0f, 1.0f) * (box.hi[a] - box.lo[a]);
+        if (s % 3 == 0) x[s % 2 ? 0 : 2] = s % 2 ? box.lo[0] : box.hi[2];
+        return x;
+      };
+      const Vec3f a = pick(), e = pick();
+      plain.gather(*ls, a, e);
+      from_block.gather_block(blk, a, e);
+      // Whole groups of 8: at least the grid gather's points.
+      CHECK(from_block.size() >= plain.size());
+      for (int k = 0; k <= 4; ++k) {
+        const Vec3f x = a + (float(k) / 4.0f) * (e - a);
+        const float vp = plain.value(x), vb = from_block.value(x);
+        ++compared;
+        REQUIRE(std::isfinite(vp) == std::isfinite(vb));
+        if (!std::isfinite(vp)) continue;
+        ++defined;
+        // Summation order only: a few ulps of terms of size R = 0.1.
+        CHECK(std::abs(vp - vb) <= 1e-6f);
+      }
+    }
+    CHECK(compared == 300 * 5);
+    CHECK(defined > compared / 2);
   }
 }

@@ -64,6 +64,12 @@ struct LevelSetGeometryParams {
   /// a median 5.5% of the level set's tracing CPU time (docs/tracing.md
   /// sec. 7), not worth doubling the level set's memory.
   bool packed_gather = false;
+  /// Gather from a per-thread cache of compact per-brick copies of the
+  /// points whose support reaches the brick (SegmentDolbow::Block): the same
+  /// hits bit for bit as the level set's grid, no memory per level set
+  /// (kBrickCacheSlots blocks per thread, a few kilobytes each). Off: the
+  /// grid-row gather (for measuring the difference).
+  bool brick_cache = true;
 };
 
 /// Work done by intersection queries; accumulate per thread and sum.
@@ -74,7 +80,9 @@ struct MarchCounters {
   uint64_t gathers = 0;      ///< runs of sub-cells whose points were gathered
   uint64_t gathered = 0;     ///< points gathered, summed over the runs
   uint64_t hits = 0;
+  uint64_t block_builds = 0; ///< brick blocks built (misses of the per-thread brick cache)
   MarchCounters& operator+=(const MarchCounters& o) {
+    block_builds += o.block_builds;
     bricks += o.bricks;
     evaluations += o.evaluations;
     refinements += o.refinements;
@@ -100,6 +108,10 @@ class LevelSetGeometry {
   /// Sub-cells per grid-cell edge used to skip sign-definite space inside a
   /// brick (see the file comment).
   static constexpr int kSubcellsPerCell = 4;
+  /// Blocks in each thread's brick cache (direct mapped by brick index).
+  /// 64: at brick_cells = 1 a block holds about 160 points, 10 kB, so the
+  /// cache is about 0.6 MB a thread, the size of a core's L2.
+  static constexpr int kBrickCacheSlots = 256;
 
   /// Builds the bricks (in parallel). Throws pbls::Error for an empty level
   /// set or parameters out of range.
@@ -174,6 +186,9 @@ class LevelSetGeometry {
   // point (segment_dolbow.h), built once with the bricks.
   struct Packed;
   std::shared_ptr<const Packed> packed_;
+  // Unique per geometry, never reused: the key of the per-thread brick
+  // cache (an address could be reused by a later geometry).
+  uint64_t id_ = 0;
   Box<3> bounds_;
   double build_seconds_ = 0.0;
 
