@@ -12,6 +12,7 @@
 #include "commands.h"
 
 #include "pbls/base/atomic_file.h"
+#include "render/tracing/level_set_geometry.h"
 #include "render/tracing/pipeline.h"
 #include "render/tracing/scene_file.h"
 #include "render/tracing/sequence.h"
@@ -288,6 +289,11 @@ int render_scene(int argc, char** argv) {
         {"level_sets", ss.level_sets},
         {"level_set_points", ss.level_set_points},
         {"bricks", ss.bricks},
+        {"level_set_bytes", ss.level_set_bytes},
+        {"level_set_bytes_per_point",
+         ss.level_set_points ? double(ss.level_set_bytes) / double(ss.level_set_points) : 0.0},
+        {"level_set_brick_cache_blocks_per_thread", render::LevelSetGeometry::kBrickCacheSlots},
+        {"level_set_block_builds", stats.trace.march.block_builds},
         {"level_set_build_seconds", job.build.level_set_build_seconds},
         {"level_set_evaluations", stats.trace.march.evaluations},
         {"triangles", ss.triangles},

@@ -11,6 +11,7 @@ add_library(pbls_bench STATIC
   bench_poisson.cpp
   bench_chapter7_wcsph.cpp
   bench_chapter7_filter.cpp
+  bench_frame.cpp
   bench_render.cpp
   bench_vs_openvdb.cpp
   openvdb_reference.cpp
@@ -21,3 +22,7 @@ target_link_libraries(pbls_bench
   PUBLIC pbls::cli
   PRIVATE pbls::core pbls::evolution pbls::mesh pbls::io pbls::fluids pbls::testing
           pbls::render pbls::imaging nlohmann_json::nlohmann_json TBB::tbb OpenVDB::openvdb pbls_options)
+# bench frame runs Blender on this script (cycles_frame.py) when Blender is
+# installed; --cycles-script overrides the path.
+set_source_files_properties(bench_frame.cpp PROPERTIES
+  COMPILE_DEFINITIONS "PBLS_CYCLES_SCRIPT=\"${CMAKE_CURRENT_SOURCE_DIR}/cycles_frame.py\"")

@@ -5,6 +5,7 @@ namespace pbls::app {
 int bench_core(int argc, char** argv);
 int bench_convert(int argc, char** argv);
 int bench_render(int argc, char** argv);
+int bench_frame(int argc, char** argv);
 int bench_enright(int argc, char** argv);
 int bench_zalesak(int argc, char** argv);
 int bench_vortex(int argc, char** argv);
@@ -24,6 +25,8 @@ const Benchmark kBenchmarks[] = {
     {"core", "MLS fit, Dolbow and neighbour-query throughput; convergence orders", bench_core},
     {"convert", "mesh conversion throughput and stage shares, 1 and all threads", bench_convert},
     {"render", "primary rays on a torus: level sets against fair triangle and OpenVDB baselines", bench_render},
+    {"frame", "whole path-traced frames: triangles, a level set and (if installed) Cycles on one scene",
+     bench_frame},
     {"enright", "Enright's 3D deformation test: volume loss at t = 1.5 and 3, shape error", bench_enright},
     {"zalesak", "3D Zalesak sphere, one revolution: volume loss, shape error", bench_zalesak},
     {"vortex", "2D single vortex, T = 8: area loss, shape error", bench_vortex},

@@ -419,6 +419,7 @@ uint32_t Scene::add_level_set(std::shared_ptr<const LevelSetGeometry> geometry, 
     stats_.level_sets += 1;
     stats_.level_set_points += geometry->level_set().size();
     stats_.bricks += geometry->num_bricks();
+    stats_.level_set_bytes += geometry->level_set().memory_bytes() + geometry->memory_bytes();
     stats_.level_set_build_seconds += geometry->build_seconds();
   }
   RTCGeometry inst = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_INSTANCE);

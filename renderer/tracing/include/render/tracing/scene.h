@@ -31,6 +31,9 @@ struct SceneStats {
   size_t level_sets = 0;
   size_t level_set_points = 0;
   size_t bricks = 0;
+  /// Everything kept per level set: its points, values, fits, grid, bricks
+  /// and masks (the brick cache is per thread, not counted here).
+  size_t level_set_bytes = 0;
   double level_set_build_seconds = 0.0;  ///< MLS fits and bricks
 };
 
