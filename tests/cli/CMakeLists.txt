@@ -7,6 +7,7 @@ pbls_add_test_suite(test_cli
   test_args.cpp
   test_help.cpp
   test_bench_chapter7.cpp
+  test_bench_frame.cpp
 )
 target_link_libraries(test_cli PRIVATE pbls::cli nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli PRIVATE PBLS_EXE="$<TARGET_FILE:pbls>")
