@@ -36,9 +36,10 @@
 /// crossed without a single evaluation.
 ///
 /// Evaluation is value only while marching and refining; the gradient once,
-/// at the hit. Before a run is marched, the points whose support reaches it
-/// are gathered (a few dozen, where the grid query around a sample reads
-/// about 200), and the samples inside the run sum over those; samples on a
+/// at the hit. Before a run is marched, the groups of 8 points whose support
+/// reaches it are selected from the brick's block (a compact copy of the
+/// points reaching the brick, kept in a per-thread cache; docs/tracing.md
+/// sec. 2), and the samples inside the run sum over those; samples on a
 /// brick's faces, which the neighbouring brick sees too, use the core's
 /// LevelSet::dolbow so that both sides get the same bits.
 #pragma once
@@ -62,7 +63,8 @@ struct LevelSetGeometryParams {
   /// line per point (segment_dolbow.h): the same hits bit for bit, 64 more
   /// bytes per point. Off by default: on the loaded 2-core machine it saved
   /// a median 5.5% of the level set's tracing CPU time (docs/tracing.md
-  /// sec. 7), not worth doubling the level set's memory.
+  /// sec. 8), not worth doubling the level set's memory. Read only by the
+  /// grid-row gather (brick_cache = false).
   bool packed_gather = false;
   /// Gather from a per-thread cache of compact per-brick copies of the
   /// points whose support reaches the brick (SegmentDolbow::Block): the same
@@ -78,7 +80,7 @@ struct MarchCounters {
   uint64_t evaluations = 0;  ///< value evaluations (marching and refinement)
   uint64_t refinements = 0;  ///< of those, evaluations by the secant refinement
   uint64_t gathers = 0;      ///< runs of sub-cells whose points were gathered
-  uint64_t gathered = 0;     ///< points gathered, summed over the runs
+  uint64_t gathered = 0;     ///< points gathered (with the brick cache: 8 per selected group), summed over the runs
   uint64_t hits = 0;
   uint64_t block_builds = 0; ///< brick blocks built (misses of the per-thread brick cache)
   MarchCounters& operator+=(const MarchCounters& o) {
