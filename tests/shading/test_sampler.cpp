@@ -193,3 +193,24 @@ TEST_CASE("Sampler: deep dimensions fall back to a hashed stream, still determin
   for (int k = 0; k < 200; ++k) equal += ((k % 2) ? s.get_1d() : s.get_2d().y()) == first[k];
   CHECK(equal < 4);
 }
+
+TEST_CASE("Sobol: the byte-table evaluation gives the bitwise definition's bits") {
+  // sobol_u32 (four table lookups) must equal sobol_u32_bitwise (one XOR
+  // per set bit of the index, the definition) for every index the sampler
+  // can pass: the Owen-shuffled indices are arbitrary 32-bit numbers, so
+  // check the edges of each byte and a hashed spread of full-width indices.
+  for (int dim = 0; dim < 2; ++dim) {
+    for (uint32_t b = 0; b < 4; ++b)
+      for (const uint32_t x : {0u, 1u, 0x80u, 0xffu, 0x5au})
+        CHECK(sobol_u32(x << (8 * b), dim) == sobol_u32_bitwise(x << (8 * b), dim));
+    uint32_t h = 12345u;
+    for (int i = 0; i < 100000; ++i) {
+      h = owen_scramble(uint32_t(i), 0x9e3779b9u) ^ (h * 747796405u + 2891336453u);
+      REQUIRE(sobol_u32(h, dim) == sobol_u32_bitwise(h, dim));
+    }
+  }
+  // The table is a compile-time constant: its use in constant expressions
+  // is checked by the compiler too.
+  static_assert(sobol_u32(0xffffffffu, 0) == 0xffffffffu);
+  static_assert(sobol_u32(0xdeadbeefu, 1) == sobol_u32_bitwise(0xdeadbeefu, 1));
+}

@@ -60,13 +60,46 @@ inline constexpr std::array<std::array<uint32_t, 32>, 2> kDirections = {
 
 constexpr int kSobolDimensions = 2;
 
-/// Coordinate `dim` (0 or 1) of Sobol point `index`, as a 32-bit fraction.
-constexpr uint32_t sobol_u32(uint32_t index, int dim) {
+/// Coordinate `dim` (0 or 1) of Sobol point `index`, as a 32-bit fraction,
+/// by the definition: one XOR per set bit. The sampler's indices are
+/// Owen-shuffled, so about 16 random bits of 32 are set and the branch
+/// mispredicts about half the time; sobol_u32 gives the same bits faster.
+constexpr uint32_t sobol_u32_bitwise(uint32_t index, int dim) {
   uint32_t x = 0;
   for (int k = 0; index != 0; index >>= 1, ++k) {
     if (index & 1u) x ^= sobol_detail::kDirections[dim][k];
   }
   return x;
+}
+
+namespace sobol_detail {
+
+/// XOR is associative, so the XOR over the set bits of index is the XOR of
+/// the XORs over each of its four bytes: per dimension and byte position,
+/// the 256 partial XORs (8 kB for both dimensions, which stays in L1).
+constexpr std::array<std::array<uint32_t, 256>, 4> byte_tables(const std::array<uint32_t, 32>& v) {
+  std::array<std::array<uint32_t, 256>, 4> t{};
+  for (int b = 0; b < 4; ++b)
+    for (uint32_t x = 0; x < 256; ++x) {
+      uint32_t r = 0;
+      for (int k = 0; k < 8; ++k)
+        if ((x >> k) & 1u) r ^= v[size_t(8 * b + k)];
+      t[size_t(b)][x] = r;
+    }
+  return t;
+}
+inline constexpr std::array<std::array<std::array<uint32_t, 256>, 4>, 2> kByteTables = {
+    byte_tables(kDirections[0]), byte_tables(kDirections[1])};
+
+}  // namespace sobol_detail
+
+/// Coordinate `dim` (0 or 1) of Sobol point `index`, as a 32-bit fraction:
+/// sobol_u32_bitwise's bits by four table lookups, branch-free (the
+/// sampler's scrambled_sobol_2d was 45% of the CPU time of a diffuse
+/// triangle frame in `pbls bench frame` with the bitwise loop).
+constexpr uint32_t sobol_u32(uint32_t index, int dim) {
+  const auto& t = sobol_detail::kByteTables[size_t(dim)];
+  return t[0][index & 255u] ^ t[1][(index >> 8) & 255u] ^ t[2][(index >> 16) & 255u] ^ t[3][index >> 24];
 }
 
 constexpr uint32_t reverse_bits(uint32_t x) {
