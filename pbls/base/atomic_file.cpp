@@ -3,13 +3,17 @@
 #include "pbls/base/error.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <filesystem>
+#include <mutex>
+#include <set>
 #include <system_error>
 
 namespace pbls {
@@ -59,12 +63,60 @@ void sync_directory(const std::filesystem::path& dir) {
   }
 }
 
+// This host's name as it goes into temporaries' names: without '.' (the
+// name's fields are dot-separated) or '/'.
+const std::string& host_name() {
+  static const std::string host = [] {
+    char buf[256] = {};
+    std::string h = ::gethostname(buf, sizeof buf - 1) == 0 && buf[0] ? std::string(buf) : std::string("localhost");
+    for (char& c : h)
+      if (c == '.' || c == '/') c = '_';
+    return h;
+  }();
+  return host;
+}
+
+// Removes, once per directory and process, the temporaries in `dir` that a
+// process of this host left when it died before renaming them (see
+// write_atomically in atomic_file.h). Such a name can never be renamed by
+// anyone: its writer is gone, and a new process with that pid makes names
+// with its own counter, which a stale file only makes it skip (O_EXCL).
+void remove_stale_temporaries(const std::filesystem::path& dir) {
+  static std::mutex mutex;
+  static std::set<std::string> swept;
+  std::error_code ec;
+  const std::filesystem::path key = std::filesystem::absolute(dir, ec);
+  {
+    std::lock_guard lock(mutex);
+    if (!swept.insert(key.string()).second) return;
+  }
+  const std::string mark = ".pbls-tmp." + host_name() + ".";
+  std::vector<std::filesystem::path> stale;
+  for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string f = it->path().filename().string();
+    const size_t at = f.rfind(mark);
+    if (f.empty() || f[0] != '.' || at == std::string::npos) continue;
+    // "<pid>.<n>" after the mark, both decimal.
+    const std::string rest = f.substr(at + mark.size());
+    const size_t dot = rest.find('.');
+    if (dot == 0 || dot == std::string::npos || dot + 1 == rest.size() ||
+        rest.find_first_not_of("0123456789.") != std::string::npos || rest.find('.', dot + 1) != std::string::npos)
+      continue;
+    const long pid = std::strtol(rest.substr(0, dot).c_str(), nullptr, 10);
+    if (pid <= 0 || pid == long(::getpid())) continue;
+    if (::kill(pid_t(pid), 0) != 0 && errno == ESRCH) stale.push_back(it->path());
+  }
+  for (const auto& p : stale) ::unlink(p.c_str());
+}
+
 void rename_over(const std::string& tmp, const std::string& path) {
   if (::rename(tmp.c_str(), path.c_str()) != 0)
     throw Error("cannot write '" + path + "': cannot rename the temporary over it: " + errno_message(errno));
 }
 
 }  // namespace
+
+std::string temporary_mark(long pid) { return ".pbls-tmp." + host_name() + "." + std::to_string(pid) + "."; }
 
 void detail::set_atomic_write_hook(std::function<void(const std::string&)> h) { hook() = std::move(h); }
 
@@ -77,9 +129,11 @@ void write_atomically(const std::string& path, const std::function<void(const st
   // process-wide counter, created with O_EXCL; retry if a stale file of a
   // crashed process with a recycled pid holds it.
   static std::atomic<unsigned long> counter{0};
+  remove_stale_temporaries(dir);
+  const std::string mark = temporary_mark(long(::getpid()));
   std::string tmp;
   for (int attempt = 0;; ++attempt) {
-    tmp = (dir / ("." + name + ".pbls-tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++))).string();
+    tmp = (dir / ("." + name + mark + std::to_string(counter++))).string();
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd >= 0) {
       ::close(fd);

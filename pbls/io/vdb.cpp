@@ -2,6 +2,8 @@
 
 #include "pbls/base/atomic_file.h"
 #include "pbls/base/error.h"
+#include "pbls/base/format.h"
+#include "pbls/base/memory.h"
 
 #include <Eigen/Geometry>
 #include <assimp/Exporter.hpp>
@@ -41,25 +43,49 @@ openvdb::FloatGrid::Ptr sample_grid(const LevelSet<3>& ls, const VdbExportParams
   init_openvdb();
   const double h = p.voxel_size;
   const float band = float(p.half_width * h);
-  auto grid = openvdb::FloatGrid::create(band);
-  grid->setTransform(openvdb::math::Transform::createLinearTransform(h));
-  grid->setGridClass(openvdb::GRID_LEVEL_SET);
-  grid->setName(p.grid_name);
-
   const auto& g = ls.grid();
   const auto& pts = ls.points();
   const float cell = g.cell_size();
   const float reach = band + std::sqrt(3.0f) * cell;
+  auto near_band = [&](size_t l) {
+    for (uint32_t i = g.cell_begin(l), e = g.cell_end(l); i < e; ++i)
+      if (std::abs(pts.value[i]) < reach) return true;
+    return false;
+  };
   struct Voxel {
     openvdb::Coord ijk;
     float value;
   };
+  // Refused before any voxel is made when it cannot fit: at most
+  // (cell / h + 1)^3 voxels in each cell near the band, each a Voxel in a
+  // thread's list and in the sorted copy (2 x 16 bytes) and a leaf value in
+  // the tree (4 bytes, plus its active mask and node overhead: 8).
+  {
+    size_t near = 0;
+    for (size_t l = 0; l < g.num_cells(); ++l) near += near_band(l);
+    const double per_cell = std::pow(double(cell) / h + 1.0, 3.0);
+    const double voxels = double(near) * per_cell;
+    const double bytes = voxels * 40.0;
+    check_memory("OpenVDB export: a voxel size of " + format_number(h) + " (" + format_number(voxels) +
+                     " voxels at most, in " + std::to_string(near) + " cells of the band)",
+                 bytes >= 1.8e19 ? UINT64_MAX : uint64_t(bytes), "40 bytes a voxel while the grid is built");
+  }
+  // OpenVDB's linear map needs a determinant h^3 above its tolerance
+  // (1e-15 for doubles): it throws ArithmeticError ("Non-zero scale values
+  // required") for voxels below about 1e-5.
+  auto grid = openvdb::FloatGrid::create(band);
+  try {
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(h));
+  } catch (const openvdb::Exception& e) {
+    throw Error("OpenVDB export: a voxel size of " + format_number(h) + " is too small for OpenVDB's transform (" +
+                e.what() + "); give a voxel size of 1e-5 or more, or scale the scene");
+  }
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  grid->setName(p.grid_name);
+
   tbb::enumerable_thread_specific<std::vector<Voxel>> found;
   tbb::parallel_for(size_t(0), g.num_cells(), [&](size_t l) {
-    const uint32_t b = g.cell_begin(l), e = g.cell_end(l);
-    bool near = false;
-    for (uint32_t i = b; i < e && !near; ++i) near = std::abs(pts.value[i]) < reach;
-    if (!near) return;
+    if (!near_band(l)) return;
     const Box<3> box = g.cell_box(g.unlinear(l));
     // Voxel ijk sits at world h * ijk; it belongs to the cell holding that
     // point, so each voxel is visited once.
@@ -103,8 +129,31 @@ PointCloud<3> read_vdb_level_set(const std::string& path, const std::string& gri
   try {
     openvdb::io::File file(path);
     file.open();
+    // Refused before the trees are read when they and the points made from
+    // them cannot fit: OpenVDB's writer stores each grid's in-memory size
+    // and active voxel count in its metadata (file_mem_bytes,
+    // file_voxel_count; 0 when a writer left them out). Each active voxel
+    // becomes a point of the level set: 128 bytes, as a mesh conversion's
+    // points (scene_shapes.cpp), for the point, its fit and the grid.
+    uint64_t tree_bytes = 0, voxels = 0;
+    const openvdb::GridPtrVecPtr metas = file.readAllGridMetadata();  // held: the loop reads through it
+    for (const auto& meta : *metas) {
+      auto count = [&](const char* key) -> uint64_t {
+        const auto m = meta->getMetadata<openvdb::Int64Metadata>(key);
+        return m && m->value() > 0 ? uint64_t(m->value()) : 0;
+      };
+      tree_bytes += count(openvdb::GridBase::META_FILE_MEM_BYTES);
+      if (grid_name.empty() || meta->getName() == grid_name)
+        voxels = std::max(voxels, count(openvdb::GridBase::META_FILE_VOXEL_COUNT));
+    }
+    const uint64_t cap = UINT64_MAX / 256;
+    check_memory(path + ": a grid of " + std::to_string(voxels) + " active voxels",
+                 std::min(tree_bytes, cap) + std::min(voxels, cap) * 128,
+                 bytes_text(tree_bytes) + " of trees as the file says, and 128 bytes a point made from a voxel");
     grids = file.getGrids();
     file.close();
+  } catch (const Error&) {
+    throw;
   } catch (const std::exception& e) {
     throw Error(path + ": cannot read as an OpenVDB file: " + e.what());
   }

@@ -2,6 +2,8 @@
 #include "pbls/base/timing.h"
 
 #include "pbls/base/error.h"
+#include "pbls/base/format.h"
+#include "pbls/base/memory.h"
 
 #include <tbb/parallel_for.h>
 
@@ -159,6 +161,20 @@ MeshConversion convert_mesh(const TriangleMesh& mesh, const MeshConvertParams& p
   out.times.bvh = seconds_since(t0);
 
   const double H = resolve_spacing(mesh, md, params, &out.stats.budget_iterations);
+  {
+    // Refused before any sample is made when the points cannot fit: the
+    // uniform-case count of resolve_spacing's first guess (3 surface
+    // points per H^2 of area plus 2 band H / H^3 per unit area of band; the
+    // box volume over H^3 for volume sampling), 128 bytes a point as for a
+    // point budget (scene_shapes.cpp). A point budget has already been
+    // checked by its reader and resolved to a spacing that meets it.
+    const double n = params.sampling.volume
+                         ? mesh.bounds().volume() / (H * H * H)
+                         : mesh.total_area() * (3.0 + 2.0 * params.sampling.band) / (H * H);
+    const double bytes = n * 128.0;
+    check_memory("mesh conversion: a spacing of " + format_number(H) + " (about " + format_number(n) + " points)",
+                 bytes >= 1.8e19 ? UINT64_MAX : uint64_t(bytes), "128 bytes a point for the conversion, the fits and the grid");
+  }
   const FaceAdjacency adj = face_adjacency(mesh);
   Sampling s = sample_all(mesh, adj, md.bvh(), params, H);
   out.times.sizing = s.t_sizing;

@@ -41,19 +41,21 @@ void check_variance(const Image& var, const Image& colour, const char* which) {
                       std::to_string(x) + ", " + std::to_string(y) + ")");
 }
 
-// Samples per pixel: the parameter, else the "spp" metadata, else 0
-// (unknown).
+// Samples per pixel: the parameter, else the metadata the renderer writes
+// (kSamplesMetadata, "pbls:spp"), else a plain "spp" (images from other
+// tools, older renders), else 0 (unknown).
 long long samples_of(long long param, const RenderLayers& im, const char* which) {
   if (param < 0) throw Error(std::string("image diff: the ") + which + "'s sample count must be positive");
   long long n = param;
   if (n == 0) {
-    const auto it = im.metadata.find("spp");
+    auto it = im.metadata.find(kSamplesMetadata);
+    if (it == im.metadata.end()) it = im.metadata.find("spp");
     if (it == im.metadata.end()) return 0;
     errno = 0;
     char* end = nullptr;
     n = std::strtoll(it->second.c_str(), &end, 10);
     if (it->second.empty() || *end != '\0' || errno == ERANGE || n < 1)
-      throw Error(std::string("image diff: the ") + which + "'s metadata spp '" + it->second +
+      throw Error(std::string("image diff: the ") + which + "'s metadata " + it->first + " '" + it->second +
                   "' is not a positive integer");
   }
   if (n == 1)

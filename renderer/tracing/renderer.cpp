@@ -1,4 +1,5 @@
 #include "render/tracing/renderer.h"
+#include "render/imaging/image_diff.h"
 #include "pbls/base/timing.h"
 
 #include "pbls/base/error.h"
@@ -109,7 +110,7 @@ RenderLayers render(const Scene& scene, const Camera& camera, const Filter& filt
     stats->samples = uint64_t(s.width) * uint64_t(s.height) * uint64_t(s.spp);
     stats->seconds = seconds_since(t0);
   }
-  out.metadata["pbls:spp"] = std::to_string(s.spp);
+  out.metadata[kSamplesMetadata] = std::to_string(s.spp);  // read by compare_images (image_diff.h)
   out.metadata["pbls:seed"] = std::to_string(s.seed);
   out.metadata["pbls:integrator"] = integrator.name();
   return out;

@@ -230,11 +230,11 @@ void write_record(const fs::path& out, const std::string& name, const FrameOutco
   });
 }
 
-// Removes the temporaries (atomic_file.h: ".<file>.pbls-tmp.<pid>.<n>") of
+// Removes the temporaries (atomic_file.h: ".<file>.pbls-tmp.<host>.<pid>.<n>") of
 // a frame's outputs left by process `pid`, which held the frame's claim on
 // this host and is gone: no live process writes under those names.
 void remove_dead_temporaries(const fs::path& out, const std::string& key, long pid) {
-  const std::string prefix = "." + key + ".", mark = ".pbls-tmp." + std::to_string(pid) + ".";
+  const std::string prefix = "." + key + ".", mark = temporary_mark(pid);
   std::error_code ec;
   std::vector<fs::path> dead;
   for (fs::directory_iterator it(out, ec), end; !ec && it != end; it.increment(ec)) {

@@ -24,7 +24,12 @@ inline const std::string& scratch_path(const std::string& extension) {
 }
 
 /// Writes the input to the scratch file; false if that failed.
+/// The old file is unlinked first, not truncated: ext4 (auto_da_alloc)
+/// flushes a file truncated and rewritten to the disk when it is closed,
+/// which made every execution wait for the disk (fuzz_ply: 120 executions
+/// a second instead of 1500 on this project's machine).
 inline bool write_input(const std::string& path, const uint8_t* data, size_t size) {
+  ::unlink(path.c_str());
   FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) return false;
   const bool ok = std::fwrite(data, 1, size, f) == size;

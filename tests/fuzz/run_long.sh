@@ -5,22 +5,37 @@
 # to .../artifacts/. Prints each target's executions and the total. A crash
 # is fixed, and its input copied to tests/fuzz/regressions/<target>/.
 #   tests/fuzz/run_long.sh BUILD_DIR SECONDS [JOBS]
-# TARGETS="ply mesh" limits the run to those targets.
+# TARGETS="ply mesh" limits the run to those targets. The sanitizers'
+# options and suppressions are those of the debug-asan test preset
+# (CMakePresets.json). fuzz_mesh and fuzz_vdb run in fork mode with hangs
+# and out-of-memory inside Debian's assimp and OpenVDB counted and skipped
+# (known/README.md), as in their short runs; a crash or a sanitizer report
+# still stops the job and leaves its input in artifacts/.
 set -eu
 src=$(cd "$(dirname "$0")" && pwd)
 build=$1 seconds=$2 jobs=${3:-1}
+supp="$src/../sanitizers"
+export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:suppressions=$supp/asan.supp"
+export LSAN_OPTIONS="suppressions=$supp/lsan.supp"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$supp/ubsan.supp"
 run() {
   t=$1
   w="$build/tests/fuzz/long/$t"
   mkdir -p "$w/corpus" "$w/artifacts"
-  dict=""
+  dict="" fork=""
   if [ "$t" = scene ]; then dict="-dict=$src/scene.dict"; fi
+  if [ "$t" = mesh ] || [ "$t" = vdb ]; then fork="-fork=1 -ignore_ooms=1 -ignore_timeouts=1"; fi
   # shellcheck disable=SC2086
   TMPDIR="$w" nice "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=3072 \
-    -timeout=20 -print_final_stats=1 -artifact_prefix="$w/artifacts/" $dict "$w/corpus" "$src/corpus/$t" \
+    -timeout=20 -print_final_stats=1 -artifact_prefix="$w/artifacts/" $fork $dict "$w/corpus" "$src/corpus/$t" \
     >"$w/log.txt" 2>&1 || echo "fuzz_$t: stopped with a finding, see $w/log.txt and $w/artifacts/"
+  # Executions: the final statistics, or in fork mode the last status line
+  # ("#N: cov: ... oom/timeout/crash: a/b/c ...").
   n=$(sed -n 's/^stat::number_of_executed_units: *//p' "$w/log.txt" | tail -n 1)
-  echo "fuzz_$t: ${n:-0} executions in $seconds s; corpus $(ls "$w/corpus" | wc -l) inputs; artifacts $(ls "$w/artifacts" | wc -l)"
+  if [ -n "$fork" ]; then n=$(sed -n 's/^#\([0-9]*\): cov:.*/\1/p' "$w/log.txt" | tail -n 1); fi
+  skipped=$(grep -o 'oom/timeout/crash: [0-9/]*' "$w/log.txt" | tail -n 1)
+  echo "fuzz_$t: ${n:-0} executions in $seconds s; corpus $(ls "$w/corpus" | wc -l) inputs;" \
+    "artifacts $(ls "$w/artifacts" | wc -l)${skipped:+; $skipped}"
 }
 mkdir -p "$build/tests/fuzz/long"
 if [ "$jobs" -gt 1 ]; then

@@ -10,7 +10,10 @@
 #include <doctest/doctest.h>
 
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 
@@ -63,6 +66,39 @@ TEST_CASE("atomic write: success renames the temporary over the target") {
   struct stat st {};
   REQUIRE(::stat(path.c_str(), &st) == 0);
   CHECK((st.st_mode & 0777) == (0666 & ~mask));
+}
+
+TEST_CASE("atomic write: stale temporaries of dead processes of this host are removed, no others") {
+  test::TempDir dir("atomic-stale");
+  // A pid that is gone: a child that has exited and been reaped.
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) ::_exit(0);
+  int status = 0;
+  REQUIRE(::waitpid(child, &status, 0) == child);
+  const std::string mine = temporary_mark(long(::getpid()));
+  CHECK(mine.find(".pbls-tmp.") == 0);
+  auto touch = [&](const std::string& name) { std::ofstream(dir.file(name)) << "partial"; };
+  // What a render killed by SIGKILL left: its EXR's and its PNG's.
+  touch(".frame.exr" + temporary_mark(child) + "0");
+  touch(".frame.png" + temporary_mark(child) + "1");
+  touch(".other.ply" + temporary_mark(child) + "7");
+  // Kept: a live process's (pid 1 and this one), another host's, not ours.
+  touch(".frame.exr" + temporary_mark(1) + "0");
+  touch(".frame.exr" + mine + "999");
+  touch(".frame.exr.pbls-tmp.other-host." + std::to_string(child) + ".0");
+  touch("notes" + temporary_mark(child) + "0");
+  touch(".frame.exr" + temporary_mark(child) + "x");
+  write_exr(dir.file("frame.exr"), small_layers());
+  std::vector<std::string> kept = {".frame.exr" + temporary_mark(1) + "0",
+                                   ".frame.exr" + mine + "999",
+                                   ".frame.exr" + temporary_mark(child) + "x",
+                                   ".frame.exr.pbls-tmp.other-host." + std::to_string(child) + ".0",
+                                   "frame.exr",
+                                   "notes" + temporary_mark(child) + "0"};
+  std::sort(kept.begin(), kept.end());
+  CHECK(dir.entries() == kept);
+  CHECK(read_layers(dir.file("frame.exr")).color.data() == small_layers().color.data());
 }
 
 TEST_CASE("atomic write: failures leave the old file and no temporary") {

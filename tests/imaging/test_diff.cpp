@@ -125,6 +125,36 @@ TEST_CASE("Z-test with estimated variance: Student-t keeps the rate, the normal 
   CHECK_THROWS_AS(compare_images(a, b, one), Error);
 }
 
+TEST_CASE("sample counts: the renderer's key pbls:spp, else spp; the renderer's wins") {
+  const Image mean = test::pattern(16, 16);
+  RenderLayers a = sampled(mean, 0.05f, 8, 11);
+  RenderLayers b = sampled(mean, 0.05f, 8, 12);
+  a.metadata.clear();
+  b.metadata.clear();
+  // What render() stamps (renderer.cpp) and an EXR carries back.
+  CHECK(std::string(kSamplesMetadata) == "pbls:spp");
+  a.metadata["pbls:spp"] = "8";
+  b.metadata["pbls:spp"] = "6";
+  DiffResult r = compare_images(a, b);
+  CHECK(r.student_t);
+  CHECK(r.render_spp == 8);
+  CHECK(r.reference_spp == 6);
+  // A plain spp (other tools, older renders) is the fallback.
+  b.metadata.clear();
+  b.metadata["spp"] = "5";
+  r = compare_images(a, b);
+  CHECK(r.student_t);
+  CHECK(r.reference_spp == 5);
+  b.metadata["pbls:spp"] = "7";
+  CHECK(compare_images(a, b).reference_spp == 7);
+  // Only one count known: no Student's t.
+  b.metadata.clear();
+  CHECK(!compare_images(a, b).student_t);
+  // A bad value is named with its key.
+  a.metadata["pbls:spp"] = "many";
+  CHECK_THROWS_WITH_AS(compare_images(a, b), doctest::Contains("metadata pbls:spp 'many'"), Error);
+}
+
 TEST_CASE("Z-test: zero variance passes equal values and rounding, fails a real difference") {
   RenderLayers a, b;
   a.color = Image(16, 16, 3, 0.3f);

@@ -1,7 +1,8 @@
 #!/bin/bash
 # Fault tests of the program (registered by tests/render/CMakeLists.txt),
 # each a few seconds with tiny renders:
-#   memory  a film or point budget too large for the available memory is
+#   memory  a film, point budget, mesh conversion spacing, .vdb grid or
+#           .vdb export voxel size too large for the available memory is
 #           refused before anything is built, naming the key (or option)
 #           and the estimated size; nothing is written;
 #   disk    a write that hits the file-size limit (ulimit -f, SIGXFSZ
@@ -10,7 +11,8 @@
 #           outputs intact and no temporary behind;
 #   kill    SIGKILL at random moments (TRIALS of them, seeded), mid-image
 #           and mid-sequence: every file at an output's name is complete
-#           (reads back), and the next run finishes the sequence, resuming;
+#           (reads back), and the next run finishes the sequence, resuming,
+#           and removes the temporaries the killed runs left;
 #   sigint  SIGINT mid-render: exit 130, a message, no output, no temporary.
 #   faults.sh PBLS SCENES_DIR WORK_DIR memory|disk|kill|sigint [TRIALS]
 set -u
@@ -72,7 +74,33 @@ JSON
   printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n' >tet.obj
   PBLS_MEMORY_LIMIT=1G expect_error "point budget" "/shapes/0/points: a point budget of 2000000000 needs an estimated 238 GiB" -- \
     "$pbls" render budget.json --out "$work/out3"
-  for d in out1 out2 out3; do [ -e "$work/$d" ] && fail "$d was created for a refused scene"; done
+  # Grids: a mesh conversion at a spacing far too fine for its mesh (the
+  # tetrahedron, area 2.37: about 2e11 points at 1e-5), from a scene and
+  # from `pbls convert`; a .vdb whose grid has more active voxels than fit;
+  # a .vdb export at a voxel size far too fine.
+  sed 's/"points": 2000000000/"spacing": 1e-5/' budget.json >spacing.json
+  PBLS_MEMORY_LIMIT=1G expect_error "mesh conversion spacing, scene" "/shapes/0/mesh: mesh conversion: a spacing of 1e-05 (about 2" -- \
+    "$pbls" render spacing.json --out "$work/out4"
+  grep -q "needs an estimated [0-9.]* TiB (128 bytes a point" err.txt || fail "the conversion's estimate is not given: $(cat err.txt)"
+  PBLS_MEMORY_LIMIT=1G expect_error "mesh conversion spacing, pbls convert" "mesh conversion: a spacing of 1e-05" -- \
+    "$pbls" convert tet.obj -o "$work/fine.ply" --spacing 1e-5
+  "$pbls" convert tet.obj -o tet.ply --spacing 0.05 >/dev/null 2>&1 || fail "the tetrahedron's conversion failed"
+  "$pbls" export tet.ply -o tet.vdb --voxel 0.01 --quiet >/dev/null 2>&1 || fail "the tetrahedron's export failed"
+  PBLS_MEMORY_LIMIT=1G expect_error "vdb export voxel" "OpenVDB export: a voxel size of 1e-06 (" -- \
+    "$pbls" export tet.ply -o "$work/fine.vdb" --voxel 1e-6 --quiet
+  grep -q "needs an estimated .*(40 bytes a voxel" err.txt || fail "the export's estimate is not given: $(cat err.txt)"
+  cat >vdb.json <<'JSON'
+{"camera": {"type": "pinhole", "eye": [0, 0, 5], "target": [0, 0, 0]},
+ "film": {"resolution": [8, 8]},
+ "materials": {"grey": {"type": "diffuse"}},
+ "shapes": [{"type": "level_set", "vdb": "tet.vdb", "material": "grey"}]}
+JSON
+  # The grid: about 1.4e5 active voxels, 20 MiB with its points; 8 MiB available.
+  PBLS_MEMORY_LIMIT=8M expect_error "vdb import" "/shapes/0/vdb: " -- "$pbls" render vdb.json --out "$work/out5"
+  grep -q "tet.vdb: a grid of [0-9]* active voxels needs an estimated [0-9.]* MiB" err.txt ||
+    fail "the import's estimate is not given: $(cat err.txt)"
+  "$pbls" render vdb.json --out "$work/out6" --quiet >/dev/null 2>&1 || fail "the .vdb scene fails without the limit"
+  for d in out1 out2 out3 out4 out5 fine.ply fine.vdb; do [ -e "$work/$d" ] && fail "$d was created for a refused input"; done
   ;;
 disk)
   # A good render first; then the same outputs again under a file-size
@@ -128,9 +156,27 @@ kill)
     check_complete "$dir"
     echo "trial $i ($dir, killed after $d s): $(ls "$dir" 2>/dev/null | grep -c . ) files, all complete"
   done
+  # A killed process leaves its temporaries (.NAME.pbls-tmp.HOST.PID.N);
+  # the next run into the folder removes them, so they never accumulate.
+  # One is planted too, of a process known to be gone, so that the check
+  # does not depend on a kill landing mid-write.
+  left=$(ls -a still seq 2>/dev/null | grep -c 'pbls-tmp')
+  echo "temporaries left by the kills: $left"
+  sh -c 'exit 0' &
+  gone=$!
+  wait "$gone"
+  host=$(uname -n | tr './' '__')
+  mkdir -p seq
+  echo partial >"seq/.csg_sequence.0000.exr.pbls-tmp.$host.$gone.0"
+  echo other >"seq/.csg_sequence.0000.exr.pbls-tmp.other-host.$gone.0"
   # The next run finishes the sequence from where the kills left it.
   "$pbls" render "$scenes/csg_sequence.json" --resolution 16x12 --spp 2 --frames 0-7 --quiet --out seq \
     --stats resumed.json || fail "the run after the kills failed"
+  "$pbls" render "$scenes/default.json" --resolution 48x32 --spp 4 --quiet --out still || fail "the still after the kills failed"
+  [ -e "seq/.csg_sequence.0000.exr.pbls-tmp.other-host.$gone.0" ] || fail "another host's temporary was removed"
+  rm -f "seq/.csg_sequence.0000.exr.pbls-tmp.other-host.$gone.0"
+  no_temporaries seq "the run after the kills"
+  no_temporaries still "the still after the kills"
   for k in 0 1 2 3 4 5 6 7; do
     for ext in exr png ply; do
       ls seq/csg_sequence.*"$k.$ext" >/dev/null 2>&1 || fail "frame $k: no .$ext after the resumed run"

@@ -6,6 +6,7 @@
 
 #include "pbls/base/error.h"
 #include "render/imaging/image.h"
+#include "render/imaging/image_diff.h"
 #include "render/tracing/sequence.h"
 #include "render_test_util.h"
 
@@ -112,6 +113,13 @@ TEST_CASE("pipeline: the EXR holds the returned layers and stamps, the PNG is th
   CHECK(std::stod(back.metadata.at("pbls:time")) == 0.1);
   CHECK(back.metadata.at("pbls:spp") == "4");
   CHECK(back.metadata.at("pbls:seed") == "7");
+  // `pbls diff` finds the sample count where the renderer put it and uses
+  // Student's t with it (a key read by one side and written by the other
+  // under another name would leave it on the normal distribution).
+  const DiffResult self = compare_images(back, back);
+  CHECK(self.student_t);
+  CHECK(self.render_spp == 4);
+  CHECK(self.reference_spp == 4);
 
   // The PNG is the display path's file, byte for byte: the film's view and
   // exposure reached it.

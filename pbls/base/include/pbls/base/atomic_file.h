@@ -19,8 +19,14 @@ class AtomicBatch;
 
 /// Calls `write(tmp_path)`, which must write the whole file at `tmp_path`,
 /// then commits it under `path`. The temporary is named
-/// `.<name>.pbls-tmp.<pid>.<n>` beside `path` and created exclusively
-/// (O_EXCL) with mode 0666 minus the umask, as any new file. On any failure
+/// `.<name>.pbls-tmp.<host>.<pid>.<n>` (temporary_mark()) beside `path` and
+/// created exclusively (O_EXCL) with mode 0666 minus the umask, as any new
+/// file. A process killed outright (SIGKILL, the OOM killer, a power cut)
+/// leaves its temporary behind; the first write of a process into a
+/// directory removes every such stale temporary there, those whose host is
+/// this one and whose process is gone (kill(pid, 0) fails with ESRCH), so
+/// that reruns into one output folder do not accumulate them. A temporary
+/// of another host or of a live process is never touched. On any failure
 /// (`write` throws, fsync or rename fails) the temporary is removed and
 /// pbls::Error naming `path` is thrown; an existing file at `path` is then
 /// left as it was. A symbolic link at `path` is replaced, not written
@@ -31,6 +37,10 @@ class AtomicBatch;
 /// the batch's other files.
 void write_atomically(const std::string& path, const std::function<void(const std::string& tmp_path)>& write,
                       AtomicBatch* batch = nullptr);
+
+/// ".pbls-tmp.<host>.<pid>.": the part of a temporary's name that says who
+/// writes it (this host's name, '.' and '/' replaced by '_').
+std::string temporary_mark(long pid);
 
 /// Files that appear together or not at all: a render's EXR and PNG. Each
 /// write_atomically(..., &batch) leaves its temporary staged; commit()

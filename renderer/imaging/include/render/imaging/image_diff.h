@@ -24,8 +24,9 @@
 ///     their correlation, so correlated channels and pixels (a
 ///     reconstruction filter wider than a pixel) only make it conservative.
 ///   - Student-t: var_* is itself estimated from the samples. When the
-///     sample counts are known (DiffParams, else the "spp" metadata of each
-///     image, the EXR attribute pbls:spp) the statistic is referred to Student's t with the
+///     sample counts are known (DiffParams, else each image's metadata
+///     kSamplesMetadata that the renderer writes, else a plain "spp") the
+///     statistic is referred to Student's t with the
 ///     Welch-Satterthwaite degrees of freedom
 ///     nu = (v_a + v_b)^2 / (v_a^2 / (n_a - 1) + v_b^2 / (n_b - 1)),
 ///     otherwise to the normal distribution, which is right only for large
@@ -69,6 +70,12 @@
 
 namespace pbls::render {
 
+/// The metadata key of the sample count per pixel, as the renderer stamps
+/// it on every render (render/tracing/renderer.h) and compare_images reads
+/// it. (In an EXR it is the attribute "pbls:pbls:spp": image_io prefixes
+/// every metadata key with "pbls:".)
+inline constexpr const char* kSamplesMetadata = "pbls:spp";
+
 enum class DiffMethod {
   Auto,       ///< ZTest when either image has a variance layer, else Tolerance
   ZTest,      ///< requires a variance layer in at least one image
@@ -78,9 +85,10 @@ enum class DiffMethod {
 struct DiffParams {
   DiffMethod method = DiffMethod::Auto;
   double alpha = 0.01;  ///< family-wise false-failure rate of the Z-test, in (0, 1)
-  /// Samples per pixel of each image, for Student's t; 0: the image's "spp"
-  /// metadata if present (a positive integer), else unknown (normal
-  /// distribution). 1 sample gives no variance estimate and is an error.
+  /// Samples per pixel of each image, for Student's t; 0: the image's
+  /// kSamplesMetadata (else "spp") metadata if present (a positive
+  /// integer), else unknown (normal distribution). 1 sample gives no
+  /// variance estimate and is an error.
   long long render_spp = 0;
   long long reference_spp = 0;
   double floor_rel = 2e-4;  ///< relative standard-deviation floor (see above)
