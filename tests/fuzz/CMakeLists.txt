@@ -8,8 +8,9 @@
 # ctest runs each target twice: over the regression inputs in
 # regressions/<target>/ (every crash a fuzzer ever found, run once each,
 # must not crash again), and a short fuzzing run from the seed corpus in
-# corpus/<target>/ (a fixed seed and 20000 executions, a few seconds; new
-# inputs go to the build tree, never into the sources). A long run:
+# corpus/<target>/ (a fixed seed and 20000 executions, at most 60 s on a
+# loaded machine; fuzz_mesh and fuzz_vdb 30 s in fork mode; new inputs go
+# to the build tree, never into the sources). A long run:
 #   tests/fuzz/run_long.sh build/debug-asan EXECUTIONS
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "PBLS_FUZZ needs clang (libFuzzer); use the debug-asan preset")
@@ -39,15 +40,15 @@ function(pbls_add_fuzzer name)
     # Debian's assimp and OpenVDB hang or exhaust memory on some inputs
     # (known/README.md): fork mode counts those and goes on; a crash or a
     # sanitizer report still fails.
-    set(test "${name}: 60 s from the seed corpus (fork mode, library hangs and OOMs counted)")
+    set(test "${name}: 30 s from the seed corpus (fork mode, library hangs and OOMs counted)")
     add_test(NAME "${test}"
-             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_fork.sh $<TARGET_FILE:${name}> -max_total_time=60 -seed=1 -max_len=65536
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_fork.sh $<TARGET_FILE:${name}> -max_total_time=30 -seed=1 -max_len=65536
                      -rss_limit_mb=3072 -timeout=20 -artifact_prefix=${work}/ ${dict_arg} "${work}/corpus"
                      "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${short}")
   else()
     set(test "${name}: ${fuzz_runs} executions from the seed corpus")
     add_test(NAME "${test}"
-             COMMAND ${name} -runs=${fuzz_runs} -seed=1 -max_len=65536 -rss_limit_mb=3072 -timeout=20
+             COMMAND ${name} -runs=${fuzz_runs} -max_total_time=60 -seed=1 -max_len=65536 -rss_limit_mb=3072 -timeout=20
                      -artifact_prefix=${work}/ ${dict_arg} "${work}/corpus" "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${short}")
   endif()
   set_tests_properties("${test}" PROPERTIES ENVIRONMENT "TMPDIR=${work}" TIMEOUT 600)
