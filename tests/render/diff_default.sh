@@ -4,8 +4,9 @@
 # the variance layer and sample count without asking, so `pbls diff` runs
 # its Z-test and passes; the same scene with its key light off fails (a
 # per-pixel test at 16 samples has little power: measured, a 5% or even a
-# 2x brighter light passes at 160x90 and 16 spp, and the light turned off
-# fails on about 200 of 14400 pixels; tests/README.md);
+# 2x brighter light passes at 160x90 and 16 spp, and with Student's t the
+# light turned off too, so that pair is rendered at 80x45 and 64 spp;
+# tests/README.md);
 # with the variance layer turned off ("layers": []) `pbls diff` falls back
 # to its tolerance and says so, naming the missing layer.
 #   diff_default.sh PBLS SCENES_DIR WORK_DIR
@@ -24,7 +25,12 @@ small="--resolution 160x90 --spp 16 --quiet"
 "$pbls" render "$scenes/default.json" $small --seed 2 --out b || fail "render b"
 sed 's/"radiance": 5.8}/"radiance": 0.0}/' "$scenes/default.json" >default.json
 grep -q '"radiance": 0.0}' default.json || fail "could not turn off the light in the copy of default.json"
-"$pbls" render default.json $small --seed 2 --out dark || fail "render dark"
+# At 16 spp Student's t (15 degrees of freedom, the sample count the
+# renderer stamps) finds no pixel of the light turned off (max z 6.8); at
+# 64 spp and a quarter of the pixels (the same work) it does.
+deep="--resolution 80x45 --spp 64 --quiet"
+"$pbls" render "$scenes/default.json" $deep --seed 1 --out a64 || fail "render a64"
+"$pbls" render default.json $deep --seed 2 --out dark || fail "render dark"
 sed 's/"film": {/"film": {"layers": [], /' "$scenes/default.json" >default.json
 "$pbls" render default.json $small --seed 1 --out novar_a || fail "render novar a"
 "$pbls" render default.json $small --seed 2 --out novar_b || fail "render novar b"
@@ -34,7 +40,7 @@ rc=$?
 echo "seeds 1 and 2: $(cat same.txt)"
 [ "$rc" -eq 0 ] || fail "two seeds of the default scene differ (exit $rc)"
 grep -q "alpha 0.01, Sidak" same.txt || fail "not the Z-test: $(cat same.txt)"
-"$pbls" diff a/default.exr dark/default.exr >dark.txt
+"$pbls" diff a64/default.exr dark/default.exr >dark.txt
 rc=$?
 echo "key light off: $(cat dark.txt)"
 [ "$rc" -eq 1 ] || fail "the scene without its key light passes (exit $rc)"
