@@ -220,6 +220,8 @@ void SequenceSimulation::advance() {
     if (fluid_->particles().size() == 0)
       throw Error("frame " + std::to_string(frame_ + 1) + ": every fluid particle has left the domain");
     ++frame_;
+    // The new frame's surface: snap_fluid reads the particles back from it.
+    current_.reset();
     snap_fluid();
     return;
   }

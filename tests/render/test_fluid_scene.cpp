@@ -14,6 +14,7 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -109,6 +110,41 @@ TEST_CASE("fluid scene: the caches hold the particles with velocities and the su
       CHECK(pts.velocity_of(i).norm() == 0.0f);
     }
   CHECK(found);
+}
+
+TEST_CASE("fluid scene: the frames move: a block of water in free fall drops by g t^2 / 2") {
+  // A 64-particle block high in a 4 m box, falling for 3 frames of 1/20 s:
+  // it meets nothing, so its pressure forces are internal and its centre of
+  // mass falls as a body does, by g t^2 / 2 = 0.110 m at t = 0.15 s. The
+  // time stepping (semi-implicit Euler at dt <= max_dt) is first order:
+  // its error is about g t dt / 2 = 0.0037 m (3%) at dt = 0.005, so the tolerance
+  // is 10% of the drop.
+  const fs::path dir = scratch_dir("fluid_fall");
+  std::string scene = fluid_scene(R"(, "gravity": [0, -9.81, 0], "cfl": 0.5, "max_dt": 0.005)");
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const size_t at = scene.find(from);
+    REQUIRE(at != std::string::npos);
+    scene.replace(at, from.size(), to);
+  };
+  replace(R"("max": [0.4, 0.4, 0.4])", R"("max": [4, 4, 4])");
+  replace(R"("center": [0.1, 0.1, 0.1])", R"("center": [2, 3, 2])");
+  write_text(dir / "fall.json", scene);
+  SequenceOptions opt;
+  opt.out = dir / "out";
+  opt.simulate_only = true;
+  render_sequence((dir / "fall.json").string(), opt);
+  const auto mean_height = [&](int k) {
+    const PointCache c = read_point_cache(frame_file(opt.out, "fall", k, "ply").string());
+    REQUIRE(c.particles == 64);
+    double y = 0.0;
+    for (size_t i = 0; i < c.level_set.size(); ++i)
+      if (c.level_set.input_index()[i] < 64) y += c.level_set.points().position(i).y();
+    return y / 64.0;
+  };
+  const double drop = mean_height(0) - mean_height(3);
+  const double t = 3.0 / 20.0, expected = 0.5 * 9.81 * t * t;
+  INFO("drop " << drop << " m, g t^2 / 2 = " << expected << " m");
+  CHECK(std::abs(drop - expected) < 0.1 * expected);
 }
 
 TEST_CASE("fluid scene: a run resumed from a point cache is bit-identical to the uninterrupted run; --frames") {
