@@ -7,11 +7,15 @@
 #include "render/tracing/pipeline.h"
 #include "render/tracing/scene_file.h"
 
+#include "pbls/base/error.h"
+
 #include <doctest/doctest.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <sstream>
 #include <string>
 
 namespace pbls::render::test {
@@ -28,6 +32,24 @@ inline void write_text(const std::filesystem::path& p, const std::string& text) 
   std::ofstream out(p);
   out << text;
   REQUIRE(out.good());
+}
+
+/// The whole file as bytes.
+inline std::string read_bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+/// The message of the pbls::Error that f throws; "no error" if it returns.
+inline std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
 }
 
 /// Loads a scene file and renders it through the pipeline (pipeline.h), in a

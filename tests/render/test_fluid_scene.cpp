@@ -23,26 +23,12 @@
 using namespace pbls;
 using namespace pbls::render;
 namespace fs = std::filesystem;
+using pbls::render::test::error_of;
+using pbls::render::test::read_bytes;
 using pbls::render::test::scratch_dir;
 using pbls::render::test::write_text;
 
 namespace {
-
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 // A 0.2 m cube of water (spacing 0.05: 4 x 4 x 4 = 64 particles) in a
 // 0.4 m box; `fluid` replaces keys of the fluid object (a JSON fragment

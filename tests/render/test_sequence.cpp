@@ -28,26 +28,12 @@
 using namespace pbls;
 using namespace pbls::render;
 namespace fs = std::filesystem;
+using pbls::render::test::error_of;
+using pbls::render::test::read_bytes;
 using pbls::render::test::scratch_dir;
 using pbls::render::test::write_text;
 
 namespace {
-
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
 
 // A few pixels of the normals integrator at one sample: the images only need
 // to exist.
