@@ -462,6 +462,25 @@ Box<3> LevelSetGeometry::moved(Box<3> box, float tau) const {
   return box;
 }
 
+namespace {
+
+// Slab test: narrows [t0, t1] to the part of the ray o + t d inside `box`;
+// false when nothing is left. A zero direction component gives +-inf (or
+// NaN when o lies on the face); std::max/min drop the NaN, which keeps rays
+// lying in a face inside the (closed) box.
+inline bool clip_to_box(const Box<3>& box, const Vec3f& o, const Vec3f& d, float& t0, float& t1) {
+  for (int a = 0; a < 3; ++a) {
+    const float inv = 1.0f / d[a];
+    float ta = (box.lo[a] - o[a]) * inv, tb = (box.hi[a] - o[a]) * inv;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return t0 < t1;
+}
+
+}  // namespace
+
 Box<3> LevelSetGeometry::brick_box_at(uint32_t brick, float tau) const { return moved(brick_box(brick), tau); }
 
 Box<3> LevelSetGeometry::brick_bounds_at(uint32_t brick, float tau) const {
@@ -473,14 +492,7 @@ bool LevelSetGeometry::intersect_brick_at(uint32_t brick, float tau, const Vec3f
   if (tau == 0.0f || !has_velocity_) return intersect_brick(brick, o, d, tnear, tfar, t_hit, counters);
   const Box<3> box = brick_box_at(brick, tau);
   float t0 = tnear, t1 = tfar;
-  for (int a = 0; a < 3; ++a) {
-    const float inv = 1.0f / d[a];
-    float ta = (box.lo[a] - o[a]) * inv, tb = (box.hi[a] - o[a]) * inv;
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  if (!(t0 < t1)) return false;
+  if (!clip_to_box(box, o, d, t0, t1)) return false;
   const float dn = d.norm();
   if (!(dn > 0.0f)) return false;
   MarchCounters local;
@@ -560,18 +572,8 @@ float LevelSetGeometry::refine(Phi&& phi, float dn, float ta, float fa, float tb
 bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar,
                                        float* t_hit, MarchCounters* counters, MarchCache* cache) const {
   const Box<3> box = brick_box(brick);
-  // Slab test against the exact brick. A zero direction component gives
-  // +-inf (or NaN when o lies on the face); std::max/min drop the NaN, which
-  // keeps rays lying in a face inside the (closed) brick.
   float t0 = tnear, t1 = tfar;
-  for (int a = 0; a < 3; ++a) {
-    const float inv = 1.0f / d[a];
-    float ta = (box.lo[a] - o[a]) * inv, tb = (box.hi[a] - o[a]) * inv;
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  if (!(t0 < t1)) return false;
+  if (!clip_to_box(box, o, d, t0, t1)) return false;
   const float dn = d.norm();
   if (!(dn > 0.0f)) return false;
   MarchCounters local;
