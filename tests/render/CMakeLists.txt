@@ -64,3 +64,16 @@ add_test(NAME "pbls diff: two seeds of the default scene pass, its light off fai
                  "${CMAKE_CURRENT_BINARY_DIR}/diff_default")
 set_tests_properties("pbls diff: two seeds of the default scene pass, its light off fails, no variance layer is named"
                      PROPERTIES TIMEOUT 600 ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache")
+
+# Interchange: a fluid sequence's point cache read by Open3D (Debian's
+# python3-open3d) holds the file's floats and free-fall velocities
+# (open3d_cache.py); skipped when Open3D is not installed. Release only: it
+# checks the file format, which the sanitizer build does not change.
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  set(name "pbls render: a fluid cache read by Open3D holds the particles and their velocities")
+  add_test(NAME "${name}"
+           COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/open3d_cache.py" $<TARGET_FILE:pbls>
+                   "${PROJECT_SOURCE_DIR}/scenes" "${CMAKE_CURRENT_BINARY_DIR}/open3d_cache")
+  set_tests_properties("${name}" PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+                       ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache")
+endif()
