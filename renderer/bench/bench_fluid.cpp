@@ -109,6 +109,8 @@ int bench_fluid_dam_break(int argc, char** argv) {
             "Martin and Moyce (1952): a = 0.05715 m column of height 2a, front Z = z / a at the experiment's T; "
             "2D at a/20, a/40, a/80 and 3D (0.5 a deep) at a/16.");
   args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
+  args.add_option("--finest", "N", "finest 2D resolution (cells per a: 20, 40, ... up to N)").integer(20, 160).default_value(80);
+  args.add_option("--cells-3d", "N", "3D resolution (cells per a; 0: no 3D run)").integer(0, 64).default_value(16);
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
@@ -133,8 +135,8 @@ int bench_fluid_dam_break(int argc, char** argv) {
     }
     runs.push_back(j);
   };
-  for (int c : {20, 40, 80}) one(2, c);
-  one(3, 16);
+  for (int c = 20; c <= int(args.integer("finest")); c *= 2) one(2, c);
+  if (args.integer("cells-3d") > 0) one(3, int(args.integer("cells-3d")));
   std::cout << Json{{"benchmark", "fluid-dam-break"}, {"a", a}, {"runs", runs}}.dump(2) << "\n";
   return 0;
 }
