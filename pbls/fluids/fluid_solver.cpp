@@ -92,6 +92,7 @@ constexpr size_t kGrain = 256;
 /// recommend 0.1): the density diffusion's strength.
 constexpr double kDelta = 0.1;
 
+
 template <class F>
 void parallel(size_t n, F&& f) {
   // A fixed grain and simple_partitioner: which thread runs a block never
@@ -114,7 +115,14 @@ struct FluidSolver<D>::Impl {
   FluidParticles<D> out;  // the public copy, synced after every change
 
   double h = 0.0, H = 0.0, mass = 0.0, visc_scale = 1.0, grad_scale = 1.0;
-  double c0 = 0.0, tait_B = 0.0;  // sound speed and Tait stiffness rho0 c0^2 / 7 (sec. 2)
+  double c0 = 0.0, tait_B = 0.0;
+  // Verlet lists (sec. 3): the pairs within Rs = H + skin, found when the
+  // particles were last sorted (at x_built); reused, with their W and grad W
+  // recomputed, until a particle has moved skin / 2 since. The periodic
+  // projection rebuilds every step (skin 0).
+  double skin = 0.0, Rs = 0.0;
+  bool lists_valid = false;
+  std::vector<VecD<D>> x_built;  // sound speed and Tait stiffness rho0 c0^2 / 7 (sec. 2)
   CubicKernel<D> ker{1.0};
 
   // Fluid state (in cell order after each step's sort).
@@ -263,9 +271,9 @@ struct FluidSolver<D>::Impl {
       // A margin of one support beyond the domain holds every boundary
       // particle a fluid particle can see (fluid never leaves the domain).
       for (int k = 0; k < D; ++k) {
-        glo[k] = p.domain_lo[k] - 1.01 * H;
-        cs[k] = H;
-        dims[k] = int(std::ceil((p.domain_hi[k] + 1.01 * H - glo[k]) / H)) + 1;
+        glo[k] = p.domain_lo[k] - 1.01 * Rs;
+        cs[k] = Rs;
+        dims[k] = int(std::ceil((p.domain_hi[k] + 1.01 * Rs - glo[k]) / Rs)) + 1;
       }
     }
     ncell = 1;
@@ -308,13 +316,13 @@ struct FluidSolver<D>::Impl {
   }
 
   /// Calls f(j, r, len) for every point j of `pts` (sorted, with `start`)
-  /// within H of q (r = q - x_j, minimum image when periodic).
+  /// within Rs of q (r = q - x_j, minimum image when periodic).
   template <class F>
   void for_near(const VecD<D>& q, const std::vector<VecD<D>>& pts, const std::vector<uint32_t>& start, F&& f) const {
     const std::array<int, D> c = cell_of(q);
     std::array<int, D> o;
     o.fill(-1);
-    const double H2 = H * H;
+    const double H2 = Rs * Rs;
     while (true) {
       std::array<int, D> nc;
       bool ok = true;
@@ -413,6 +421,11 @@ struct FluidSolver<D>::Impl {
     validate_params();
     h = p.spacing;
     H = 2.0 * h;  // support radius: 2 spacings (sec. 2)
+    // A skin of 0.3 h: at the acoustic time step a particle moves about
+    // 0.02 h per step (cfl 0.25, |v| <= c0 / 10), so the lists last some 7
+    // steps, for ((2.3 / 2)^D - 1) = 32% (2D) to 52% (3D) more pairs.
+    skin = p.periodic ? 0.0 : 0.3 * h;
+    Rs = H + skin;
     ker = CubicKernel<D>(H);
     // The mass that gives rest density exactly on the initial lattice, and
     // the factor that makes the Morris Laplacian exact for quadratics there
@@ -457,10 +470,11 @@ struct FluidSolver<D>::Impl {
       }
       for (const FluidInflow<D>& in : p.inflows) u = std::max(u, in.velocity.norm());
       c0 = 10.0 * u;
-      if (!(c0 > 0.0))
+      if (!(c0 > 0.0) && !p.periodic)
         throw Error("fluid: FluidParams.sound_speed must be given (> 0) when no gravity or inflow sets the flow's "
                     "speed scale");
     }
+    if (p.periodic) c0 = 0.0;  // the projection (sec. 5) has no sound speed
     tait_B = p.density * c0 * c0 / 7.0;
     setup_grid();
     sample_boundary();
@@ -506,6 +520,7 @@ struct FluidSolver<D>::Impl {
           v.push_back(in.velocity);
           pres.push_back(0.0);
           rho.push_back(p.density);
+          lists_valid = false;
           ++stats.emitted;
         }
         int k = 0;
@@ -530,6 +545,15 @@ struct FluidSolver<D>::Impl {
 
   void sort_and_search() {
     const size_t n = x.size();
+    if (lists_valid && x_built.size() == n) {
+      double m2 = 0.0;
+      for (size_t i = 0; i < n; ++i) m2 = std::max(m2, (x[i] - x_built[i]).squaredNorm());
+      if (4.0 * m2 <= skin * skin) {
+        refresh_lists();
+        return;
+      }
+    }
+    lists_valid = skin > 0.0;
     const std::vector<uint32_t> perm = sort_by_cell(x, fcell_start);
     {
       std::vector<VecD<D>> x2(n), v2(n);
@@ -582,6 +606,29 @@ struct FluidSolver<D>::Impl {
         });
       rsum[i] = s;  // the SPH density sum over fluid and wall particles (sec. 3)
     });
+    x_built = x;
+  }
+
+  /// The Verlet lists' pairs at the current positions: W and grad W (zero
+  /// beyond H), and the summation density.
+  void refresh_lists() {
+    const size_t n = x.size();
+    parallel(n, [&](size_t i) {
+      double s = mass * ker.W(0.0);
+      for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+        const VecD<D> r = displacement(x[i], x[nidx[e]]);
+        const double len = r.norm();
+        ngrad[e] = ker.grad(r, len);
+        s += mass * ker.W(len);
+      }
+      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) {
+        const VecD<D> r = x[i] - bx[bidx[e]];
+        const double len = r.norm();
+        bgrad[e] = ker.grad(r, len);
+        s += mass * ker.W(len);
+      }
+      rsum[i] = s;
+    });
   }
 
   double choose_dt(double remaining) const {
@@ -590,7 +637,10 @@ struct FluidSolver<D>::Impl {
     // The acoustic CFL bound of weakly compressible SPH (sec. 3): a signal
     // crosses at most cfl spacings per step, at the sound speed plus the
     // flow speed.
-    double dt = std::min(p.max_dt, p.cfl * h / (c0 + vmax));
+    // The periodic box's projection has no sound speed: dt <= cfl h / v_max.
+    double dt = p.max_dt;
+    if (c0 + vmax > 0.0 && !(p.periodic && vmax == 0.0))
+      dt = std::min(dt, p.cfl * h / ((p.periodic ? 0.0 : c0) + vmax));
     // Two more bounds of explicit SPH: the body force, dt <= 0.25 sqrt(h /
     // |g|), and the explicit viscosity, dt <= 0.125 h^2 / nu.
     const double g = p.gravity.norm();
@@ -601,6 +651,162 @@ struct FluidSolver<D>::Impl {
     if (remaining <= dt * (1.0 + 1e-12)) return remaining;
     if (remaining < 2.0 * dt) return 0.5 * remaining;
     return dt;
+  }
+
+  /// The periodic box's step (sec. 5): the pressure projection (ISPH) this
+  /// solver used before, kept for the periodic case only, where it is
+  /// stable and measured (the Taylor-Green vortex within 2%), while the
+  /// weakly compressible step, with no initial pressure field, lost 80% of
+  /// the vortex's energy by t = 0.2 (docs/fluids.md sec. 4). Fills acc with
+  /// the viscous and pressure accelerations; returns the CG iterations.
+  int periodic_projection(double dt, double& mean_err) {
+    const size_t n = x.size();
+    const double rho0 = p.density, dt2 = dt * dt;
+    const double eta2 = 0.01 * h * h;
+    // Non-pressure forces and the predicted velocity v* (sec. 3).
+    std::vector<VecD<D>> vstar(n);
+    std::vector<double> rho_adv(n), aii(n), lapc, ap_rhs;
+    in_inflow.assign(n, 0);
+    parallel(n, [&](size_t i) {
+      VecD<D> a = p.gravity;
+      if (p.viscosity > 0.0) {
+        // Morris et al. 1997: nu lap(u)_i = sum_j 2 nu V_j (r_ij . grad W_ij)
+        // / (r_ij^2 + eta^2) (u_i - u_j), scaled as in init().
+        VecD<D> lap = VecD<D>::Zero();
+        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+          const uint32_t j = nidx[e];
+          const VecD<D> r = displacement(x[i], x[j]);
+          lap += (2.0 * mass / rsum[j]) * r.dot(ngrad[e]) / (r.squaredNorm() + eta2) * (v[i] - v[j]);
+        }
+        a += p.viscosity * visc_scale * lap;
+      }
+      vstar[i] = v[i] + dt * a;
+      VecD<D> vin;
+      if (!p.inflows.empty() && inside_active_inflow(x[i], vin)) {
+        vstar[i] = vin;
+        in_inflow[i] = 1;
+      }
+    });
+    // The pressure Poisson equation lap p = (rho0 - rho_adv) / dt^2 (sec. 3)
+    // with the SPH Laplacian of Cummins and Rudman / Morris:
+    //   lap p_i = -sum_j c_ij (p_i - p_j),
+    //   c_ij = 2 V_j (-(r_ij . grad W_ij)) / (r_ij^2 + eta^2) >= 0,
+    // an M-matrix (no checkerboard mode: the composed div(grad) of IISPH,
+    // tried first, has one; docs/fluids.md sec. 4).
+    lapc.resize(nidx.size());
+    ap_rhs.resize(n);
+    parallel(n, [&](size_t i) {
+      double diag = 0.0, div = 0.0;
+      for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+        const uint32_t j = nidx[e];
+        const VecD<D> r = displacement(x[i], x[j]);
+        const double c = visc_scale * 2.0 * mass / rho0 * -r.dot(ngrad[e]) / (r.squaredNorm() + eta2);
+        lapc[e] = c;
+        diag += c;
+        div += grad_scale * mass * (vstar[i] - vstar[j]).dot(ngrad[e]);
+      }
+      // Continuity over the step with v*: rho_adv = rho + dt sum m (v*_i -
+      // v*_j) . grad W_ij.
+      rho_adv[i] = rsum[i] + dt * div;
+      aii[i] = diag;
+      ap_rhs[i] = 0.0;
+      pres[i] = p.periodic ? pres[i] : std::max(0.0, pres[i]);  // warm start: the last step's pressure
+    });
+
+    acc.resize(n);
+    p_rho2.resize(n);
+    int it = 0;
+    auto pressure_acc = [&]() {
+      parallel(n, [&](size_t i) { p_rho2[i] = pres[i] / (rsum[i] * rsum[i]); });
+      parallel(n, [&](size_t i) {
+        // a_i = -sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij, with the
+        // boundary particles' extrapolated p_b (>= 0) and rho_i.
+        VecD<D> a = VecD<D>::Zero();
+        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) a -= mass * (p_rho2[i] + p_rho2[nidx[e]]) * ngrad[e];
+        acc[i] = grad_scale * a;
+      });
+    };
+    std::vector<double> src(n);
+    for (size_t i = 0; i < n; ++i) src[i] = (rho0 - rho_adv[i]) / dt2;
+    if (p.periodic && n > 0) {
+      // A periodic box cannot change its volume: the mean of the source is
+      // outside the range of the Laplacian (whose rows sum to zero).
+      double mean = 0.0;
+      for (size_t i = 0; i < n; ++i) mean += src[i];
+      mean /= double(n);
+      for (size_t i = 0; i < n; ++i) src[i] -= mean;
+    }
+    // Free-surface particles (SPH density below 0.95 rho0: the support is
+    // cut by the surface) hold p = 0, a Dirichlet row (sec. 3). The rest
+    // is solved by conjugate gradients with a Jacobi preconditioner: with
+    // V_j = m / rho0 the matrix sum_j c_ij (p_i - p_j) is symmetric and, with
+    // Dirichlet rows, positive definite (an M-matrix). Dot products are
+    // summed serially, so the result is the same for any thread count.
+    std::vector<char> surface(n, 0);
+    // A particle with (almost) no fluid neighbours has an empty row: it is
+    // a Dirichlet row too. A closed tank has no Dirichlet row at all; the
+    // diagonal is raised by 1e-6 of itself so the matrix stays definite.
+    double max_diag = 0.0;
+    for (size_t i = 0; i < n; ++i) max_diag = std::max(max_diag, aii[i]);
+    for (size_t i = 0; i < n; ++i) {
+      surface[i] = !p.periodic && (rsum[i] < 0.95 * rho0 || in_inflow[i] || aii[i] < 0.05 * max_diag);
+      if (!p.periodic) aii[i] *= 1.0 + 1e-6;
+    }
+    std::vector<double> rvec(n), z(n), dir(n), Ad(n);
+    auto apply = [&](const std::vector<double>& u, std::vector<double>& out_) {
+      parallel(n, [&](size_t i) {
+        if (surface[i]) {
+          out_[i] = u[i];
+          return;
+        }
+        double sum = aii[i] * u[i];
+        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e)
+          if (!surface[nidx[e]]) sum -= lapc[e] * u[nidx[e]];
+        out_[i] = sum;
+      });
+    };
+    auto dot = [&](const std::vector<double>& u, const std::vector<double>& w) {
+      double sum = 0.0;
+      for (size_t i = 0; i < n; ++i) sum += u[i] * w[i];
+      return sum;
+    };
+    for (size_t i = 0; i < n; ++i)
+      if (surface[i]) pres[i] = 0.0;
+    apply(pres, Ad);
+    for (size_t i = 0; i < n; ++i) {
+      const double rhs = surface[i] ? 0.0 : -src[i] + ap_rhs[i];
+      rvec[i] = rhs - Ad[i];
+      z[i] = aii[i] > 0.0 && !surface[i] ? rvec[i] / aii[i] : rvec[i];
+    }
+    dir = z;
+    double rz = dot(rvec, z);
+    const double scale = dt2 / rho0;  // residual in relative density units
+    for (it = 0; it < p.max_iterations; ++it) {
+      mean_err = n ? std::sqrt(dot(rvec, rvec) / double(n)) * scale : 0.0;
+      if (mean_err < 0.1 * p.density_tolerance) break;  // RMS, so a tenth of the mean bound
+      apply(dir, Ad);
+      const double dAd = dot(dir, Ad);
+      if (!(dAd > 0.0)) break;
+      const double alpha = rz / dAd;
+      for (size_t i = 0; i < n; ++i) {
+        pres[i] += alpha * dir[i];
+        rvec[i] -= alpha * Ad[i];
+        z[i] = aii[i] > 0.0 && !surface[i] ? rvec[i] / aii[i] : rvec[i];
+      }
+      const double rz2 = dot(rvec, z);
+      if (!(rz > 0.0) || !std::isfinite(rz2)) break;
+      const double beta = rz2 / rz;
+      rz = rz2;
+      for (size_t i = 0; i < n; ++i) dir[i] = z[i] + beta * dir[i];
+    }
+    // Negative pressure would pull particles together (the tensile
+    // instability of SPH); off the periodic case it is clipped to 0.
+    if (!p.periodic)
+      for (size_t i = 0; i < n; ++i) pres[i] = std::max(0.0, pres[i]);
+    const int iterations = std::min(it, p.max_iterations);
+    pressure_acc();
+    parallel(n, [&](size_t i) { acc[i] += (vstar[i] - v[i]) / dt; });
+    return iterations;
   }
 
   void step(double dt) {
@@ -614,9 +820,24 @@ struct FluidSolver<D>::Impl {
     p_rho2.resize(n);
     pres.resize(n);
 
+    // delta-SPH (Molteni and Colagrossi 2009) with the hydrostatic part
+    // taken out (Fourtakis; as DualSPHysics' "DDT"): the diffusion acts on
+    // rho - rho_H, rho_H,j - rho_H,i = rho0 g . (x_j - x_i) / c0^2 (Tait
+    // linearised: the column's own density gradient is not smoothed away,
+    // which would pull a tank at rest off its hydrostatic state).
+    const double ddt = 2.0 * kDelta * h * c0;
+    int iterations = 0;
+    double mean_err = 0.0;
+    Clock::time_point t2, t3;
+    if (p.periodic) {
+      t2 = Clock::now();
+      iterations = periodic_projection(dt, mean_err);
+      vadv.resize(n);
+      t3 = Clock::now();
+    } else {
     // Tait's equation of state (Monaghan 1994; Becker and Teschner 2007):
     // p = B ((rho / rho0)^7 - 1), B = rho0 c0^2 / 7, so dp/drho = c0^2 at
-    // rho0. Clipped at 0 off the periodic case: the summation density of a
+    // rho0. Clipped at 0: the summation density of a
     // particle at the free surface is short of rho0 (its support is cut),
     // and p = 0 there is the free-surface condition; a negative pressure
     // would also pull particles together (SPH's tensile instability).
@@ -634,7 +855,7 @@ struct FluidSolver<D>::Impl {
     parallel(n, [&](size_t i) {
       const double q = rho[i] / rho0, q2 = q * q, q3 = q2 * q;
       const double pr = tait_B * (q3 * q3 * q - 1.0);
-      pres[i] = p.periodic ? pr : std::max(0.0, pr);
+      pres[i] = std::max(0.0, pr);
       p_rho2[i] = pres[i] / (rho[i] * rho[i]);
     });
     // The dummy wall particles' pressure (Adami, Hu and Adams 2012, eq. 27,
@@ -663,7 +884,7 @@ struct FluidSolver<D>::Impl {
         brho2[b] = pb / (rb * rb);
       });
     }
-    const Clock::time_point t2 = Clock::now();
+    t2 = Clock::now();
 
     // The accelerations (sec. 3):
     //   a_i = g - grad_scale sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij
@@ -678,12 +899,6 @@ struct FluidSolver<D>::Impl {
     vadv.resize(n);
     in_inflow.assign(n, 0);
     const double av = p.artificial_viscosity * h * c0;
-    // delta-SPH (Molteni and Colagrossi 2009) with the hydrostatic part
-    // taken out (Fourtakis; as DualSPHysics' "DDT"): the diffusion acts on
-    // rho - rho_H, rho_H,j - rho_H,i = rho0 g . (x_j - x_i) / c0^2 (Tait
-    // linearised: the column's own density gradient is not smoothed away,
-    // which would pull a tank at rest off its hydrostatic state).
-    const double ddt = 2.0 * kDelta * h * c0;
     parallel(n, [&](size_t i) {
       VecD<D> ap = VecD<D>::Zero(), lap = VecD<D>::Zero(), pi = VecD<D>::Zero();
       for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
@@ -706,11 +921,8 @@ struct FluidSolver<D>::Impl {
         in_inflow[i] = 1;
       }
     });
-    double max_compression = 0.0;
-    for (size_t i = 0; i < n; ++i) max_compression = std::max(max_compression, rho[i] / rho0 - 1.0);
-    const int iterations = 0;
-    const double mean_err = max_compression;
-    const Clock::time_point t3 = Clock::now();
+    t3 = Clock::now();
+    }
 
     // Symplectic Euler, then the walls' and obstacles' safety net (sec. 4).
     std::vector<char> keep(n, 1);
@@ -723,6 +935,7 @@ struct FluidSolver<D>::Impl {
     //   drho_i/dt = sum_j m (v_i - v_j) . grad W_ij + sum_b m v_i . grad W_ib
     //               + delta-SPH diffusion (over the fluid neighbours).
     drho.resize(n);
+    if (!p.periodic)
     parallel(n, [&](size_t i) {
       double cont = 0.0, diff = 0.0;
       for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
@@ -735,7 +948,12 @@ struct FluidSolver<D>::Impl {
       for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) cont += vadv[i].dot(bgrad[e]);  // the wall at rest
       drho[i] = mass * (cont + ddt * diff);
     });
-    parallel(n, [&](size_t i) { rho[i] += dt * drho[i]; });
+    if (p.periodic) {
+      rho = rsum;  // the projection's density is the summation
+    } else {
+      parallel(n, [&](size_t i) { rho[i] += dt * drho[i]; });
+      for (size_t i = 0; i < n; ++i) mean_err = std::max(mean_err, rho[i] / rho0 - 1.0);
+    }
     parallel(n, [&](size_t i) {
       v[i] = vadv[i];
       if (p.xsph > 0.0 && !in_inflow[i]) {
@@ -804,6 +1022,7 @@ struct FluidSolver<D>::Impl {
         ++m;
       }
     stats.removed += n - m;
+    if (m != n) lists_valid = false;
     x.resize(m);
     v.resize(m);
     pres.resize(m);
@@ -907,6 +1126,7 @@ void FluidSolver<D>::restore(double time, const std::vector<VecD<D>>& positions,
   s.pres.assign(positions.size(), 0.0);
   s.rho.assign(positions.size(), s.p.density);
   s.density_fresh = false;  // recomputed from the positions at the next step
+  s.lists_valid = false;
   s.sync_out();
 }
 

@@ -106,11 +106,7 @@ TaylorGreenResult run_taylor_green(int cells, double reynolds, double end_time, 
   p.domain_lo = VecD<2>::Zero();
   p.domain_hi = VecD<2>::Constant(L);
   p.viscosity = U * L / reynolds;
-  // Weakly compressible: c0 = 10 U keeps the density within about 1%; no
-  // artificial viscosity, so the decay is the physical viscosity's alone
-  // (docs/fluids.md sec. 5).
-  p.sound_speed = 10.0 * U;
-  p.artificial_viscosity = 0.0;
+  p.density_tolerance = 1e-4;  // the periodic box runs the projection (docs/fluids.md sec. 5)
   if (max_dt > 0.0) {
     p.max_dt = max_dt;
     p.cfl = FluidSolver<2>::cfl_limit();
