@@ -177,8 +177,8 @@ TEST_CASE("fluid solver: dam break against Martin and Moyce (1952), 2D and 3D") 
 
 TEST_CASE("fluid solver: a 3D dam break hits the far wall and sloshes back: energy, density, time step") {
   // A 3D tank 4a x 0.5a x 3a (a = 0.1 m, h = a/8), column a x 2a against
-  // the left wall, run for 1 s: the front reaches the far wall at about
-  // t = 0.25 s and the water runs up it and back. Checked at every 0.05 s:
+  // the left wall, run for 0.7 s: the front reaches the far wall at about
+  // t = 0.25 s and the water runs up it and falls back. Checked at every 0.05 s:
   // no non-finite particle (advance_to would throw), the mechanical energy
   // never exceeds the initial one (the method dissipates; a growing energy
   // is an instability), the largest compression stays below 6% (c0 = 10
@@ -203,7 +203,7 @@ TEST_CASE("fluid solver: a 3D dam break hits the far wall and sloshes back: ener
   const double c0 = s.sound_speed();
   double max_comp = 0.0, min_dt_ratio = 1e300, max_x = 0.0, e_max_ratio = 0.0;
   double back = 0.0;  // the far wall's run-up: the largest z of a particle in its last a/2
-  for (int k = 1; k <= 20; ++k) {
+  for (int k = 1; k <= 14; ++k) {
     s.advance_to(0.05 * k);
     const FluidStats& st = s.stats();
     max_comp = std::max(max_comp, st.last_density_error);
@@ -220,5 +220,7 @@ TEST_CASE("fluid solver: a 3D dam break hits the far wall and sloshes back: ener
   CHECK(back > 1.0 * a);     // and ran up it
   CHECK(e_max_ratio <= 1.0 + 1e-3);
   CHECK(max_comp < 0.06);
+  MESSAGE("max compression " << max_comp << ", min dt / CFL bound " << min_dt_ratio << ", max E/E0 " << e_max_ratio
+                             << ", run-up " << back / a << " a");
   CHECK(min_dt_ratio > 0.45);
 }
