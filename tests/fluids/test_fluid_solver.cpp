@@ -158,7 +158,8 @@ TEST_CASE("fluid solver: hydrostatic tank at rest for 10 s (2D)") {
 TEST_CASE("fluid solver: dam break against Martin and Moyce (1952), 2D and 3D") {
   // Column a x 2a, a = 0.05715 m (the experiment's), at a/20 in 2D and a/8
   // in 3D (0.5 a deep); the benchmark runs finer. Bound: the largest
-  // relative difference of Z = z/a over T <= 3.33 below 25%. At these
+  // relative difference of Z = z/a over T <= 3.33 below 22% (measured 18.9%
+  // in 2D, 13.6% in 3D; half the gravity gives 26%). At these
   // resolutions SPH runs ahead of the experiment (whose gate took time to
   // lift, and whose floor had friction; docs/fluids.md sec. 5). The front
   // must also move at all: Z(3.33) > 3.
@@ -170,7 +171,7 @@ TEST_CASE("fluid solver: dam break against Martin and Moyce (1952), 2D and 3D") 
     for (size_t k = 0; k < r->T.size(); ++k) z += std::to_string(r->Z[k]).substr(0, 4) + " ";
     INFO("Z: " << z << " max rel diff " << r->max_rel_diff);
     REQUIRE(r->T.size() == martin_moyce_data().size());
-    CHECK(r->max_rel_diff < 0.25);
+    CHECK(r->max_rel_diff < 0.22);
     CHECK(r->Z.back() > 3.0);
   }
 }
