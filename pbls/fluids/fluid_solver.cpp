@@ -205,7 +205,10 @@ struct FluidSolver<D>::Impl {
         if (!std::isfinite(in.velocity[k])) bad(name, "velocity must be finite");
         if (in.lo[k] < p.domain_lo[k] || in.hi[k] > p.domain_hi[k]) bad(name, "box must lie inside the domain");
       }
-      if (!std::isfinite(in.start) || !(in.end >= in.start)) bad(name, "needs a finite start <= end");
+      // start may be -infinity (the scene file's "no start": active from the
+      // beginning) and end +infinity; neither may be NaN.
+      if (std::isnan(in.start) || std::isnan(in.end) || !(in.end >= in.start))
+        bad(name, "needs start <= end (neither NaN), got " + format_number(in.start) + " to " + format_number(in.end));
     }
   }
 

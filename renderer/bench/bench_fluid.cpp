@@ -22,7 +22,7 @@
 
 #include <cmath>
 #include <iostream>
-#include <random>
+#include <limits>
 
 namespace pbls::app {
 
@@ -54,32 +54,52 @@ int bench_fluid_taylor_green(int argc, char** argv) {
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
                          size_t(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency())));
   Json out = {{"benchmark", "fluid-taylor-green"}, {"reynolds", 100}, {"end_time", 0.2}};
+  // A run the solver aborts is reported ("failed") and left out of the
+  // orders, which need two successive runs.
+  auto orders = [](const std::vector<double>& e) {
+    Json o = Json::array();
+    for (size_t k = 0; k + 1 < e.size(); ++k)
+      o.push_back(std::isfinite(e[k]) && std::isfinite(e[k + 1]) ? Json(order(e[k], e[k + 1])) : Json(nullptr));
+    return o;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   Json h_runs = Json::array();
   std::vector<double> eh;
   for (int cells : {16, 32, 64}) {
-    const TaylorGreenResult r = run_taylor_green(cells, 100.0, 0.2);
-    eh.push_back(r.max_rel_error);
-    h_runs.push_back({{"cells", cells}, {"particles", r.particles}, {"dt", r.dt},
-                      {"max_rel_error", r.max_rel_error}, {"energy_ratio_end", r.energy_ratio.back()},
-                      {"exact_ratio_end", r.exact_ratio.back()}, {"stats", stats_json(r.stats)}});
+    try {
+      const TaylorGreenResult r = run_taylor_green(cells, 100.0, 0.2);
+      eh.push_back(r.max_rel_error);
+      h_runs.push_back({{"cells", cells}, {"failed", false}, {"particles", r.particles}, {"dt", r.dt},
+                        {"max_rel_error", r.max_rel_error}, {"energy_ratio_end", r.energy_ratio.back()},
+                        {"exact_ratio_end", r.exact_ratio.back()}, {"stats", stats_json(r.stats)}});
+    } catch (const Error& e) {
+      eh.push_back(nan);
+      h_runs.push_back({{"cells", cells}, {"failed", true}, {"error", e.what()}});
+    }
   }
   out["h_runs"] = h_runs;
-  out["h_orders"] = {order(eh[0], eh[1]), order(eh[1], eh[2])};
+  out["h_orders"] = orders(eh);
   Json dt_runs = Json::array();
-  std::vector<double> et;
-  std::vector<double> eend;
+  std::vector<double> et, eend;
   for (double dt : {4e-3, 2e-3, 1e-3}) {
-    const TaylorGreenResult r = run_taylor_green(32, 100.0, 0.2, dt);
-    et.push_back(r.max_rel_error);
-    eend.push_back(r.energy_ratio.back());
-    dt_runs.push_back({{"cells", 32}, {"dt", dt}, {"steps", r.stats.steps}, {"max_rel_error", r.max_rel_error},
-                       {"energy_ratio_end", r.energy_ratio.back()}});
+    try {
+      const TaylorGreenResult r = run_taylor_green(32, 100.0, 0.2, dt);
+      et.push_back(r.max_rel_error);
+      eend.push_back(r.energy_ratio.back());
+      dt_runs.push_back({{"cells", 32}, {"dt", dt}, {"failed", false}, {"steps", r.stats.steps},
+                         {"max_rel_error", r.max_rel_error}, {"energy_ratio_end", r.energy_ratio.back()}});
+    } catch (const Error& e) {
+      et.push_back(nan);
+      eend.push_back(nan);
+      dt_runs.push_back({{"cells", 32}, {"dt", dt}, {"failed", true}, {"error", e.what()}});
+    }
   }
   out["dt_runs"] = dt_runs;
-  out["dt_orders"] = {order(et[0], et[1]), order(et[1], et[2])};
+  out["dt_orders"] = orders(et);
   // Self-convergence in dt: log2 |E(dt) - E(dt/2)| / |E(dt/2) - E(dt/4)|
   // at t = 0.2, free of the (larger) error in h.
-  out["dt_order_self_convergence"] = order(std::abs(eend[0] - eend[1]), std::abs(eend[1] - eend[2]));
+  if (eend.size() == 3 && std::isfinite(eend[0] + eend[1] + eend[2]))
+    out["dt_order_self_convergence"] = order(std::abs(eend[0] - eend[1]), std::abs(eend[1] - eend[2]));
   std::cout << out.dump(2) << "\n";
   return 0;
 }
