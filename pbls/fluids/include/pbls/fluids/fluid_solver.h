@@ -70,10 +70,11 @@ struct FluidParams {
   /// inflows are not allowed with it. Each side must be at least 6 spacings
   /// (3 kernel supports). Used by the Taylor-Green vortex.
   bool periodic = false;
-  /// Kept from the pressure-projection solver this one replaced and still
-  /// validated (density_tolerance in (0, 1), max_iterations > 0), but unused:
-  /// the weakly compressible method has no pressure iterations; its density
-  /// error is set by sound_speed (docs/fluids.md sec. 2).
+  /// The periodic box's pressure projection (docs/fluids.md sec. 3) stops
+  /// when the RMS predicted density error is below 0.1 density_tolerance *
+  /// density, or after max_iterations (> 0). With walls the weakly
+  /// compressible method has no pressure iterations (both still validated);
+  /// its density error is set by sound_speed (docs/fluids.md sec. 2).
   double density_tolerance = 1e-3;
   int max_iterations = 100;
   /// XSPH velocity filter strength eps in [0, 1) (docs/fluids.md sec. 3):
