@@ -66,3 +66,5 @@ if(PBLS_BUILD_TESTS)
   find_package(doctest REQUIRED)
   add_subdirectory(tests)
 endif()
+# Unity-build settings (the debug-asan preset): files that must stay alone.
+include(cmake/unity_build.cmake)

@@ -36,6 +36,11 @@ add_subdirectory(sources)
 add_subdirectory(fluids)
 add_subdirectory(cli)
 add_subdirectory(farm)
+# The sanitizer leg's check on itself (a deliberately faulty program that
+# ASan, UBSan and LSan must stop), in an ASan+UBSan build only.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address" AND CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined")
+  add_subdirectory(sanitizers)
+endif()
 # libFuzzer targets (tests/fuzz/CMakeLists.txt), in the clang sanitizer build.
 option(PBLS_FUZZ "Build the libFuzzer targets (clang; the debug-asan preset)" OFF)
 if(PBLS_FUZZ)

@@ -2,6 +2,7 @@
 
 #include "pbls/base/error.h"
 #include "pbls/core/simd.h"
+#include "simd_lanes.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -135,15 +136,8 @@ PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline float hsum(__m256 v) 
   return _mm_cvtss_f32(s);
 }
 
-// Lane masks for a block of n < 8 remaining points.
-alignas(32) const int32_t kTail[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
-PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline __m256i tail_mask(uint32_t n) {
-  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTail + 8 - n));
-}
-PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline __m256 load8(const float* a, uint32_t i, bool full,
-                                                                         __m256i lanes) {
-  return full ? _mm256_loadu_ps(a + i) : _mm256_maskload_ps(a + i, lanes);
-}
+using simd_lanes::load8;
+using simd_lanes::tail_mask;
 
 // Dolbow sums in 2D and 3D, eight candidate points per step. Every
 // candidate of a row range is evaluated; lanes outside the kernel support

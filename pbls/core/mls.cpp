@@ -2,6 +2,7 @@
 
 #include "pbls/core/kernel.h"
 #include "pbls/core/simd.h"
+#include "simd_lanes.h"
 
 #include <algorithm>
 #include <cmath>
@@ -49,13 +50,8 @@ struct CompressTable {
 };
 const CompressTable kCompress;
 
-// Lane masks for a block of n < 8 remaining points: kTail + 8 - n.
-alignas(32) const int32_t kTail[16] = {-1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0};
-
-PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline __m256 load8(const float* a, uint32_t i, bool full,
-                                                                         __m256i lanes) {
-  return full ? _mm256_loadu_ps(a + i) : _mm256_maskload_ps(a + i, lanes);
-}
+using simd_lanes::kTail;
+using simd_lanes::load8;
 
 // The points of [b, e) within sqrt(r2) of x, eight candidates per step:
 // distance test, Wendland weight, and the selected lanes compressed to the
