@@ -32,9 +32,13 @@ add_subdirectory(render)
 add_subdirectory(evolution)
 add_subdirectory(mesh)
 add_subdirectory(vdb)
-add_subdirectory(sources)
 add_subdirectory(fluids)
-add_subdirectory(cli)
+# test_cli and test_sources run `pbls bench`: not in a build without the
+# benchmarks (PBLS_BENCHMARKS=OFF, the debug-asan preset).
+if(PBLS_BENCHMARKS)
+  add_subdirectory(sources)
+  add_subdirectory(cli)
+endif()
 add_subdirectory(farm)
 # The sanitizer leg's check on itself (a deliberately faulty program that
 # ASan, UBSan and LSan must stop), in an ASan+UBSan build only.

@@ -1,6 +1,18 @@
 # pbls::bench: the benchmarks behind `pbls bench NAME --json`, each printing
 # one JSON object, and the in-run OpenVDB reference they compare against
 # (openvdb_reference.cpp is the only file here that includes OpenVDB).
+# PBLS_BENCHMARKS=OFF (the debug-asan preset, CI's sanitizer leg) builds
+# the program with an empty benchmark table instead (no_benchmarks.cpp):
+# under ASan the benchmarks are about a quarter of the compile time, and
+# the sanitizer leg runs none of them.
+option(PBLS_BENCHMARKS "Build the benchmarks into the program (pbls bench)" ON)
+if(NOT PBLS_BENCHMARKS)
+  add_library(pbls_bench STATIC no_benchmarks.cpp)
+  add_library(pbls::bench ALIAS pbls_bench)
+  target_include_directories(pbls_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(pbls_bench PRIVATE pbls_options)
+  return()
+endif()
 add_library(pbls_bench STATIC
   benchmarks.cpp
   bench_claims.cpp

@@ -17,3 +17,18 @@ foreach(check
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_canary.sh $<TARGET_FILE:sanitizer_canary> ${mode} "${expected}")
   set_tests_properties("sanitizers: ${title}" PROPERTIES LABELS sanitize TIMEOUT 60)
 endforeach()
+
+# `sanitize`: what CI's sanitizer leg builds (.ci/quickstart sanitize;
+# tests/README.md, "Sanitizers"). Every library is compiled (the program
+# links them all) and run by the program's tests (every shipped scene
+# rendered small, the farm's scripts), the fuzz targets (scene reader,
+# PLY, meshes through assimp and repair, .vdb), and the suites below. The
+# other suites run in the release leg; under ASan their build alone would
+# take the leg over CI's budget. ctest's placeholders for suites not built
+# ("<suite>_NOT_BUILT") are excluded by the leg.
+set(pbls_sanitize_suites test_core test_farm test_mesh)
+add_custom_target(sanitize)
+add_dependencies(sanitize pbls sanitizer_canary ${pbls_sanitize_suites})
+if(PBLS_FUZZ)
+  add_dependencies(sanitize fuzz_scene fuzz_ply fuzz_mesh fuzz_vdb)
+endif()
