@@ -31,6 +31,17 @@ option(PBLS_BUILD_TESTS "Build the test suite" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
+# Under ThreadSanitizer TBB must be instrumented too: Debian's libtbb hands
+# tasks between threads through atomics TSan cannot see, so every parallel
+# loop reports a false race and a real one in our loop bodies is lost among
+# them (tests/README.md, "Sanitizers", builds one into PBLS_TSAN_TBB).
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=thread")
+  get_target_property(pbls_tbb_location TBB::tbb LOCATION)
+  if(NOT DEFINED ENV{PBLS_TSAN_TBB} OR NOT pbls_tbb_location MATCHES "^$ENV{PBLS_TSAN_TBB}")
+    message(WARNING "ThreadSanitizer build against an uninstrumented TBB (${pbls_tbb_location}): "
+                    "its reports are not conclusive; set PBLS_TSAN_TBB to a TSan-built oneTBB (tests/README.md)")
+  endif()
+endif()
 find_package(PkgConfig REQUIRED)
 find_package(assimp REQUIRED)
 
