@@ -89,6 +89,10 @@ class Reader {
   }
 
   void skip_element(const Element& e) {
+    // An element without properties takes no bytes, whatever its count:
+    // counting through it (up to 2^63 in a valid header) was a hang found
+    // by fuzz_ply (regressions/ply/empty-element-count-2e63).
+    if (e.props.empty()) return;
     for (size_t i = 0; i < e.count; ++i)
       for (const auto& p : e.props) {
         if (p.is_list) {
@@ -149,9 +153,14 @@ void write_ply(const std::string& path, const PointCloud<D>& cloud, const PlyInf
 
 template <int D>
 PointCloud<D> read_ply(const std::string& path, PlyInfo* info, bool require_value) {
-  static_assert(D == 2 || D == 3);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
+  return read_ply<D>(in, path, info, require_value);
+}
+
+template <int D>
+PointCloud<D> read_ply(std::istream& in, const std::string& path, PlyInfo* info, bool require_value) {
+  static_assert(D == 2 || D == 3);
   std::string line;
   int lineno = 0;
   auto fail = [&](const std::string& msg) -> Error {
@@ -193,7 +202,9 @@ PointCloud<D> read_ply(const std::string& path, PlyInfo* info, bool require_valu
       Element e;
       long long n = -1;
       ls >> e.name >> n;
-      if (e.name.empty() || n < 0) throw fail("malformed element line '" + line + "'");
+      // !ls: no count, or one past 2^63 - 1 (operator>> then stores the
+      // maximum and fails), which must not pass as a count of 2^63 - 1.
+      if (e.name.empty() || !ls || n < 0) throw fail("malformed element line '" + line + "'");
       e.count = size_t(n);
       elems.push_back(e);
     } else if (kw == "property") {
@@ -306,5 +317,7 @@ template void write_ply(const std::string&, const PointCloud<2>&, const PlyInfo&
 template void write_ply(const std::string&, const PointCloud<3>&, const PlyInfo&);
 template PointCloud<2> read_ply(const std::string&, PlyInfo*, bool);
 template PointCloud<3> read_ply(const std::string&, PlyInfo*, bool);
+template PointCloud<2> read_ply(std::istream&, const std::string&, PlyInfo*, bool);
+template PointCloud<3> read_ply(std::istream&, const std::string&, PlyInfo*, bool);
 
 }  // namespace pbls

@@ -128,7 +128,11 @@ PointCloud<3> read_vdb_level_set(const std::string& path, const std::string& gri
   openvdb::GridPtrVecPtr grids;
   try {
     openvdb::io::File file(path);
-    file.open();
+    // Not delay-loaded: every voxel is read below anyway, and a delayed load
+    // maps the file and first copies it to a private temporary (OpenVDB
+    // does so for files under OPENVDB_DELAYED_LOAD_COPY_MAX_BYTES, to
+    // survive the file changing), an extra copy of each file read.
+    file.open(/*delayLoad=*/false);
     // Refused before the trees are read when they and the points made from
     // them cannot fit: OpenVDB's writer stores each grid's in-memory size
     // and active voxel count in its metadata (file_mem_bytes,

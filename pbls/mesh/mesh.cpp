@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <unordered_map>
@@ -77,15 +78,30 @@ struct PositionEqual {
 
 }  // namespace
 
-TriangleMesh read_mesh(const std::string& path, MeshReport* report_out, MeshShading* shading) {
+namespace {
+
+/// A mesh file's bytes held in memory (load_mesh_from_memory).
+struct MemoryFile {
+  const void* data;
+  size_t size;
+};
+
+/// read_mesh() of the file at `path`, or of `memory` read as that file.
+TriangleMesh read_mesh(const std::string& path, const MemoryFile* memory, MeshReport* report_out,
+                       MeshShading* shading) {
   MeshReport report;
   report.source = path;
   Assimp::Importer importer;
   // First read without post-processing: the OFF and PLY readers then keep the
   // file's vertex list, so a bad coordinate can be named by its index before
   // triangulation and joining reorder everything (and before the join, which
-  // compares positions, is fed a NaN).
-  const aiScene* scene = importer.ReadFile(path, 0);
+  // compares positions, is fed a NaN). From memory assimp picks the reader
+  // by the extension it is given as a hint, as ReadFile does by the name's.
+  const std::string extension = std::filesystem::path(path).extension().string();
+  const aiScene* scene =
+      memory ? importer.ReadFileFromMemory(memory->data, memory->size, 0,
+                                           extension.empty() ? "" : extension.c_str() + 1)
+             : importer.ReadFile(path, 0);
   if (!scene) throw Error(path + ": cannot read mesh: " + importer.GetErrorString());
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* mesh = scene->mMeshes[m];
@@ -181,9 +197,24 @@ TriangleMesh read_mesh(const std::string& path, MeshReport* report_out, MeshShad
   return out;
 }
 
+}  // namespace
+
+TriangleMesh read_mesh(const std::string& path, MeshReport* report_out, MeshShading* shading) {
+  return read_mesh(path, nullptr, report_out, shading);
+}
+
 TriangleMesh load_mesh(const std::string& path, MeshReport* report_out) {
   MeshReport report;
-  TriangleMesh mesh = read_mesh(path, &report);
+  TriangleMesh mesh = read_mesh(path, nullptr, &report, nullptr);
+  repair_mesh(mesh, report);
+  if (report_out) *report_out = report;
+  return mesh;
+}
+
+TriangleMesh load_mesh_from_memory(const void* data, size_t size, const std::string& name, MeshReport* report_out) {
+  MeshReport report;
+  const MemoryFile memory{data, size};
+  TriangleMesh mesh = read_mesh(name, &memory, &report, nullptr);
   repair_mesh(mesh, report);
   if (report_out) *report_out = report;
   return mesh;

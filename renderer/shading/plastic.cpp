@@ -34,6 +34,12 @@ float specular_albedo_integral(const Ggx& ggx, float eta, float mu) {
 
 }  // namespace
 
+void Plastic::check(const PlasticParams& params) {
+  detail::check_unit_spectrum("plastic", "albedo", params.albedo);
+  detail::check_positive("plastic", "ior", params.ior);
+  detail::check_unit_interval("plastic", "roughness", params.roughness);
+}
+
 Plastic::Plastic(const PlasticParams& params)
     : Material(params.two_sided),
       albedo_(params.albedo),
@@ -41,9 +47,7 @@ Plastic::Plastic(const PlasticParams& params)
       smooth_(params.roughness * params.roughness < Conductor::kMinAlpha),
       ggx_(std::max(params.roughness * params.roughness, Conductor::kMinAlpha),
            std::max(params.roughness * params.roughness, Conductor::kMinAlpha)) {
-  detail::check_unit_spectrum("plastic", "albedo", params.albedo);
-  detail::check_positive("plastic", "ior", params.ior);
-  detail::check_unit_interval("plastic", "roughness", params.roughness);
+  check(params);
 
   // Fdr_int from Fdr_ext by 1 - Fdr_int = (1 - Fdr_ext) / eta^2 (conservation
   // of etendue across the interface), which avoids integrating through the

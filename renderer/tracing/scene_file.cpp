@@ -195,14 +195,14 @@ MaterialPtr make_checked(const JsonValue& v, const P& params) {
   }
 }
 
-MaterialPtr read_diffuse(const JsonValue& v) {
+MaterialPtr read_diffuse(const JsonValue& v, bool /*build*/) {
   DiffuseParams p;
   p.albedo = v.color_or("albedo", p.albedo);
   p.two_sided = v.boolean_or("two_sided", p.two_sided);
   return make_checked<Diffuse>(v, p);
 }
 
-MaterialPtr read_dielectric(const JsonValue& v) {
+MaterialPtr read_dielectric(const JsonValue& v, bool /*build*/) {
   DielectricParams p;
   p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
   p.transmittance = v.color_or("transmittance", p.transmittance);
@@ -213,7 +213,7 @@ MaterialPtr read_dielectric(const JsonValue& v) {
   return make_checked<Dielectric>(v, p);
 }
 
-MaterialPtr read_conductor(const JsonValue& v) {
+MaterialPtr read_conductor(const JsonValue& v, bool /*build*/) {
   ConductorParams p;
   const auto metal = v.find("metal");
   const auto eta = v.find("eta");
@@ -238,16 +238,30 @@ MaterialPtr read_conductor(const JsonValue& v) {
   return make_checked<Conductor>(v, p);
 }
 
-MaterialPtr read_plastic(const JsonValue& v) {
+MaterialPtr read_plastic(const JsonValue& v, bool build) {
   PlasticParams p;
   p.albedo = v.color_or("albedo", p.albedo);
   p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
   p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
   p.two_sided = v.boolean_or("two_sided", p.two_sided);
+  if (!build) {
+    // Read and validated, never rendered (LoadOptions::build): the checks
+    // run in full, and a rough coat stands in as a smooth one (same type
+    // and sidedness, which is all the reader asks of a material), skipping
+    // the E(mu) table that was 84% of a validation of scenes/default.json
+    // under the fuzz build.
+    try {
+      Plastic::check(p);
+    } catch (const Error& e) {
+      v.fail(e.what());
+    }
+    p.roughness = 0.0f;
+  }
   return make_checked<Plastic>(v, p);
 }
 
-using MaterialReader = MaterialPtr (*)(const JsonValue& v);
+/// build false: the scene is read and validated only (LoadOptions::build).
+using MaterialReader = MaterialPtr (*)(const JsonValue& v, bool build);
 
 const TypeTable<MaterialReader>& material_types() {
   static const TypeTable<MaterialReader> table(
@@ -466,7 +480,7 @@ RenderJob load_scene(const std::string& path, const SceneOverrides& overrides, c
   if (const auto i = root.find("integrator")) detail::read_integrator(*i, job);
   if (const auto ms = root.find("materials")) {
     for (const auto& [name, m] : ms->members()) {
-      b.materials[name] = job.scene->add_material(detail::read_type(m, detail::material_types()).read(m));
+      b.materials[name] = job.scene->add_material(detail::read_type(m, detail::material_types()).read(m, options.build));
     }
   }
   if (const auto ls = root.find("lights"))

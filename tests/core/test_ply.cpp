@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 using namespace pbls;
 namespace fs = std::filesystem;
@@ -98,6 +99,30 @@ TEST_CASE("PLY: ascii and big-endian files, other names for the value, extra ele
   REQUIRE(d.size() == 1);
   CHECK(d.position(0) == Vec3f(1, 2, 3));
   CHECK(d.value[0] == -4.0f);
+}
+
+TEST_CASE("PLY: from a stream as from a file; an empty element of any count takes no bytes (found by fuzz_ply)") {
+  // An element with no properties before the vertices, counted 2^63 - 1:
+  // skipped at once (the reader used to count through it, a hang).
+  const std::string text =
+      "ply\nformat ascii 1.0\nelement nothing 9223372036854775807\nelement vertex 2\nproperty float x\n"
+      "property float y\nproperty float z\nproperty float value\nend_header\n0 0 0 -1\n1 2 3 0.5\n";
+  std::istringstream in(text, std::ios::binary);
+  const PointCloud<3> c = read_ply<3>(in, "memory.ply");
+  REQUIRE(c.size() == 2);
+  CHECK(c.position(1) == Vec3f(1, 2, 3));
+  CHECK(c.value[0] == -1.0f);
+  const std::string p = temp_path("empty_element.ply");
+  write_text(p, text);
+  const PointCloud<3> f = read_ply<3>(p);
+  REQUIRE(f.size() == 2);
+  CHECK(f.value[1] == 0.5f);
+  // One past 2^63 - 1 is not a count (operator>> fails and stores the max).
+  std::istringstream over("ply\nformat ascii 1.0\nelement nothing 9223372036854775808\nend_header\n",
+                          std::ios::binary);
+  CHECK_THROWS_WITH_AS(read_ply<3>(over, "memory.ply"),
+                       doctest::Contains("memory.ply:3: malformed element line 'element nothing 9223372036854775808'"),
+                       Error);
 }
 
 TEST_CASE("PLY: bad files say what and where") {

@@ -5,12 +5,15 @@
 # to .../artifacts/. Prints each target's executions and the total. A crash
 # is fixed, and its input copied to tests/fuzz/regressions/<target>/.
 #   tests/fuzz/run_long.sh BUILD_DIR SECONDS [JOBS]
-# TARGETS="ply mesh" limits the run to those targets. The sanitizers'
+# TARGETS="ply mesh" limits the run to those targets; NICE (10) the niceness. The sanitizers'
 # options and suppressions are those of the debug-asan test preset
-# (CMakePresets.json). fuzz_mesh and fuzz_vdb run in fork mode with hangs
-# and out-of-memory inside Debian's assimp and OpenVDB counted and skipped
-# (known/README.md), as in their short runs; a crash or a sanitizer report
-# still stops the job and leaves its input in artifacts/.
+# (CMakePresets.json). fuzz_mesh and fuzz_vdb run in fork mode with hangs,
+# out-of-memory and crashes inside Debian's assimp and OpenVDB counted and
+# skipped (known/README.md), as in their short runs; every crash's input is
+# left in artifacts/ and its report in log.txt, to be sorted as run_fork.sh
+# does (top frame in the library: known/; anywhere else: ours, fixed).
+# fuzz_scene and fuzz_ply stop at their first finding. -max_len as in
+# CMakeLists.txt.
 set -eu
 src=$(cd "$(dirname "$0")" && pwd)
 build=$1 seconds=$2 jobs=${3:-1}
@@ -22,12 +25,20 @@ run() {
   t=$1
   w="$build/tests/fuzz/long/$t"
   mkdir -p "$w/corpus" "$w/artifacts"
-  dict="" fork=""
-  if [ "$t" = scene ]; then dict="-dict=$src/scene.dict"; fi
-  if [ "$t" = mesh ] || [ "$t" = vdb ]; then fork="-fork=1 -ignore_ooms=1 -ignore_timeouts=1"; fi
+  dict="" fork="" timeout=10
+  case $t in
+    scene) max_len=4096 dict="-dict=$src/scene.dict" ;;
+    ply) max_len=2048 ;;
+    mesh) max_len=16384 ;;
+    vdb) max_len=81920 ;;
+  esac
+  if [ "$t" = mesh ] || [ "$t" = vdb ]; then
+    fork="-fork=1 -ignore_ooms=1 -ignore_timeouts=1 -ignore_crashes=1" timeout=20
+  fi
   # shellcheck disable=SC2086
-  TMPDIR="$w" nice "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=3072 \
-    -timeout=20 -print_final_stats=1 -artifact_prefix="$w/artifacts/" $fork $dict "$w/corpus" "$src/corpus/$t" \
+  TMPDIR="$w" nice -n "${NICE:-10}" "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -max_len=$max_len \
+    -rss_limit_mb=3072 -timeout=$timeout -print_final_stats=1 -artifact_prefix="$w/artifacts/" $fork $dict \
+    "$w/corpus" "$src/corpus/$t" \
     >"$w/log.txt" 2>&1 || echo "fuzz_$t: stopped with a finding, see $w/log.txt and $w/artifacts/"
   # Executions: the final statistics, or in fork mode the last status line
   # ("#N: cov: ... oom/timeout/crash: a/b/c ...").

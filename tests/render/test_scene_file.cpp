@@ -3,6 +3,7 @@
 // and `pbls render` must exit 1 without writing anything), and the good
 // paths: relative files, PLY point caches, command-line overrides.
 #include "render/tracing/scene_file.h"
+#include "render/shading/materials.h"
 
 #include "pbls/base/error.h"
 #include "pbls/io/ply.h"
@@ -298,6 +299,41 @@ TEST_CASE("scene files: the shipped scenes load with every key known") {
     }
   }
   CHECK(sequences + skipped >= 7);
+}
+
+TEST_CASE("scene files: a plastic read without building is checked in full and skips only its E(mu) table") {
+  // LoadOptions::build = false (validation, the fuzz target) constructs a
+  // rough plastic as a smooth one: the table of 64 x 1024 lobe samples is
+  // the whole cost of validating scenes/default.json (scene_file.cpp).
+  const fs::path dir = scratch_dir("plastic_validate");
+  auto scene = [&](const std::string& name, const std::string& material) {
+    const fs::path p = dir / (name + ".json");
+    write_text(p, std::string("{") + kCameraJson + R"(,
+  "materials": {"coat": )" + material + "}}");
+    return p.string();
+  };
+  LoadOptions validate_only;
+  validate_only.build = false;
+  // The material's own checks (Plastic::check) still run, located at it.
+  const std::string bad = scene("bad", R"({"type": "plastic", "albedo": [2, 2, 2], "roughness": 0.5})");
+  std::string msg;
+  try {
+    load_scene(bad, {}, validate_only);
+  } catch (const Error& e) {
+    msg = e.what();
+  }
+  CHECK_MESSAGE(msg.find("bad.json:2:") != std::string::npos, msg);
+  CHECK_MESSAGE(msg.find("/materials/coat: plastic: albedo must be in [0, 1]") != std::string::npos, msg);
+  // A good one: rough when built, its smooth stand-in when validated only.
+  const std::string good = scene("good", R"({"type": "plastic", "roughness": 0.5})");
+  auto plastic = [](const RenderJob& job) {
+    REQUIRE(job.scene->materials().size() == 1);
+    const auto* p = dynamic_cast<const Plastic*>(job.scene->materials()[0].get());
+    REQUIRE(p != nullptr);
+    return p->smooth();
+  };
+  CHECK_FALSE(plastic(load_scene(good, {})));
+  CHECK(plastic(load_scene(good, {}, validate_only)));
 }
 
 TEST_CASE("scene files: a film has the variance layer unless its layers leave it out") {

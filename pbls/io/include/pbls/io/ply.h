@@ -15,6 +15,7 @@
 
 #include "pbls/core/point_cloud.h"
 
+#include <iosfwd>
 #include <map>
 #include <string>
 
@@ -34,10 +35,18 @@ void write_ply(const std::string& path, const PointCloud<D>& cloud, const PlyInf
 /// no distance property reads with values 0 (velocity point files).
 template <int D>
 PointCloud<D> read_ply(const std::string& path, PlyInfo* info = nullptr, bool require_value = true);
+/// The same from a stream (seekable: the vertex count is checked against
+/// what is left of it), `path` naming it in errors. The fuzz target reads
+/// its inputs from memory through this (tests/fuzz/fuzz_ply.cpp).
+template <int D>
+PointCloud<D> read_ply(std::istream& in, const std::string& path, PlyInfo* info = nullptr,
+                       bool require_value = true);
 
 extern template void write_ply(const std::string&, const PointCloud<2>&, const PlyInfo&);
 extern template void write_ply(const std::string&, const PointCloud<3>&, const PlyInfo&);
 extern template PointCloud<2> read_ply(const std::string&, PlyInfo*, bool);
 extern template PointCloud<3> read_ply(const std::string&, PlyInfo*, bool);
+extern template PointCloud<2> read_ply(std::istream&, const std::string&, PlyInfo*, bool);
+extern template PointCloud<3> read_ply(std::istream&, const std::string&, PlyInfo*, bool);
 
 }  // namespace pbls

@@ -22,6 +22,7 @@
 #include <Eigen/Geometry>
 
 #include <array>
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -109,6 +110,11 @@ TriangleMesh read_mesh(const std::string& path, MeshReport* report = nullptr, Me
 
 /// read_mesh() followed by repair_mesh() (repair.h).
 TriangleMesh load_mesh(const std::string& path, MeshReport* report = nullptr);
+/// load_mesh() of a file's bytes held in memory, read as the file `name`
+/// would be (the format from its extension; errors name it). For the fuzz
+/// target (tests/fuzz/fuzz_mesh.cpp): no file system in the loop.
+TriangleMesh load_mesh_from_memory(const void* data, size_t size, const std::string& name,
+                                   MeshReport* report = nullptr);
 
 /// Writes an ASCII OFF file (atomically). For tests and for exporting
 /// generated meshes.
