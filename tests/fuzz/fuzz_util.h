@@ -1,6 +1,9 @@
-// Shared by the libFuzzer targets: the readers under test take a path, so
-// each input is written to one scratch file per process (in $TMPDIR, else
-// /tmp) with the extension the reader dispatches on, and read back.
+// Shared by fuzz_scene and fuzz_vdb, whose readers take a path (a scene
+// resolves the files it names against its own folder; OpenVDB's io::File
+// reads the grids' metadata before their trees, which its stream reader
+// cannot), so each input is written to one scratch file per process (in
+// $TMPDIR, else /tmp) with the extension the reader dispatches on, and read
+// back. fuzz_ply and fuzz_mesh read from memory.
 #pragma once
 
 #include "pbls/base/error.h"
