@@ -283,6 +283,19 @@ JsonDocument::JsonDocument(const std::string& path) : path_(path) {
       why = second != std::string::npos ? why.substr(second + 2) : why.substr(colon + 2);
     }
     throw Error(format(at, "invalid JSON: " + why));
+  } catch (const nlohmann::ordered_json::out_of_range& e) {
+    // Error 406, a number beyond a double's range ("1e400"): nlohmann throws
+    // out_of_range, not parse_error, and gives no offset, but quotes the
+    // token, so the first occurrence of it is the place. Found by
+    // fuzz_scene: it escaped the reader ("pbls: internal error").
+    std::string why = e.what();
+    if (const size_t bracket = why.find("] "); why.rfind("[json.exception", 0) == 0 && bracket != std::string::npos)
+      why = why.substr(bracket + 2);
+    size_t at = 0;
+    const size_t q1 = why.find('\''), q2 = why.rfind('\'');
+    if (q1 != std::string::npos && q2 > q1 + 1)
+      at = std::min(text_.find(why.substr(q1 + 1, q2 - q1 - 1)), text_.size());
+    throw Error(format(at, "invalid JSON: " + why));
   }
   std::string dup;
   size_t offset = 0;
