@@ -91,7 +91,7 @@ class Reader {
   void skip_element(const Element& e) {
     // An element without properties takes no bytes, whatever its count:
     // counting through it (up to 2^63 in a valid header) was a hang found
-    // by fuzz_ply (regressions/ply/empty-element-count-2e63).
+    // by fuzz_ply (regressions/ply/element-count-overflow, empty-element-count-2e63-exact).
     if (e.props.empty()) return;
     for (size_t i = 0; i < e.count; ++i)
       for (const auto& p : e.props) {

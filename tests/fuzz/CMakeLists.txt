@@ -33,7 +33,7 @@ function(pbls_add_fuzzer name)
   # Every regression input, run once (libFuzzer runs the files it is given).
   file(GLOB regressions CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/regressions/${short}/*")
   if(regressions)
-    # -timeout: a hang is a finding too (regressions/ply/empty-element-count-2e63).
+    # -timeout: a hang is a finding too (regressions/ply/empty-element-count-2e63-exact).
     add_test(NAME "${name}: the regression inputs" COMMAND ${name} -timeout=60 ${regressions})
     set_tests_properties("${name}: the regression inputs" PROPERTIES ENVIRONMENT "TMPDIR=${work}")
   endif()
