@@ -34,12 +34,6 @@ float specular_albedo_integral(const Ggx& ggx, float eta, float mu) {
 
 }  // namespace
 
-void Plastic::check(const PlasticParams& params) {
-  detail::check_unit_spectrum("plastic", "albedo", params.albedo);
-  detail::check_positive("plastic", "ior", params.ior);
-  detail::check_unit_interval("plastic", "roughness", params.roughness);
-}
-
 Plastic::Plastic(const PlasticParams& params)
     : Material(params.two_sided),
       albedo_(params.albedo),
@@ -47,7 +41,9 @@ Plastic::Plastic(const PlasticParams& params)
       smooth_(params.roughness * params.roughness < Conductor::kMinAlpha),
       ggx_(std::max(params.roughness * params.roughness, Conductor::kMinAlpha),
            std::max(params.roughness * params.roughness, Conductor::kMinAlpha)) {
-  check(params);
+  detail::check_unit_spectrum("plastic", "albedo", params.albedo);
+  detail::check_positive("plastic", "ior", params.ior);
+  detail::check_unit_interval("plastic", "roughness", params.roughness);
 
   // Fdr_int from Fdr_ext by 1 - Fdr_int = (1 - Fdr_ext) / eta^2 (conservation
   // of etendue across the interface), which avoids integrating through the

@@ -244,19 +244,12 @@ MaterialPtr read_plastic(const JsonValue& v, bool build) {
   p.ior = v.real_or("ior", p.ior, 1e-3, 100.0);
   p.roughness = v.real_or("roughness", p.roughness, 0.0, 1.0);
   p.two_sided = v.boolean_or("two_sided", p.two_sided);
-  if (!build) {
-    // Read and validated, never rendered (LoadOptions::build): the checks
-    // run in full, and a rough coat stands in as a smooth one (same type
-    // and sidedness, which is all the reader asks of a material), skipping
-    // the E(mu) table that was 84% of a validation of scenes/default.json
-    // under the fuzz build.
-    try {
-      Plastic::check(p);
-    } catch (const Error& e) {
-      v.fail(e.what());
-    }
-    p.roughness = 0.0f;
-  }
+  // Read and validated, never rendered (LoadOptions::build): a rough coat
+  // stands in as a smooth one (same type and sidedness, which is all the
+  // reader asks of a material; the roughness was range-checked above, the
+  // rest the constructor checks), skipping the E(mu) table that was 84% of
+  // a validation of scenes/default.json under the fuzz build.
+  if (!build) p.roughness = 0.0f;
   return make_checked<Plastic>(v, p);
 }
 

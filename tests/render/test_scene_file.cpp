@@ -314,7 +314,7 @@ TEST_CASE("scene files: a plastic read without building is checked in full and s
   };
   LoadOptions validate_only;
   validate_only.build = false;
-  // The material's own checks (Plastic::check) still run, located at it.
+  // The material's own checks still run (its constructor), located at it.
   const std::string bad = scene("bad", R"({"type": "plastic", "albedo": [2, 2, 2], "roughness": 0.5})");
   std::string msg;
   try {

@@ -232,11 +232,6 @@ struct PlasticParams {
 class Plastic final : public Material {
  public:
   explicit Plastic(const PlasticParams& params);
-  /// The constructor's checks of the parameters alone (throws pbls::Error as
-  /// it does), without tabulating E(mu): 64 x 1024 lobe samples, the whole
-  /// cost of reading a scene file that is validated but not built
-  /// (render::LoadOptions::build, tests/fuzz/fuzz_scene.cpp).
-  static void check(const PlasticParams& params);
   Spectrum eval(const Vec3f& wo, const Vec3f& wi) const override;
   float pdf(const Vec3f& wo, const Vec3f& wi) const override;
   std::optional<BsdfSample> sample(const Vec3f& wo, float u_lobe, const Vec2f& u) const override;
