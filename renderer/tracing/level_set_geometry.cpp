@@ -569,6 +569,32 @@ float LevelSetGeometry::refine(Phi&& phi, float dn, float ta, float fa, float tb
   return (t >= ta && t <= tb) ? t : 0.5f * (ta + tb);
 }
 
+const SegmentDolbow::Block& LevelSetGeometry::brick_block(uint32_t brick, MarchCounters& cnt) const {
+  // This thread's cache, direct mapped by brick index. A block's content
+  // depends only on the brick, so renders stay the same for any thread
+  // count and any order of rays.
+  thread_local std::vector<SegmentDolbow::Block> blocks(kBrickCacheSlots);
+  SegmentDolbow::Block& blk = blocks[brick % uint32_t(kBrickCacheSlots)];
+  if (blk.owner != id_ || blk.key != brick) {
+    SegmentDolbow::build_block(*ls_, bricks_[brick].c, params_.brick_cells, brick_box(brick), blk);
+    blk.owner = id_;
+    blk.key = brick;
+    ++cnt.block_builds;
+  }
+  return blk;
+}
+
+Vec3f LevelSetGeometry::normal_in_brick(uint32_t brick, const Vec3f& x, const Vec3f& fallback,
+                                        MarchCounters* counters) const {
+  if (!params_.brick_cache) return normal(x, fallback);
+  MarchCounters local;
+  Vec3f g;
+  if (!SegmentDolbow::gradient(brick_block(brick, counters ? *counters : local), x, &g)) return fallback;
+  const float n = g.norm();
+  if (!(n > 0.0f) || !std::isfinite(n)) return fallback;
+  return g / n;
+}
+
 bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar,
                                        float* t_hit, MarchCounters* counters, MarchCache* cache) const {
   const Box<3> box = brick_box(brick);
@@ -643,32 +669,32 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
     }
     if (run_end > t_enter) {
       // Sphere tracing over [t_enter, run_end], thesis ch. 6. Samples on the
-      // brick's faces use the level set's own evaluation, which gives the
-      // same bits from both sides of the face; those inside, the points
-      // gathered for the run.
-      // The gather waits for the first sample inside the run: a run crossed
-      // in one step needs none.
+      // brick's faces are summed point by point in index order over the
+      // brick's block (SegmentDolbow::face_value), which gives the same bits
+      // from both sides of the face (the neighbour's block holds the same
+      // points with weight there); those inside, over the groups of the
+      // block selected for the run. The selection waits for the first
+      // sample inside the run: a run crossed in one step needs none.
+      // Without the brick cache, faces use the level set's own evaluation
+      // (the same bits from both sides too) and the rest the grid-row gather.
       thread_local SegmentDolbow segment;
       bool gathered = false;
+      const SegmentDolbow::Block* blk = nullptr;
       auto phi = [&](float tt) {
+        if (params_.brick_cache) {
+          if (!blk) blk = &brick_block(brick, cnt);
+          if (tt == t0 || tt == t1) return SegmentDolbow::face_value(*blk, o + tt * d);
+          if (!gathered) {
+            segment.gather_block(*blk, o + t_enter * d, o + run_end * d);
+            gathered = true;
+            ++cnt.gathers;
+            cnt.gathered += segment.size();
+          }
+          return segment.value(o + tt * d);
+        }
         if (tt == t0 || tt == t1) return value(o + tt * d);
         if (!gathered) {
-          if (params_.brick_cache) {
-            // The brick's block, from this thread's cache or built now; its
-            // content depends only on the brick, so renders stay the same
-            // for any thread count and any order of rays.
-            thread_local std::vector<SegmentDolbow::Block> blocks(kBrickCacheSlots);
-            SegmentDolbow::Block& blk = blocks[brick % uint32_t(kBrickCacheSlots)];
-            if (blk.owner != id_ || blk.key != brick) {
-              SegmentDolbow::build_block(*ls_, bricks_[brick].c, params_.brick_cells, box, blk);
-              blk.owner = id_;
-              blk.key = brick;
-              ++cnt.block_builds;
-            }
-            segment.gather_block(blk, o + t_enter * d, o + run_end * d);
-          } else {
-            segment.gather(*ls_, o + t_enter * d, o + run_end * d, packed_ ? &packed_->records : nullptr);
-          }
+          segment.gather(*ls_, o + t_enter * d, o + run_end * d, packed_ ? &packed_->records : nullptr);
           gathered = true;
           ++cnt.gathers;
           cnt.gathered += segment.size();

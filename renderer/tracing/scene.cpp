@@ -239,7 +239,7 @@ void level_set_query(const Args* args) {
       tfar = -kInf;
     } else {
       tfar = t;
-      const Vec3f n = tau == 0.0f ? g->normal(o + t * d, -d.normalized())
+      const Vec3f n = tau == 0.0f ? g->normal_in_brick(args->primID, o + t * d, -d.normalized(), counters)
                                   : g->normal_at_time(o + t * d, tau, -d.normalized());
       RTCHitN_Ng_x(hit, N, i) = n.x();
       RTCHitN_Ng_y(hit, N, i) = n.y();

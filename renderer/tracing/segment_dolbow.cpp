@@ -121,6 +121,87 @@ PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
+// SegmentDolbow::face_value: the terms of value_groups_avx2 over every
+// group of the block, added to the sums lane by lane in the block's order
+// (never a horizontal sum, whose grouping would depend on which other
+// points share a group).
+PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::Block& b) {
+  const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
+  const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
+  alignas(32) float wl[8], pl[8];
+  float sw = 0.0f, sp = 0.0f;
+  const uint32_t n = uint32_t(b.n);
+  for (uint32_t i = 0; i < n; i += 8) {
+    const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(b.x.data() + i));
+    const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(b.y.data() + i));
+    const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(b.z.data() + i));
+    const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+    const __m256 in = _mm256_cmp_ps(r2, _mm256_loadu_ps(b.r2.data() + i), _CMP_LT_OQ);
+    unsigned m = unsigned(_mm256_movemask_ps(in));
+    if (m == 0) continue;
+    const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(r2), _mm256_loadu_ps(b.inv_r.data() + i));
+    const __m256 a = _mm256_sub_ps(one, q);
+    const __m256 a2 = _mm256_mul_ps(a, a);
+    const __m256 w = _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one));
+    __m256 S = _mm256_fmadd_ps(dx, _mm256_fmadd_ps(_mm256_loadu_ps(b.c[4].data() + i), dx, _mm256_loadu_ps(b.c[1].data() + i)),
+                               _mm256_loadu_ps(b.c[0].data() + i));
+    S = _mm256_fmadd_ps(dy, _mm256_fmadd_ps(_mm256_loadu_ps(b.c[5].data() + i), dy, _mm256_loadu_ps(b.c[2].data() + i)), S);
+    S = _mm256_fmadd_ps(dz, _mm256_fmadd_ps(_mm256_loadu_ps(b.c[6].data() + i), dz, _mm256_loadu_ps(b.c[3].data() + i)), S);
+    S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[7].data() + i), _mm256_mul_ps(dx, dy), S);
+    S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[8].data() + i), _mm256_mul_ps(dy, dz), S);
+    S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[9].data() + i), _mm256_mul_ps(dx, dz), S);
+    _mm256_store_ps(wl, w);
+    _mm256_store_ps(pl, _mm256_mul_ps(w, S));
+    while (m) {
+      const unsigned k = unsigned(__builtin_ctz(m));
+      sw += wl[k];
+      sp += pl[k];
+      m &= m - 1;
+    }
+  }
+  return sw > 0.0f ? sp / sw : kUndefined;
+}
+
+// SegmentDolbow::gradient: sum_j w_j (g_j + H_j d_j), d_j = x - x_j.
+PBLS_TARGET_AVX2_FMA bool gradient_avx2(const Vec3f& x, const SegmentDolbow::Block& b, Vec3f* g) {
+  const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
+  const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
+  __m256 W = _mm256_setzero_ps(), G0 = W, G1 = W, G2 = W;
+  const uint32_t n = uint32_t(b.n);
+  for (uint32_t i = 0; i < n; i += 8) {
+    const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(b.x.data() + i));
+    const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(b.y.data() + i));
+    const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(b.z.data() + i));
+    const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+    const __m256 in = _mm256_cmp_ps(r2, _mm256_loadu_ps(b.r2.data() + i), _CMP_LT_OQ);
+    if (_mm256_movemask_ps(in) == 0) continue;
+    const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(r2), _mm256_loadu_ps(b.inv_r.data() + i));
+    const __m256 a = _mm256_sub_ps(one, q);
+    const __m256 a2 = _mm256_mul_ps(a, a);
+    const __m256 w = _mm256_and_ps(in, _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one)));
+    // The block holds H_kk / 2; doubling is exact.
+    const __m256 h0 = _mm256_loadu_ps(b.c[4].data() + i), h1 = _mm256_loadu_ps(b.c[5].data() + i),
+                 h2 = _mm256_loadu_ps(b.c[6].data() + i);
+    const __m256 h01 = _mm256_loadu_ps(b.c[7].data() + i), h12 = _mm256_loadu_ps(b.c[8].data() + i),
+                 h02 = _mm256_loadu_ps(b.c[9].data() + i);
+    __m256 g0 = _mm256_fmadd_ps(_mm256_add_ps(h0, h0), dx, _mm256_loadu_ps(b.c[1].data() + i));
+    __m256 g1 = _mm256_fmadd_ps(_mm256_add_ps(h1, h1), dy, _mm256_loadu_ps(b.c[2].data() + i));
+    __m256 g2 = _mm256_fmadd_ps(_mm256_add_ps(h2, h2), dz, _mm256_loadu_ps(b.c[3].data() + i));
+    g0 = _mm256_fmadd_ps(h01, dy, _mm256_fmadd_ps(h02, dz, g0));
+    g1 = _mm256_fmadd_ps(h01, dx, _mm256_fmadd_ps(h12, dz, g1));
+    g2 = _mm256_fmadd_ps(h12, dy, _mm256_fmadd_ps(h02, dx, g2));
+    // Lanes outside the support: w is an exact 0, but select rather than
+    // trust 0 * g (far padding entries are zeros, real far points finite).
+    G0 = _mm256_add_ps(G0, _mm256_and_ps(in, _mm256_mul_ps(w, g0)));
+    G1 = _mm256_add_ps(G1, _mm256_and_ps(in, _mm256_mul_ps(w, g1)));
+    G2 = _mm256_add_ps(G2, _mm256_and_ps(in, _mm256_mul_ps(w, g2)));
+    W = _mm256_add_ps(W, w);
+  }
+  if (!(hsum(W) > 0.0f)) return false;
+  *g = Vec3f(hsum(G0), hsum(G1), hsum(G2));
+  return true;
+}
+
 // The sums of SegmentDolbow::value over n (a multiple of 8) gathered points.
 PBLS_TARGET_AVX2_FMA float value_avx2(const Vec3f& x, size_t n, const float* px, const float* py, const float* pz,
                                       const float* pr2, const float* pinv_r, const std::vector<float>* c) {
@@ -404,6 +485,53 @@ float SegmentDolbow::value(const Vec3f& x) const {
     sw += w;
   }
   return sw > 0.0f ? sp / sw : kUndefined;
+}
+
+float SegmentDolbow::face_value(const Block& b, const Vec3f& x) {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return face_value_avx2(x, b);
+#endif
+  // One point at a time in the block's order (see the header).
+  float sw = 0.0f, sp = 0.0f;
+  for (size_t i = 0; i < b.n; ++i) {
+    const float dx = x.x() - b.x[i], dy = x.y() - b.y[i], dz = x.z() - b.z[i];
+    const float r2 = dx * dx + dy * dy + dz * dz;
+    if (!(r2 < b.r2[i])) continue;
+    const float q = std::sqrt(r2) * b.inv_r[i];
+    const float a = 1.0f - q, a2 = a * a;
+    const float w = a2 * a2 * (4.0f * q + 1.0f);
+    const float S = b.c[0][i] + dx * (b.c[1][i] + b.c[4][i] * dx) + dy * (b.c[2][i] + b.c[5][i] * dy) +
+                    dz * (b.c[3][i] + b.c[6][i] * dz) + b.c[7][i] * dx * dy + b.c[8][i] * dy * dz +
+                    b.c[9][i] * dx * dz;
+    sp += w * S;
+    sw += w;
+  }
+  return sw > 0.0f ? sp / sw : kUndefined;
+}
+
+bool SegmentDolbow::gradient(const Block& b, const Vec3f& x, Vec3f* g) {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return gradient_avx2(x, b, g);
+#endif
+  float sw = 0.0f;
+  Vec3f G = Vec3f::Zero();
+  for (size_t i = 0; i < b.n; ++i) {
+    const Vec3f d(x.x() - b.x[i], x.y() - b.y[i], x.z() - b.z[i]);
+    const float r2 = d.squaredNorm();
+    if (!(r2 < b.r2[i])) continue;
+    const float q = std::sqrt(r2) * b.inv_r[i];
+    const float a = 1.0f - q, a2 = a * a;
+    const float w = a2 * a2 * (4.0f * q + 1.0f);
+    // grad S = g + H d; the block holds H_kk / 2.
+    const Vec3f gs(b.c[1][i] + 2.0f * b.c[4][i] * d.x() + b.c[7][i] * d.y() + b.c[9][i] * d.z(),
+                   b.c[2][i] + 2.0f * b.c[5][i] * d.y() + b.c[7][i] * d.x() + b.c[8][i] * d.z(),
+                   b.c[3][i] + 2.0f * b.c[6][i] * d.z() + b.c[8][i] * d.y() + b.c[9][i] * d.x());
+    G += w * gs;
+    sw += w;
+  }
+  if (!(sw > 0.0f)) return false;
+  *g = G;
+  return true;
 }
 
 }  // namespace pbls::render

@@ -17,6 +17,16 @@
 
 namespace pbls::render {
 
+/// SegmentDolbow::Block (see there), at namespace scope so that
+/// level_set_geometry.h can declare it without this header.
+struct SegmentDolbowBlock {
+  uint64_t owner = 0;     // LevelSetGeometry's id; 0: empty
+  uint32_t key = 0;       // brick index
+  size_t n = 0;           // points held
+  std::vector<float> x, y, z, r2, inv_r;
+  std::vector<float> c[10];
+};
+
 class SegmentDolbow {
  public:
   /// Floats per point in pack()'s table: x, y, z, r^2, 1/r, then the ten
@@ -47,13 +57,7 @@ class SegmentDolbow {
   /// segment, and value() then sums over those blocks in place: no copy,
   /// and reads of a few kilobytes that stay in cache instead of the grid's
   /// rows and fifteen scattered columns.
-  struct Block {
-    uint64_t owner = 0;     // LevelSetGeometry's id; 0: empty
-    uint32_t key = 0;       // brick index
-    size_t n = 0;           // points held
-    std::vector<float> x, y, z, r2, inv_r;
-    std::vector<float> c[10];
-  };
+  using Block = SegmentDolbowBlock;
   /// Fills `block` with the points of `ls` in the grid cells cell_lo - 1 to
   /// cell_lo + cells (per axis; a brick of `cells` cells at cell_lo and
   /// the cells its points' supports come from) whose distance to `box` is
@@ -64,6 +68,18 @@ class SegmentDolbow {
   /// reaches [a, b] (|x_j - [a, b]| < r_j, as gather()). `block` must
   /// outlive the calls of value() that follow.
   void gather_block(const Block& block, const Vec3f& a, const Vec3f& b);
+  /// phi at x (inside the block's box) from the whole block, the terms
+  /// w_j S_j and w_j added one point at a time in the block's order, which
+  /// is the level set's index order. Two blocks whose boxes both hold x
+  /// hold the same points with non-zero weight at x, in the same order, and
+  /// the others add exact zeros, so both give the same bits: the value on a
+  /// face shared by two bricks (level_set_geometry.h). +infinity where no
+  /// support reaches x.
+  static float face_value(const Block& block, const Vec3f& x);
+  /// sum_j w_j grad S_j(x - x_j) over the block (thesis eq. 2.11 times
+  /// sum_j w_j, which the normal does not need); false where no support
+  /// reaches x. x inside the block's box.
+  static bool gradient(const Block& block, const Vec3f& x, Vec3f* g);
   size_t size() const { return n_; }
   /// phi at x, which must lie on the gathered segment; +infinity where no
   /// support reaches x.

@@ -211,3 +211,90 @@ TEST_CASE("segment dolbow: a brick block gives the grid gather's values, segment
     CHECK(defined > compared / 2);
   }
 }
+
+namespace {
+
+// The grid cell of brick_box(b)'s lowest corner.
+void brick_cell(const LevelSet<3>& ls, const Box<3>& box, int32_t c[3]) {
+  for (int a = 0; a < 3; ++a) c[a] = int32_t(std::lround((box.lo[a] - ls.grid().origin()[a]) / ls.grid().cell_size()));
+}
+
+}  // namespace
+
+TEST_CASE("segment dolbow: a face value is the same bits from both bricks that share the face") {
+  // The marcher samples phi on a brick face from either brick's block
+  // (level_set_geometry.h); a crossing on the seam is found only if both
+  // sides see the same sign, so the two values must be equal bit for bit,
+  // although the blocks hold different points (each also those reaching
+  // only its own side) and group them differently. And the value is the
+  // Dolbow interpolant: within 1e-6 of LevelSet::dolbow (summation order,
+  // a few ulps of terms of size R = 0.1).
+  for (const bool per_point : {false, true}) {
+    auto ls = sphere_level_set(per_point);
+    const LevelSetGeometry geom(ls);
+    const float cell = ls->grid().cell_size();
+    Rng rng(17);
+    SegmentDolbow::Block lo_blk, hi_blk;
+    int defined = 0, differing_blocks = 0;
+    for (int s = 0; s < 200; ++s) {
+      const uint32_t b = uint32_t(rng.uniform(0.0f, 1.0f) * float(geom.num_bricks() - 1));
+      const Box<3> box = geom.brick_box(b);
+      const int axis = s % 3;
+      Box<3> next = box;
+      next.lo[axis] = box.hi[axis];  // the same float: the shared face
+      next.hi[axis] = box.hi[axis] + cell;
+      int32_t c[3], cn[3];
+      brick_cell(*ls, box, c);
+      brick_cell(*ls, box, cn);
+      cn[axis] += 1;
+      SegmentDolbow::build_block(*ls, c, 1, box, lo_blk);
+      SegmentDolbow::build_block(*ls, cn, 1, next, hi_blk);
+      differing_blocks += lo_blk.n != hi_blk.n;
+      for (int k = 0; k < 10; ++k) {
+        Vec3f x;
+        for (int a = 0; a < 3; ++a) x[a] = box.lo[a] + rng.uniform(0.0f, 1.0f) * (box.hi[a] - box.lo[a]);
+        x[axis] = box.hi[axis];
+        const float va = SegmentDolbow::face_value(lo_blk, x), vb = SegmentDolbow::face_value(hi_blk, x);
+        REQUIRE(same_bits(va, vb));
+        const float ref = ls->dolbow<kValue>(x).value;
+        REQUIRE(std::isfinite(ref) == std::isfinite(va));
+        if (!std::isfinite(ref)) continue;
+        ++defined;
+        CHECK(std::abs(va - ref) <= 1e-6f);
+      }
+    }
+    CHECK(defined > 1000);
+    CHECK(differing_blocks > 100);
+  }
+}
+
+TEST_CASE("segment dolbow: the normal from a brick's block is the level set's normal") {
+  // LevelSetGeometry::normal_in_brick sums the gradient (thesis eq. 2.11)
+  // over the brick's block instead of the grid; the same terms in another
+  // order, so within 1e-5 of LevelSet::dolbow's normalised gradient (float
+  // rounding of the sums, relative 1e-6, over |grad phi| about 1).
+  for (const bool per_point : {false, true}) {
+    auto ls = sphere_level_set(per_point);
+    const LevelSetGeometry geom(ls);
+    Rng rng(19);
+    int compared = 0;
+    float worst = 0.0f;
+    for (int s = 0; s < 2000; ++s) {
+      const uint32_t b = uint32_t(rng.uniform(0.0f, 1.0f) * float(geom.num_bricks() - 1));
+      const Box<3> box = geom.brick_box(b);
+      Vec3f x;
+      for (int a = 0; a < 3; ++a) x[a] = box.lo[a] + rng.uniform(0.0f, 1.0f) * (box.hi[a] - box.lo[a]);
+      const DolbowSample<3> ref = ls->dolbow<kValue | kGradient>(x);
+      const Vec3f fallback(0.0f, 0.0f, 7.0f);  // not a unit vector: shows where it was used
+      const Vec3f n = geom.normal_in_brick(b, x, fallback);
+      if (!ref.valid()) {
+        CHECK(n == fallback);
+        continue;
+      }
+      ++compared;
+      worst = std::max(worst, (n - ref.gradient.normalized()).norm());
+    }
+    CHECK(compared > 1000);
+    CHECK(worst <= 1e-5f);
+  }
+}

@@ -79,6 +79,8 @@
 
 namespace pbls::render {
 
+struct SegmentDolbowBlock;
+
 struct LevelSetGeometryParams {
   int brick_cells = 1;         ///< brick edge, in cells of the level set's grid, 1 to 4
   float min_step = 0.0f;       ///< world units; 0 means 0.05 times the kernel radius
@@ -200,6 +202,13 @@ class LevelSetGeometry {
   /// vanishes, `fallback`.
   Vec3f normal(const Vec3f& x, const Vec3f& fallback) const;
 
+  /// normal(x, fallback) for x in brick_box(brick), the gradient summed
+  /// over the brick's block in this thread's brick cache (the same points
+  /// with weight at x, so the same normal up to float summation order);
+  /// with brick_cache off, normal(x, fallback).
+  Vec3f normal_in_brick(uint32_t brick, const Vec3f& x, const Vec3f& fallback,
+                        MarchCounters* counters = nullptr) const;
+
   /// First zero crossing of phi along o + t d with tnear < t < tfar inside
   /// the brick. d need not be unit length (instances scale it); t is in its
   /// units. Rays starting inside (phi < 0 at their start) find the way out:
@@ -225,6 +234,9 @@ class LevelSetGeometry {
   void build_bricks();
   struct Scratch;
   struct PointBounds;
+  /// The brick's block (segment_dolbow.h) from this thread's cache, built
+  /// on a miss.
+  const SegmentDolbowBlock& brick_block(uint32_t brick, MarchCounters& cnt) const;
   bool classify_brick(const int32_t c[3], const PointBounds* bounds, uint64_t* mask, Scratch& scratch) const;
   /// Regula falsi on phi(t) over [ta, tb] (phi: t -> value), see the .cpp.
   template <class Phi>
