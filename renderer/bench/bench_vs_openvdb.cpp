@@ -100,7 +100,9 @@ Json compare_tracing(const Surface& s, int width, int height, int threads, int r
     s_tri.push_back(trace_rays(tri, rays, threads, t_tri));
   }
   const double n = double(rays.size());
-  const size_t ours_bytes = s.ls->memory_bytes() + geom->memory_bytes();
+  // Everything the renderer keeps for the level set: points, values, fits,
+  // grid, bricks, masks and Embree's BVH over the bricks (SceneStats).
+  const size_t ours_bytes = ours.stats().level_set_bytes;
   size_t hits = 0;
   for (float t : t_tri) hits += t < render::kInf;
   return {
@@ -125,6 +127,9 @@ Json compare_tracing(const Surface& s, int width, int height, int threads, int r
         {"samples", s.ls->size()},
         {"bytes", ours_bytes},
         {"bytes_per_sample", double(ours_bytes) / double(s.ls->size())},
+        {"bytes_embree_bvh", ours.stats().level_set_bvh_bytes},
+        {"bytes_bricks_and_masks", geom->memory_bytes()},
+        {"bytes_brick_caches_all_threads", render::LevelSetGeometry::brick_cache_bytes()},
         {"bricks", geom->num_bricks()},
         {"build_seconds", s.ours_build_seconds + bricks_s},
         {"trace_seconds_median", median(s_ours)},

@@ -569,6 +569,19 @@ float LevelSetGeometry::refine(Phi&& phi, float dn, float ta, float fa, float tb
   return (t >= ta && t <= tb) ? t : 0.5f * (ta + tb);
 }
 
+namespace {
+
+// Bytes held by the brick caches of all threads (their blocks' capacities:
+// a block's vectors only grow, so the sum only grows).
+std::atomic<size_t>& cache_bytes() {
+  static std::atomic<size_t> b{0};
+  return b;
+}
+
+}  // namespace
+
+size_t LevelSetGeometry::brick_cache_bytes() { return cache_bytes().load(std::memory_order_relaxed); }
+
 const SegmentDolbow::Block& LevelSetGeometry::brick_block(uint32_t brick, MarchCounters& cnt) const {
   // This thread's cache, direct mapped by brick index. A block's content
   // depends only on the brick, so renders stay the same for any thread
@@ -576,7 +589,9 @@ const SegmentDolbow::Block& LevelSetGeometry::brick_block(uint32_t brick, MarchC
   thread_local std::vector<SegmentDolbow::Block> blocks(kBrickCacheSlots);
   SegmentDolbow::Block& blk = blocks[brick % uint32_t(kBrickCacheSlots)];
   if (blk.owner != id_ || blk.key != brick) {
+    const size_t before = blk.bytes();
     SegmentDolbow::build_block(*ls_, bricks_[brick].c, params_.brick_cells, brick_box(brick), blk);
+    cache_bytes().fetch_add(blk.bytes() - before, std::memory_order_relaxed);
     blk.owner = id_;
     blk.key = brick;
     ++cnt.block_builds;

@@ -6,6 +6,7 @@
 
 #include "pbls/base/error.h"
 
+#include <atomic>
 #include <embree3/rtcore.h>
 
 #include <bit>
@@ -284,6 +285,14 @@ struct Scene::Impl {
   std::string errors;
   bool committed = false;
 
+  // Bytes Embree holds on this device (its memory monitor: allocations
+  // positive, frees negative; called from Embree's build threads).
+  std::atomic<int64_t> embree_bytes{0};
+  static bool on_memory(void* user, ssize_t bytes, bool /*post*/) {
+    static_cast<Impl*>(user)->embree_bytes.fetch_add(int64_t(bytes), std::memory_order_relaxed);
+    return true;
+  }
+
   static void on_error(void* user, RTCError code, const char* str) {
     auto* self = static_cast<Impl*>(user);
     std::lock_guard<std::mutex> lock(self->error_mutex);
@@ -321,6 +330,7 @@ Scene::Scene(int threads) : impl_(std::make_unique<Impl>()) {
     throw Error("Embree: cannot create a device (error code " + std::to_string(int(rtcGetDeviceError(nullptr))) +
                 ")");
   rtcSetDeviceErrorFunction(impl_->device, &Impl::on_error, impl_.get());
+  rtcSetDeviceMemoryMonitorFunction(impl_->device, &Impl::on_memory, impl_.get());
   impl_->scene = rtcNewScene(impl_->device);
   rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
   // Watertight triangle and quad edges; user geometry ignores the flag.
@@ -495,6 +505,10 @@ uint32_t Scene::add_level_set(std::shared_ptr<const LevelSetGeometry> geometry, 
   if (geometry->num_bricks() == 0) throw Error("scene: the level set's zero set is empty (no brick holds a sign change)");
   RTCScene& child = impl_->level_set_scenes[geometry.get()];
   if (!child) {
+    // Embree's BVH over the bricks (and its geometry object) is part of
+    // what the level set keeps: what the device allocated from here to the
+    // child's commit.
+    const int64_t embree_before = impl_->embree_bytes.load();
     child = rtcNewScene(impl_->device);
     rtcSetSceneBuildQuality(child, RTC_BUILD_QUALITY_HIGH);
     auto user = std::make_unique<LevelSetUser>();
@@ -518,7 +532,9 @@ uint32_t Scene::add_level_set(std::shared_ptr<const LevelSetGeometry> geometry, 
     stats_.level_sets += 1;
     stats_.level_set_points += geometry->level_set().size();
     stats_.bricks += geometry->num_bricks();
-    stats_.level_set_bytes += geometry->level_set().memory_bytes() + geometry->memory_bytes();
+    const size_t bvh = size_t(std::max<int64_t>(0, impl_->embree_bytes.load() - embree_before));
+    stats_.level_set_bvh_bytes += bvh;
+    stats_.level_set_bytes += geometry->level_set().memory_bytes() + geometry->memory_bytes() + bvh;
     stats_.level_set_build_seconds += geometry->build_seconds();
   }
   RTCGeometry inst = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_INSTANCE);

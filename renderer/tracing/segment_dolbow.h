@@ -25,6 +25,12 @@ struct SegmentDolbowBlock {
   size_t n = 0;           // points held
   std::vector<float> x, y, z, r2, inv_r;
   std::vector<float> c[10];
+  /// Heap bytes held (the vectors' capacities).
+  size_t bytes() const {
+    size_t b = x.capacity() + y.capacity() + z.capacity() + r2.capacity() + inv_r.capacity();
+    for (const auto& v : c) b += v.capacity();
+    return b * sizeof(float);
+  }
 };
 
 class SegmentDolbow {

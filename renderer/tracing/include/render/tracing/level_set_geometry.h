@@ -156,7 +156,13 @@ class LevelSetGeometry {
   /// Fraction of the bricks' sub-cells that may hold a zero (and are marched).
   double marched_fraction() const;
   double build_seconds() const { return build_seconds_; }
+  /// Bricks and masks (and the packed table when on): what this geometry
+  /// adds to its level set's memory_bytes(). Embree's BVH over the bricks
+  /// is counted by Scene (SceneStats::level_set_bvh_bytes).
   size_t memory_bytes() const;
+  /// Heap bytes held by the per-thread brick caches of all threads so far
+  /// (shared by every level set; at most kBrickCacheSlots blocks a thread).
+  static size_t brick_cache_bytes();
 
   /// The brick as the intersection callbacks clip to it. Neighbouring bricks
   /// share faces bit for bit.

@@ -32,9 +32,11 @@ struct SceneStats {
   size_t level_sets = 0;
   size_t level_set_points = 0;
   size_t bricks = 0;
-  /// Everything kept per level set: its points, values, fits, grid, bricks
-  /// and masks (the brick cache is per thread, not counted here).
+  /// Everything kept per level set: its points, values, fits, grid, bricks,
+  /// masks and Embree's BVH over the bricks (the brick cache is per thread
+  /// and shared by all level sets, LevelSetGeometry::brick_cache_bytes).
   size_t level_set_bytes = 0;
+  size_t level_set_bvh_bytes = 0;  ///< of those, Embree's (its device memory monitor)
   double level_set_build_seconds = 0.0;  ///< MLS fits and bricks
 };
 
