@@ -388,3 +388,21 @@ TEST_CASE("intersection: a ray spawned at a hit does not find the surface it lea
     }
   }
 }
+
+TEST_CASE("intersection: a level set's bytes count Embree's BVH over its bricks, once per geometry") {
+  const auto geom = sphere_geometry();
+  Scene scene(1);
+  scene.add_level_set(geom, Transform{}, 0);
+  const SceneStats& st = scene.stats();
+  // Embree's device memory monitor sees the BVH of the bricks: at least a
+  // bounding box (24 bytes) per brick, and far less than a kilobyte each.
+  CHECK(st.level_set_bvh_bytes >= 24 * geom->num_bricks());
+  CHECK(st.level_set_bvh_bytes < 1024 * geom->num_bricks());
+  CHECK(st.level_set_bytes == geom->level_set().memory_bytes() + geom->memory_bytes() + st.level_set_bvh_bytes);
+  // A second instance of the same geometry shares its BVH and its points.
+  const size_t once = st.level_set_bytes;
+  Transform moved;
+  moved.translation = Vec3f(3.0f, 0.0f, 0.0f);
+  scene.add_level_set(geom, moved, 0);
+  CHECK(scene.stats().level_set_bytes == once);
+}
