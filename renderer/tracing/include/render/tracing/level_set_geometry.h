@@ -40,8 +40,10 @@
 /// reaches it are selected from the brick's block (a compact copy of the
 /// points reaching the brick, kept in a per-thread cache; docs/tracing.md
 /// sec. 2), and the samples inside the run sum over those; samples on a
-/// brick's faces, which the neighbouring brick sees too, use the core's
-/// LevelSet::dolbow so that both sides get the same bits.
+/// brick's faces, which the neighbouring brick sees too, sum over the whole
+/// block point by point in index order (SegmentDolbow::face_value), which
+/// gives both sides the same bits; the normal at a hit is the gradient
+/// summed over the hit brick's block (normal_in_brick).
 ///
 /// Motion (docs/tracing.md sec. 4). When the points carry velocities v_j
 /// (PointCloud::velocity, e.g. from a PLY point cache's vx, vy, vz), the
