@@ -697,6 +697,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
       const SegmentDolbow::Block* blk = nullptr;
       auto phi = [&](float tt) {
         if (params_.brick_cache) {
+          if ((tt == t0 || tt == t1) && !params_.block_faces) return value(o + tt * d);
           if (!blk) blk = &brick_block(brick, cnt);
           if (tt == t0 || tt == t1) return SegmentDolbow::face_value(*blk, o + tt * d);
           if (!gathered) {

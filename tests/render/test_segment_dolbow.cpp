@@ -126,9 +126,11 @@ TEST_CASE("segment dolbow: the per-thread brick cache finds the grid gather's hi
   // and more, and shows as a hit off by more than that or a lost hit.
   for (const bool per_point : {false, true}) {
     auto ls = sphere_level_set(per_point);
-    for (const int cells : {1, 3}) {
+    for (const int cells : {1, 3, -1}) {
+      // -1: one-cell bricks whose faces are summed over the block.
       LevelSetGeometryParams grid_p, cache_p;
-      grid_p.brick_cells = cache_p.brick_cells = cells;
+      grid_p.brick_cells = cache_p.brick_cells = std::abs(cells);
+      cache_p.block_faces = cells < 0;
       grid_p.brick_cache = false;
       const LevelSetGeometry plain(ls, grid_p), cached(ls, cache_p);
       CHECK(cached.memory_bytes() == plain.memory_bytes());

@@ -40,10 +40,11 @@
 /// reaches it are selected from the brick's block (a compact copy of the
 /// points reaching the brick, kept in a per-thread cache; docs/tracing.md
 /// sec. 2), and the samples inside the run sum over those; samples on a
-/// brick's faces, which the neighbouring brick sees too, sum over the whole
-/// block point by point in index order (SegmentDolbow::face_value), which
-/// gives both sides the same bits; the normal at a hit is the gradient
-/// summed over the hit brick's block (normal_in_brick).
+/// brick's faces, which the neighbouring brick sees too, use the core's
+/// LevelSet::dolbow (or, with block_faces, the whole block summed point by
+/// point in index order, SegmentDolbow::face_value), either of which gives
+/// both sides the same bits; the normal at a hit is the gradient summed
+/// over the hit brick's block (normal_in_brick).
 ///
 /// Motion (docs/tracing.md sec. 4). When the points carry velocities v_j
 /// (PointCloud::velocity, e.g. from a PLY point cache's vx, vy, vz), the
@@ -102,6 +103,13 @@ struct LevelSetGeometryParams {
   /// (kBrickCacheSlots blocks per thread, a few kilobytes each). Off: the
   /// grid-row gather (for measuring the difference).
   bool brick_cache = true;
+  /// With the brick cache: samples on brick faces from the brick's block
+  /// (SegmentDolbow::face_value, the same bits from both bricks) instead of
+  /// the core's LevelSet::dolbow. Off by default: it saves about 8% of the
+  /// level set's CPU time on primary rays but costs about 20% on a
+  /// path-traced frame, whose incoherent rays then build a block for every
+  /// brick they only cross (docs/tracing.md sec. 8).
+  bool block_faces = false;
 };
 
 /// Work done by intersection queries; accumulate per thread and sum.
