@@ -17,20 +17,6 @@ namespace {
 
 constexpr float kUndefined = std::numeric_limits<float>::infinity();
 
-// False when no point of group g of the block can weigh at x: x is
-// farther from the group's box than its largest radius. The slack 1e-5
-// covers the rounding of both squared distances (a few ulps each), so a
-// group is skipped only when every lane's r^2 < r_j^2 test would fail.
-inline bool group_may_reach(const SegmentDolbow::Block& b, size_t g, const Vec3f& x) {
-  const float* gb = b.groups.data() + 7 * g;
-  float d2 = 0.0f;
-  for (int a = 0; a < 3; ++a) {
-    const float gap = std::max(0.0f, std::max(gb[a] - x[a], x[a] - gb[3 + a]));
-    d2 += gap * gap;
-  }
-  return d2 < gb[6] * (1.0f + 1e-5f);
-}
-
 #if PBLS_AVX2_KERNELS
 PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline float hsum(__m256 v) {
   __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
@@ -146,7 +132,6 @@ PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::
   float sw = 0.0f, sp = 0.0f;
   const uint32_t n = uint32_t(b.n);
   for (uint32_t i = 0; i < n; i += 8) {
-    if (!group_may_reach(b, i / 8, x)) continue;
     const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(b.x.data() + i));
     const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(b.y.data() + i));
     const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(b.z.data() + i));
@@ -184,7 +169,6 @@ PBLS_TARGET_AVX2_FMA bool gradient_avx2(const Vec3f& x, const SegmentDolbow::Blo
   __m256 W = _mm256_setzero_ps(), G0 = W, G1 = W, G2 = W;
   const uint32_t n = uint32_t(b.n);
   for (uint32_t i = 0; i < n; i += 8) {
-    if (!group_may_reach(b, i / 8, x)) continue;
     const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(b.x.data() + i));
     const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(b.y.data() + i));
     const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(b.z.data() + i));
@@ -424,24 +408,6 @@ void SegmentDolbow::build_block(const LevelSet<3>& ls, const int32_t cell_lo[3],
     const float r = per_point ? pc.radius[keep[k]] : R;
     block.r2[k] = r * r;
     block.inv_r[k] = 1.0f / r;
-  }
-  // Per group of 8: the box of its positions and its largest r^2.
-  block.groups.resize(padded / 8 * 7);
-  for (size_t g = 0; g < padded / 8; ++g) {
-    float* gb = block.groups.data() + 7 * g;
-    for (int a = 0; a < 3; ++a) {
-      gb[a] = kUndefined;
-      gb[3 + a] = -kUndefined;
-    }
-    gb[6] = 0.0f;
-    for (size_t k = 8 * g; k < std::min(n, 8 * g + 8); ++k) {
-      const float p[3] = {block.x[k], block.y[k], block.z[k]};
-      for (int a = 0; a < 3; ++a) {
-        gb[a] = std::min(gb[a], p[a]);
-        gb[3 + a] = std::max(gb[3 + a], p[a]);
-      }
-      gb[6] = std::max(gb[6], block.r2[k]);
-    }
   }
 }
 

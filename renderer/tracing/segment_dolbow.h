@@ -25,15 +25,10 @@ struct SegmentDolbowBlock {
   size_t n = 0;           // points held
   std::vector<float> x, y, z, r2, inv_r;
   std::vector<float> c[10];
-  // Per group of 8 points: the box of their positions (lo xyz, hi xyz) and
-  // their largest r^2, 7 floats; face_value and gradient skip the groups
-  // that cannot reach x.
-  std::vector<float> groups;
   /// Heap bytes held (the vectors' capacities).
   size_t bytes() const {
     size_t b = x.capacity() + y.capacity() + z.capacity() + r2.capacity() + inv_r.capacity();
     for (const auto& v : c) b += v.capacity();
-    b += groups.capacity();
     return b * sizeof(float);
   }
 };
