@@ -601,7 +601,7 @@ const SegmentDolbow::Block& LevelSetGeometry::brick_block(uint32_t brick, MarchC
 
 Vec3f LevelSetGeometry::normal_in_brick(uint32_t brick, const Vec3f& x, const Vec3f& fallback,
                                         MarchCounters* counters) const {
-  if (!params_.brick_cache) return normal(x, fallback);
+  if (!params_.brick_cache || !params_.block_faces) return normal(x, fallback);
   MarchCounters local;
   Vec3f g;
   if (!SegmentDolbow::gradient(brick_block(brick, counters ? *counters : local), x, &g)) return fallback;

@@ -277,7 +277,9 @@ TEST_CASE("segment dolbow: the normal from a brick's block is the level set's no
   // rounding of the sums, relative 1e-6, over |grad phi| about 1).
   for (const bool per_point : {false, true}) {
     auto ls = sphere_level_set(per_point);
-    const LevelSetGeometry geom(ls);
+    LevelSetGeometryParams gp;
+    gp.block_faces = true;
+    const LevelSetGeometry geom(ls, gp);
     Rng rng(19);
     int compared = 0;
     float worst = 0.0f;

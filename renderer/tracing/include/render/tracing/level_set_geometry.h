@@ -43,8 +43,9 @@
 /// brick's faces, which the neighbouring brick sees too, use the core's
 /// LevelSet::dolbow (or, with block_faces, the whole block summed point by
 /// point in index order, SegmentDolbow::face_value), either of which gives
-/// both sides the same bits; the normal at a hit is the gradient summed
-/// over the hit brick's block (normal_in_brick).
+/// both sides the same bits; the normal at a hit is the core's gradient
+/// (with block_faces, the gradient summed over the hit brick's block,
+/// normal_in_brick).
 ///
 /// Motion (docs/tracing.md sec. 4). When the points carry velocities v_j
 /// (PointCloud::velocity, e.g. from a PLY point cache's vx, vy, vz), the
@@ -103,12 +104,13 @@ struct LevelSetGeometryParams {
   /// (kBrickCacheSlots blocks per thread, a few kilobytes each). Off: the
   /// grid-row gather (for measuring the difference).
   bool brick_cache = true;
-  /// With the brick cache: samples on brick faces from the brick's block
-  /// (SegmentDolbow::face_value, the same bits from both bricks) instead of
-  /// the core's LevelSet::dolbow. Off by default: it saves about 8% of the
-  /// level set's CPU time on primary rays but costs about 20% on a
-  /// path-traced frame, whose incoherent rays then build a block for every
-  /// brick they only cross (docs/tracing.md sec. 8).
+  /// With the brick cache: samples on brick faces (SegmentDolbow::
+  /// face_value, the same bits from both bricks) and the normal at a hit
+  /// (normal_in_brick) from the brick's block instead of the core's
+  /// LevelSet::dolbow. Off by default: in CPU samples it saved about 10% of
+  /// the level set's tracing time on primary rays (bench render) but cost
+  /// about 20% on a path-traced frame (bench frame), whose incoherent rays
+  /// then build a block for bricks they only cross (docs/tracing.md sec. 8).
   bool block_faces = false;
 };
 
@@ -218,10 +220,10 @@ class LevelSetGeometry {
   /// vanishes, `fallback`.
   Vec3f normal(const Vec3f& x, const Vec3f& fallback) const;
 
-  /// normal(x, fallback) for x in brick_box(brick), the gradient summed
-  /// over the brick's block in this thread's brick cache (the same points
-  /// with weight at x, so the same normal up to float summation order);
-  /// with brick_cache off, normal(x, fallback).
+  /// normal(x, fallback) for x in brick_box(brick); with brick_cache and
+  /// block_faces, the gradient summed over the brick's block in this
+  /// thread's brick cache (the same points with weight at x, so the same
+  /// normal up to float summation order).
   Vec3f normal_in_brick(uint32_t brick, const Vec3f& x, const Vec3f& fallback,
                         MarchCounters* counters = nullptr) const;
 
