@@ -41,7 +41,11 @@
 /// points reaching the brick, kept in a per-thread cache; docs/tracing.md
 /// sec. 2), and the samples inside the run sum over those; samples on a
 /// brick's faces, which the neighbouring brick sees too, use the core's
-/// LevelSet::dolbow so that both sides get the same bits.
+/// LevelSet::dolbow (or, with block_faces, the whole block summed point by
+/// point in index order, SegmentDolbow::face_value), either of which gives
+/// both sides the same bits; the normal at a hit is the core's gradient
+/// (with block_faces, the gradient summed over the hit brick's block,
+/// normal_in_brick).
 ///
 /// Motion (docs/tracing.md sec. 4). When the points carry velocities v_j
 /// (PointCloud::velocity, e.g. from a PLY point cache's vx, vy, vz), the
@@ -79,6 +83,8 @@
 
 namespace pbls::render {
 
+struct SegmentDolbowBlock;
+
 struct LevelSetGeometryParams {
   int brick_cells = 1;         ///< brick edge, in cells of the level set's grid, 1 to 4
   float min_step = 0.0f;       ///< world units; 0 means 0.05 times the kernel radius
@@ -98,6 +104,14 @@ struct LevelSetGeometryParams {
   /// (kBrickCacheSlots blocks per thread, a few kilobytes each). Off: the
   /// grid-row gather (for measuring the difference).
   bool brick_cache = true;
+  /// With the brick cache: samples on brick faces (SegmentDolbow::
+  /// face_value, the same bits from both bricks) and the normal at a hit
+  /// (normal_in_brick) from the brick's block instead of the core's
+  /// LevelSet::dolbow. Off by default: in CPU samples it saved about 10% of
+  /// the level set's tracing time on primary rays (bench render) but cost
+  /// about 20% on a path-traced frame (bench frame), whose incoherent rays
+  /// then build a block for bricks they only cross (docs/tracing.md sec. 8).
+  bool block_faces = false;
 };
 
 /// Work done by intersection queries; accumulate per thread and sum.
@@ -154,7 +168,13 @@ class LevelSetGeometry {
   /// Fraction of the bricks' sub-cells that may hold a zero (and are marched).
   double marched_fraction() const;
   double build_seconds() const { return build_seconds_; }
+  /// Bricks and masks (and the packed table when on): what this geometry
+  /// adds to its level set's memory_bytes(). Embree's BVH over the bricks
+  /// is counted by Scene (SceneStats::level_set_bvh_bytes).
   size_t memory_bytes() const;
+  /// Heap bytes held by the per-thread brick caches of all threads so far
+  /// (shared by every level set; at most kBrickCacheSlots blocks a thread).
+  static size_t brick_cache_bytes();
 
   /// The brick as the intersection callbacks clip to it. Neighbouring bricks
   /// share faces bit for bit.
@@ -200,6 +220,13 @@ class LevelSetGeometry {
   /// vanishes, `fallback`.
   Vec3f normal(const Vec3f& x, const Vec3f& fallback) const;
 
+  /// normal(x, fallback) for x in brick_box(brick); with brick_cache and
+  /// block_faces, the gradient summed over the brick's block in this
+  /// thread's brick cache (the same points with weight at x, so the same
+  /// normal up to float summation order).
+  Vec3f normal_in_brick(uint32_t brick, const Vec3f& x, const Vec3f& fallback,
+                        MarchCounters* counters = nullptr) const;
+
   /// First zero crossing of phi along o + t d with tnear < t < tfar inside
   /// the brick. d need not be unit length (instances scale it); t is in its
   /// units. Rays starting inside (phi < 0 at their start) find the way out:
@@ -225,6 +252,9 @@ class LevelSetGeometry {
   void build_bricks();
   struct Scratch;
   struct PointBounds;
+  /// The brick's block (segment_dolbow.h) from this thread's cache, built
+  /// on a miss.
+  const SegmentDolbowBlock& brick_block(uint32_t brick, MarchCounters& cnt) const;
   bool classify_brick(const int32_t c[3], const PointBounds* bounds, uint64_t* mask, Scratch& scratch) const;
   /// Regula falsi on phi(t) over [ta, tb] (phi: t -> value), see the .cpp.
   template <class Phi>
