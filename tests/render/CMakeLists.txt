@@ -41,6 +41,18 @@ foreach(scene IN LISTS shipped_scenes)
                        ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache;${mesh_scenes}")
 endforeach()
 
+# A fluid sequence small enough for the sanitizer build (the shipped
+# splash.json and dam_break.json simulate for minutes there: the weakly
+# compressible solver's acoustic time step gives about 500 steps a frame,
+# tests/sanitizers/slow_cases.txt): 360 particles, a wall-bounded tank open
+# at the top, an obstacle, the free surface, motion blur, two frames and
+# the resume, through the same script as the shipped scenes.
+set(name "pbls render: a tiny fluid sequence with an obstacle, small")
+add_test(NAME "${name}"
+         COMMAND sh "${CMAKE_CURRENT_SOURCE_DIR}/render_shipped.sh" $<TARGET_FILE:pbls>
+                 "${CMAKE_CURRENT_SOURCE_DIR}/scenes/fluid_tiny.json" "${CMAKE_CURRENT_BINARY_DIR}/shipped/fluid_tiny")
+set_tests_properties("${name}" PROPERTIES TIMEOUT 600 ENVIRONMENT "PBLS_CACHE_DIR=${PROJECT_BINARY_DIR}/test-cache")
+
 # Fault tests of the program (faults.sh): memory limits, a full file
 # system, SIGKILL at random moments, SIGINT. Tiny renders, seconds each;
 # the release build only (they test the program's behaviour, not its
