@@ -42,9 +42,8 @@ foreach(scene IN LISTS shipped_scenes)
 endforeach()
 
 # A fluid sequence small enough for the sanitizer build (the shipped
-# splash.json and dam_break.json simulate for minutes there: the weakly
-# compressible solver's acoustic time step gives about 500 steps a frame,
-# tests/sanitizers/slow_cases.txt): 360 particles, a wall-bounded tank open
+# splash.json is its costliest scene, tests/sanitizers/slow_cases.txt):
+# 360 particles, a wall-bounded tank open
 # at the top, an obstacle, the free surface, motion blur, two frames and
 # the resume, through the same script as the shipped scenes.
 set(name "pbls render: a tiny fluid sequence with an obstacle, small")
