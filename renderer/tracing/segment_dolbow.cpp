@@ -443,6 +443,24 @@ void SegmentDolbow::gather_block(const Block& block, const Vec3f& a, const Vec3f
   n_ = 8 * groups_.size();
 }
 
+// Block point i's term of the scalar Dolbow sums at x: the Wendland
+// weight w and w times its quadratic S (docs/method.md), added to sw and
+// sp; nothing when x is outside its support. The scalar fallback of
+// value() and face_value(), in one place so both sum the same bits.
+static void add_block_point(const SegmentDolbow::Block& b, size_t i, const Vec3f& x, float& sw, float& sp) {
+  const float dx = x.x() - b.x[i], dy = x.y() - b.y[i], dz = x.z() - b.z[i];
+  const float r2 = dx * dx + dy * dy + dz * dz;
+  if (!(r2 < b.r2[i])) return;
+  const float q = std::sqrt(r2) * b.inv_r[i];
+  const float a = 1.0f - q, a2 = a * a;
+  const float w = a2 * a2 * (4.0f * q + 1.0f);
+  const float S = b.c[0][i] + dx * (b.c[1][i] + b.c[4][i] * dx) + dy * (b.c[2][i] + b.c[5][i] * dy) +
+                  dz * (b.c[3][i] + b.c[6][i] * dz) + b.c[7][i] * dx * dy + b.c[8][i] * dy * dz +
+                  b.c[9][i] * dx * dz;
+  sp += w * S;
+  sw += w;
+}
+
 float SegmentDolbow::value(const Vec3f& x) const {
   if (block_) {
     const Block& b = *block_;
@@ -452,17 +470,7 @@ float SegmentDolbow::value(const Vec3f& x) const {
     float sw = 0.0f, sp = 0.0f;
     for (const uint32_t g : groups_) {
       for (uint32_t i = g; i < g + 8; ++i) {
-        const float dx = x.x() - b.x[i], dy = x.y() - b.y[i], dz = x.z() - b.z[i];
-        const float r2 = dx * dx + dy * dy + dz * dz;
-        if (!(r2 < b.r2[i])) continue;
-        const float q = std::sqrt(r2) * b.inv_r[i];
-        const float a = 1.0f - q, a2 = a * a;
-        const float w = a2 * a2 * (4.0f * q + 1.0f);
-        const float S = b.c[0][i] + dx * (b.c[1][i] + b.c[4][i] * dx) + dy * (b.c[2][i] + b.c[5][i] * dy) +
-                        dz * (b.c[3][i] + b.c[6][i] * dz) + b.c[7][i] * dx * dy + b.c[8][i] * dy * dz +
-                        b.c[9][i] * dx * dz;
-        sp += w * S;
-        sw += w;
+        add_block_point(b, i, x, sw, sp);
       }
     }
     return sw > 0.0f ? sp / sw : kUndefined;
@@ -494,17 +502,7 @@ float SegmentDolbow::face_value(const Block& b, const Vec3f& x) {
   // One point at a time in the block's order (see the header).
   float sw = 0.0f, sp = 0.0f;
   for (size_t i = 0; i < b.n; ++i) {
-    const float dx = x.x() - b.x[i], dy = x.y() - b.y[i], dz = x.z() - b.z[i];
-    const float r2 = dx * dx + dy * dy + dz * dz;
-    if (!(r2 < b.r2[i])) continue;
-    const float q = std::sqrt(r2) * b.inv_r[i];
-    const float a = 1.0f - q, a2 = a * a;
-    const float w = a2 * a2 * (4.0f * q + 1.0f);
-    const float S = b.c[0][i] + dx * (b.c[1][i] + b.c[4][i] * dx) + dy * (b.c[2][i] + b.c[5][i] * dy) +
-                    dz * (b.c[3][i] + b.c[6][i] * dz) + b.c[7][i] * dx * dy + b.c[8][i] * dy * dz +
-                    b.c[9][i] * dx * dz;
-    sp += w * S;
-    sw += w;
+    add_block_point(b, i, x, sw, sp);
   }
   return sw > 0.0f ? sp / sw : kUndefined;
 }
