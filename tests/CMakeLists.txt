@@ -25,6 +25,12 @@ function(pbls_add_test_suite name)
                                     SKIP_REGULAR_EXPRESSION "skipping this test: ")
 endfunction()
 
+# ctest splits a discovered case's name at ';' (a CMake list), so a case
+# named "a; b" was registered as "b", whose filter matched no case and
+# passed with nothing run. No case name may hold one.
+add_test(NAME "tests: no test case name holds a ';' (ctest would run none of it)"
+         COMMAND sh -c "! grep -rn --include=*.cpp 'TEST_CASE(\"[^\"]*;' '${CMAKE_CURRENT_SOURCE_DIR}'")
+
 add_subdirectory(core)
 add_subdirectory(shading)
 add_subdirectory(imaging)

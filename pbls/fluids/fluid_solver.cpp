@@ -179,7 +179,9 @@ struct FluidSolver<D>::Impl {
         if (!std::isfinite(in.velocity[k])) bad(name, "velocity must be finite");
         if (in.lo[k] < p.domain_lo[k] || in.hi[k] > p.domain_hi[k]) bad(name, "box must lie inside the domain");
       }
-      if (!std::isfinite(in.start) || !(in.end >= in.start)) bad(name, "needs a finite start <= end");
+      // start may be -infinity (a scene's default: on from the beginning).
+      if (std::isnan(in.start) || !(in.end >= in.start) || in.start == std::numeric_limits<double>::infinity())
+        bad(name, "needs a start <= end");
     }
   }
 

@@ -101,7 +101,7 @@ TEST_CASE("PLY: ascii and big-endian files, other names for the value, extra ele
   CHECK(d.value[0] == -4.0f);
 }
 
-TEST_CASE("PLY: from a stream as from a file; an empty element of any count takes no bytes (found by fuzz_ply)") {
+TEST_CASE("PLY: from a stream as from a file, an empty element of any count takes no bytes (found by fuzz_ply)") {
   // An element with no properties before the vertices, counted 2^63 - 1:
   // skipped at once (the reader used to count through it, a hang).
   const std::string text =

@@ -129,7 +129,7 @@ TEST_CASE("fluid surface: a box of particles, faces exact and the edge rounding 
   CHECK(std::log2(loss[1] / loss[2]) > 1.0);
 }
 
-TEST_CASE("fluid surface: two separate blobs are two components; touching ones are one") {
+TEST_CASE("fluid surface: two separate blobs are two components, touching ones are one") {
   const double h = 0.02, r = 0.1;
   for (const double gap : {0.1, -0.02}) {  // centre distance 2 r + gap
     const Vec3d c0(0, 0, 0), c1(2 * r + gap, 0.003, -0.002);

@@ -95,7 +95,7 @@ void race_hook() { barrier(g_barrier_dir, g_barrier_name, g_racers); }
 
 }  // namespace
 
-TEST_CASE("claims: a claim is exclusive until released; a release is the next generation and frees the key") {
+TEST_CASE("claims: a claim is exclusive until released, a release is the next generation and frees the key") {
   TempDir t;
   const ClaimDirectory claims(t.path, 60.0);
   std::unique_ptr<Claim> a = claims.try_claim("shot.0001");

@@ -69,7 +69,7 @@ Smooth smooth_case(int n) {
 
 }  // namespace
 
-TEST_CASE("filter: rows are Wendland weights summing to one; exact Taylor form on a quadratic") {
+TEST_CASE("filter: rows are Wendland weights summing to one, exact Taylor form on a quadratic") {
   const double h = 1.0 / 12;
   const auto x = jittered_lattice<2>(V2::Zero(), h, I2(13, 13), 0.3, 2, true, false);
   std::vector<bool> fit(x.size(), true);

@@ -125,7 +125,7 @@ TEST_CASE("Z-test with estimated variance: Student-t keeps the rate, the normal 
   CHECK_THROWS_AS(compare_images(a, b, one), Error);
 }
 
-TEST_CASE("sample counts: the renderer's key pbls:spp, else spp; the renderer's wins") {
+TEST_CASE("sample counts: the renderer's key pbls:spp, else spp, the renderer's wins") {
   const Image mean = test::pattern(16, 16);
   RenderLayers a = sampled(mean, 0.05f, 8, 11);
   RenderLayers b = sampled(mean, 0.05f, 8, 12);

@@ -48,7 +48,7 @@ std::string fluid_scene(const std::string& fluid, const std::string& shape_extra
 
 }  // namespace
 
-TEST_CASE("fluid scene: the caches hold the particles with velocities and the surface's values; Open3D's PLY") {
+TEST_CASE("fluid scene: the caches hold the particles with velocities and the surface's values, Open3D's PLY") {
   const fs::path dir = scratch_dir("fluid_caches");
   write_text(dir / "tank.json", fluid_scene(R"(, "obstacles": [{"shape": {"type": "sphere", "center": [0.3, 0.05, 0.3], "radius": 0.08}}],
       "inflows": [{"min": [0.3, 0.3, 0.3], "max": [0.4, 0.4, 0.4], "velocity": [0, -1, 0], "end": 0.1}],
@@ -133,7 +133,7 @@ TEST_CASE("fluid scene: the frames move: a block of water in free fall drops by 
   CHECK(std::abs(drop - expected) < 0.1 * expected);
 }
 
-TEST_CASE("fluid scene: a run resumed from a point cache is bit-identical to the uninterrupted run; --frames") {
+TEST_CASE("fluid scene: a run resumed from a point cache is bit-identical to the uninterrupted run, --frames") {
   const fs::path dir = scratch_dir("fluid_resume");
   write_text(dir / "drop.json", fluid_scene(R"(, "inflows": [{"min": [0.3, 0.3, 0.3], "max": [0.4, 0.4, 0.4],
       "velocity": [0, -1, 0], "start": 0.04, "end": 0.12}], "max_dt": 0.004)"));
