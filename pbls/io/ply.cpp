@@ -2,9 +2,11 @@
 
 #include "pbls/base/atomic_file.h"
 #include "pbls/base/error.h"
+#include "pbls/base/format.h"
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -88,6 +90,14 @@ class Reader {
     return 0.0;
   }
 
+  /// A list's length as read (an ascii file's token may be anything a
+  /// double holds): a whole number from 0 to 10^9, else a located error.
+  size_t list_length(double n, const std::string& element) const {
+    if (!(n >= 0 && n <= 1e9) || n != std::floor(n))
+      throw Error(path_ + ": bad list length " + format_number(n) + " in element '" + element + "'");
+    return size_t(n);
+  }
+
   void skip_element(const Element& e) {
     // An element without properties takes no bytes, whatever its count:
     // counting through it (up to 2^63 in a valid header) was a hang found
@@ -96,9 +106,8 @@ class Reader {
     for (size_t i = 0; i < e.count; ++i)
       for (const auto& p : e.props) {
         if (p.is_list) {
-          const double n = read(p.count_type);
-          if (n < 0 || n > 1e9) throw Error(path_ + ": bad list length in element '" + e.name + "'");
-          for (size_t k = 0; k < size_t(n); ++k) read(p.type);
+          const size_t n = list_length(read(p.count_type), e.name);
+          for (size_t k = 0; k < n; ++k) read(p.type);
         } else {
           read(p.type);
         }
@@ -217,6 +226,11 @@ PointCloud<D> read_ply(std::istream& in, const std::string& path, PlyInfo* info,
         ls >> ct >> it >> p.name;
         p.is_list = true;
         if (!parse_type(ct, p.count_type) || !parse_type(it, p.type)) throw fail("unknown list property types in '" + line + "'");
+        // The format's list lengths are integers; a float length was a
+        // float-to-integer conversion out of range (UBSan, found by fuzz_ply:
+        // regressions/ply/list-count-float-4e30).
+        if (p.count_type == Type::F32 || p.count_type == Type::F64)
+          throw fail("a list's length type must be an integer type, not '" + ct + "', in '" + line + "'");
       } else {
         ls >> p.name;
         if (!parse_type(t, p.type)) throw fail("unknown property type '" + t + "'");
@@ -283,8 +297,8 @@ PointCloud<D> read_ply(std::istream& in, const std::string& path, PlyInfo* info,
     for (size_t k = 0; k < ve.props.size(); ++k) {
       const Property& p = ve.props[k];
       if (p.is_list) {
-        const double cnt = rd.read(p.count_type);
-        for (size_t m = 0; m < size_t(std::max(0.0, cnt)); ++m) rd.read(p.type);
+        const size_t cnt = rd.list_length(rd.read(p.count_type), ve.name);
+        for (size_t m = 0; m < cnt; ++m) rd.read(p.type);
         row[k] = 0.0;
       } else {
         try {

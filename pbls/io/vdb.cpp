@@ -5,6 +5,8 @@
 #include "pbls/base/format.h"
 #include "pbls/base/memory.h"
 
+#include "vdb_check.h"
+
 #include <Eigen/Geometry>
 #include <assimp/Exporter.hpp>
 #include <assimp/scene.h>
@@ -125,6 +127,7 @@ void init_openvdb() {
 PointCloud<3> read_vdb_level_set(const std::string& path, const std::string& grid_name, VdbGridInfo* info) {
   init_openvdb();
   if (!std::filesystem::exists(path)) throw Error(path + ": no such file");
+  vdb_detail::check_vdb_layout(path);
   openvdb::GridPtrVecPtr grids;
   try {
     openvdb::io::File file(path);
@@ -159,7 +162,7 @@ PointCloud<3> read_vdb_level_set(const std::string& path, const std::string& gri
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    throw Error(path + ": cannot read as an OpenVDB file: " + e.what());
+    throw Error(path + ": cannot read as an OpenVDB file: " + vdb_detail::short_message(e.what()));
   }
   openvdb::FloatGrid::Ptr grid;
   std::string present;

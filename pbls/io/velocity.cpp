@@ -1,6 +1,8 @@
 #include "pbls/io/velocity.h"
 
 #include "pbls/base/error.h"
+
+#include "vdb_check.h"
 #include "pbls/io/ply.h"
 #include "pbls/io/vdb.h"
 
@@ -25,6 +27,7 @@ std::string class_name(const openvdb::GridBase& g) {
 openvdb::Vec3SGrid::Ptr read_frame(const std::string& path, const std::string& name) {
   if (!std::filesystem::exists(path)) throw Error(path + ": no such file");
   init_openvdb();
+  vdb_detail::check_vdb_layout(path);
   openvdb::GridPtrVecPtr grids;
   try {
     openvdb::io::File file(path);
@@ -32,7 +35,7 @@ openvdb::Vec3SGrid::Ptr read_frame(const std::string& path, const std::string& n
     grids = file.getGrids();
     file.close();
   } catch (const std::exception& e) {
-    throw Error(path + ": cannot read as an OpenVDB file: " + e.what());
+    throw Error(path + ": cannot read as an OpenVDB file: " + vdb_detail::short_message(e.what()));
   }
   std::string present;
   openvdb::GridBase::Ptr chosen;

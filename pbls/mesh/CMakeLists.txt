@@ -9,6 +9,7 @@ add_library(pbls_mesh STATIC
   distance.cpp
   generate.cpp
   mesh.cpp
+  mesh_precheck.cpp
   repair.cpp
   sampling.cpp
   sizing.cpp

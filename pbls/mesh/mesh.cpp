@@ -4,10 +4,13 @@
 #include "pbls/base/error.h"
 #include "pbls/mesh/repair.h"
 
+#include "mesh_precheck.h"
+
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -86,6 +89,33 @@ struct MemoryFile {
   size_t size;
 };
 
+/// A PLY header longer than this is refused (headers are a few hundred bytes;
+/// the limit only bounds what is read to look for end_header).
+constexpr size_t kPlyHeaderBytes = size_t(1) << 20;
+
+/// Unreadable files are left to assimp, whose message names the reason.
+std::string read_file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot read mesh: Unable to open file \"" + path + "\".");
+  std::ostringstream os;
+  os << in.rdbuf();
+  if (in.bad()) throw Error(path + ": cannot read mesh: a read error");
+  return os.str();
+}
+
+/// The first `limit` bytes of a file (fewer when it is shorter) and its size.
+std::string read_file_head(const std::string& path, size_t limit, size_t* size) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot read mesh: Unable to open file \"" + path + "\".");
+  in.seekg(0, std::ios::end);
+  *size = size_t(in.tellg());
+  in.seekg(0);
+  std::string head(std::min(limit, *size), '\0');
+  in.read(head.data(), std::streamsize(head.size()));
+  if (!in) throw Error(path + ": cannot read mesh: a read error");
+  return head;
+}
+
 /// read_mesh() of the file at `path`, or of `memory` read as that file.
 TriangleMesh read_mesh(const std::string& path, const MemoryFile* memory, MeshReport* report_out,
                        MeshShading* shading) {
@@ -97,12 +127,36 @@ TriangleMesh read_mesh(const std::string& path, const MemoryFile* memory, MeshRe
   // triangulation and joining reorder everything (and before the join, which
   // compares positions, is fed a NaN). From memory assimp picks the reader
   // by the extension it is given as a hint, as ReadFile does by the name's.
-  const std::string extension = std::filesystem::path(path).extension().string();
+  std::string extension = std::filesystem::path(path).extension().string();
+  for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
+  // OFF and PLY files are checked by us before assimp sees them
+  // (mesh_precheck.h): an OFF file goes to assimp rewritten from what was
+  // checked, a PLY file after its header was.
+  mesh_detail::CanonicalOff off;
+  MemoryFile checked_off{nullptr, 0};
+  if (extension == ".off") {
+    off = mesh_detail::canonical_off(
+        memory ? std::string_view(static_cast<const char*>(memory->data), memory->size) : std::string_view(read_file_bytes(path)),
+        path);
+    checked_off = {off.text.data(), off.text.size()};
+    memory = &checked_off;
+  } else if (extension == ".ply") {
+    if (memory) {
+      mesh_detail::check_ply_header(std::string_view(static_cast<const char*>(memory->data), memory->size),
+                                    memory->size, path);
+    } else {
+      size_t size = 0;
+      const std::string head = read_file_head(path, kPlyHeaderBytes, &size);
+      mesh_detail::check_ply_header(head, size, path);
+    }
+  }
   const aiScene* scene =
       memory ? importer.ReadFileFromMemory(memory->data, memory->size, 0,
                                            extension.empty() ? "" : extension.c_str() + 1)
              : importer.ReadFile(path, 0);
   if (!scene) throw Error(path + ": cannot read mesh: " + importer.GetErrorString());
+  // The polygons fanned before assimp count as the file's polygons.
+  report.polygons_split += off.polygons_fanned;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* mesh = scene->mMeshes[m];
     std::vector<char> used(mesh->mNumVertices, 0);
@@ -127,6 +181,9 @@ TriangleMesh read_mesh(const std::string& path, const MemoryFile* memory, MeshRe
       if (!used[i]) ++report.unreferenced_vertices;
     }
   }
+
+  // A fanned polygon is one face of the file, not its triangles.
+  report.input_faces -= off.fan_triangles - off.polygons_fanned;
 
   unsigned steps = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
                    aiProcess_ValidateDataStructure;

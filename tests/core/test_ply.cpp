@@ -141,6 +141,22 @@ TEST_CASE("PLY: bad files say what and where") {
                 "property float z\nproperty float value\nend_header\n0123456789abcdef");
   CHECK_THROWS_WITH_AS(read_ply<3>(p), doctest::Contains("truncated) at vertex 1 of 5"), Error);
 
+  // List lengths are whole numbers: a float length type is refused in the
+  // header, and an ascii length that is negative, fractional, NaN or huge at
+  // the vertex (a float length of 4.5e30 was undefined behaviour, found by
+  // fuzz_ply: regressions/ply/list-count-float-4e30).
+  write_text(p, "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
+                "property list float int idx\nend_header\n");
+  CHECK_THROWS_WITH_AS(read_ply<3>(p), doctest::Contains("bad.ply:5: a list's length type must be an integer type, not 'float'"),
+                       Error);
+  for (const char* length : {"-1", "2.5", "nan", "1e30"}) {
+    CAPTURE(length);
+    write_text(p, std::string("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                              "property float z\nproperty float value\nproperty list int int idx\nend_header\n"
+                              "0 0 0 0 ") + length + " 1 2\n");
+    CHECK_THROWS_WITH_AS(read_ply<3>(p), doctest::Contains("bad list length"), Error);
+  }
+
   write_text(p, "solid cube\n");
   CHECK_THROWS_WITH_AS(read_ply<3>(p), doctest::Contains("not a PLY file"), Error);
 

@@ -8,6 +8,8 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 using namespace pbls;
 using mesh_test::write_text;
 
@@ -325,4 +327,120 @@ f 2 3 4
   REQUIRE(m.num_faces() == plain.num_faces());
   for (size_t f = 0; f < m.num_faces(); ++f)
     for (int k = 0; k < 3; ++k) CHECK(m.corner(f, k) == plain.corner(f, k));
+}
+
+// Damaged OFF and PLY files are refused by our own check before assimp sees
+// them (pbls/mesh/mesh_precheck.h): assimp 5.2.4 crashed on one such OFF
+// file and looped forever on one such PLY header (both found by fuzz_mesh,
+// kept in tests/fuzz/regressions/mesh/). Each message names the line.
+TEST_CASE("bad mesh: damaged OFF files are refused with the line, the vertex or the face") {
+  struct Case {
+    std::string text;
+    const char* message;  // after "PATH: "
+  };
+  const Case cases[] = {
+      {"", "cannot read mesh: OFF the file is empty"},
+      {"# only a comment\n", "cannot read mesh: OFF the file is empty"},
+      {"OFF1\n4 0 1 2 3\n", "cannot read mesh: OFF line 1: not an OFF file: it starts with 'OFF1' (expected the OFF "
+                            "keyword or the vertex and face counts)"},
+      {"4OFF\n1 1 0\n", "cannot read mesh: OFF line 1: the header '4OFF' declares homogeneous or n-dimensional "
+                        "vertices, which are not supported"},
+      {"XOFF\n1 1 0\n", "cannot read mesh: OFF line 1: the header 'XOFF' is not [ST][C][N]OFF"},
+      {"OFF BINARY\n", "cannot read mesh: OFF line 1: binary OFF is not supported (only ASCII)"},
+      {"OFF\n", "cannot read mesh: OFF the file ends before the vertex and face counts"},
+      {"OFF\n3 x 0\n", "cannot read mesh: OFF line 2: expected the counts 'vertices faces [edges]' as integers "
+                       "below 2^32"},
+      {"OFF\n3 1 0 7\n", "cannot read mesh: OFF line 2: expected the counts 'vertices faces [edges]' as integers "
+                         "below 2^32"},
+      {"OFF\n4294967296 1 0\n", "cannot read mesh: OFF line 2: expected the counts 'vertices faces [edges]' as "
+                                "integers below 2^32"},
+      {"OFF\n3 0 0\n", "cannot read mesh: OFF line 2: the file declares no faces"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n", "cannot read mesh: OFF the file ends after 2 of the 3 vertices it declares"},
+      {"OFF\n3 1 0\n0 0 0\n1 0\n0 1 0\n3 0 1 2\n", "cannot read mesh: OFF line 4: vertex 1 has 2 numbers, needs 3"},
+      {"OFF\n3 1 0\n0 0 0\n1 0x1p3 0\n0 1 0\n3 0 1 2\n",
+       "cannot read mesh: OFF line 4: vertex 1: '0x1p3' is not a number"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1e999 0\n3 0 1 2\n",
+       "vertex 2 has a non-finite coordinate (0, 1e999, 0) on line 5"},
+      {"OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "cannot read mesh: OFF the file ends after 1 of the 2 faces it "
+                                                     "declares"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "cannot read mesh: OFF line 6: face 0 refers to vertex 3, but "
+                                                     "the file has 3 vertices"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n", "cannot read mesh: OFF line 6: face 0: the vertex index '-1' "
+                                                      "is not a non-negative integer"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4 0 1 2\n", "cannot read mesh: OFF line 6: face 0 declares 4 corners but "
+                                                     "lists 3"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n0\n", "cannot read mesh: OFF line 6: face 0 has no corners"},
+      {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3.5 0 1 2\n", "cannot read mesh: OFF line 6: face 0: the corner count "
+                                                       "'3.5' is not a non-negative integer"},
+      {std::string("OFF\n3 1\0 0\n", 11), "cannot read mesh: OFF the file holds a NUL byte; binary OFF is not supported (only the "
+                         "ASCII format)"},
+  };
+  int n = 0;
+  for (const Case& c : cases) {
+    const std::string path = write_text("damaged" + std::to_string(n++) + ".off", c.text);
+    CAPTURE(c.text);
+    CHECK(error_of([&] { read_mesh(path); }) == path + ": " + c.message);
+  }
+}
+
+TEST_CASE("load: OFF variants the format allows (no header, comments, ST, C, N, long polygons)") {
+  MeshReport rep;
+  // No header keyword, comments, a colour after each face.
+  const std::string bare = write_text("bare.off", "# a triangle\n3 1 0\n0 0 0 # first\n1 0 0\n0 1 0\n\n3 0 1 2 255 0 0\n");
+  CHECK(read_mesh(bare, &rep).num_faces() == 1);
+  // Normals, colours of 4 numbers and texture coordinates on each vertex.
+  const std::string stcn = write_text("stcn.off", "STCNOFF\n3 1 0\n0 0 0 0 0 1 1 0 0 1 0 0\n1 0 0 0 0 1 0 1 0 1 1 0\n"
+                                                  "0 1 0 0 0 1 0 0 1 1 0 1\n3 0 1 2\n");
+  const TriangleMesh t = read_mesh(stcn, &rep);
+  CHECK(t.num_faces() == 1);
+  CHECK(t.corner(0, 1) == Vec3d(1, 0, 0));
+  // A convex 12-gon, which assimp's OFF reader alone would drop: fanned into
+  // 10 triangles, one polygon of the file, the whole area kept.
+  std::string gon = "OFF\n12 1 0\n";
+  constexpr double kPi = 3.14159265358979323846;
+  for (int k = 0; k < 12; ++k) gon += std::to_string(std::cos(2 * kPi * k / 12)) + " " + std::to_string(std::sin(2 * kPi * k / 12)) + " 0\n";
+  gon += "12 0 1 2 3 4 5 6 7 8 9 10 11\n";
+  const TriangleMesh g = read_mesh(write_text("gon.off", gon), &rep);
+  CHECK(g.num_faces() == 10);
+  CHECK(rep.input_faces == 1);
+  CHECK(rep.polygons_split == 1);
+  CHECK(g.total_area() == doctest::Approx(3.0).epsilon(1e-5));  // 12-gon of circumradius 1: 3 r^2 (6-digit coordinates)
+}
+
+TEST_CASE("bad mesh: damaged PLY headers are refused with the line") {
+  const std::string vertex = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+  const std::string body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  struct Case {
+    std::string text;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"plyx\n", "PLY header line 1: not a PLY file (the first line is not 'ply')"},
+      {"ply\nformat ascii 1.0\n" + vertex, "PLY header: the header has no end_header line"},
+      {"ply\nformat ascii 2.0\n", "PLY header line 2: expected 'format ascii|binary_little_endian|binary_big_endian 1.0'"},
+      {"ply\nformat ascii 1.0\nformat ascii 1.0\n", "PLY header line 3: a second format line"},
+      {"ply\n" + vertex, "PLY header line 2: an element before the format line"},
+      {"ply\nformat ascii 1.0\nproperty float x\n", "PLY header line 3: a property before any element"},
+      {"ply\nformat ascii 1.0\nelement vertex -3\n", "PLY header line 3: expected 'element NAME COUNT' with COUNT an "
+                                                     "integer below 2^32"},
+      {"ply\nformat ascii 1.0\n" + vertex + "element face 1\nproperty list uchar int vertefloat z\nend_header\n" + body,
+       "PLY header line 8: expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME' with PLY types, got "
+       "'property list uchar int vertefloat z'"},
+      {"ply\nformat ascii 1.0\n" + vertex + "element face 1\nproperty list float int vertex_indices\nend_header\n" +
+           body,
+       "PLY header line 8: expected 'property TYPE NAME' or 'property list COUNT_TYPE TYPE NAME' with PLY types, got "
+       "'property list float int vertex_indices'"},
+      {"ply\nformat ascii 1.0\n" + vertex + "element face 1\nend_header\n" + body,
+       "PLY header line 7: element 'face' has no properties"},
+      {"ply\nformat ascii 1.0\nelemant vertex 3\n", "PLY header line 3: unknown keyword 'elemant'"},
+      {"ply\nformat binary_little_endian 1.0\nelement vertex 1000\nproperty float x\nend_header\n" + body,
+       "PLY header line 3: element 'vertex' declares 1000 entries of at least 4 bytes, more than the 26 bytes after "
+       "the header can hold (with the elements before it)"},
+  };
+  int n = 0;
+  for (const Case& c : cases) {
+    const std::string path = write_text("damaged" + std::to_string(n++) + ".ply", c.text);
+    CAPTURE(c.text);
+    CHECK(error_of([&] { read_mesh(path); }) == path + ": cannot read mesh: " + c.message);
+  }
 }

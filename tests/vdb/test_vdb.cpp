@@ -14,6 +14,8 @@
 #include <openvdb/tools/LevelSetSphere.h>
 
 #include <cstdlib>
+#include <cstring>
+#include <iterator>
 #include <filesystem>
 #include <fstream>
 
@@ -214,4 +216,68 @@ TEST_CASE("bad OpenVDB input and export parameters") {
   m.faces = {{0, 1, 7}};
   CHECK_THROWS_WITH_AS(write_mesh(dir + "/x.obj", m), doctest::Contains("face refers to vertex 7 of 3"), Error);
   CHECK_FALSE(fs::exists(dir + "/x.obj"));
+}
+
+// Damaged .vdb files are refused by our walk over the layout before OpenVDB
+// reads them (pbls/io/vdb_check.h): OpenVDB sized an allocation from a
+// damaged name length (8 GB and 46 s, then a 1.1 GB error message; found by
+// fuzz_vdb, tests/fuzz/regressions/vdb/). Each damage is made at an offset
+// the format fixes, in a file OpenVDB itself wrote.
+TEST_CASE("bad OpenVDB input: damaged lengths and offsets are refused with the byte offset") {
+  const std::string dir = out_dir("damaged");
+  openvdb::initialize();
+  auto sphere = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(1.0f, openvdb::Vec3f(0), 0.2f);
+  sphere->setName("ls");
+  write_grid(dir + "/good.vdb", sphere);
+  std::string good;
+  {
+    std::ifstream in(dir + "/good.vdb", std::ios::binary);
+    good.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  REQUIRE(good.size() > 200);
+  CHECK(read_vdb_level_set(dir + "/good.vdb").size() > 0);
+  // Offsets in a version-224 file: magic 0, version 8, library 12, offsets
+  // flag 20, uuid 21-56, file metadata count 57, grid count 61, grid 0's
+  // name length 65.
+  auto put32 = [](std::string s, size_t at, uint32_t v) {
+    std::memcpy(s.data() + at, &v, 4);
+    return s;
+  };
+  uint32_t version, meta_count, grid_count, name_length;
+  std::memcpy(&version, good.data() + 8, 4);
+  std::memcpy(&meta_count, good.data() + 57, 4);
+  std::memcpy(&grid_count, good.data() + 61, 4);
+  std::memcpy(&name_length, good.data() + 65, 4);
+  REQUIRE(version == 224);
+  REQUIRE(meta_count == 0);
+  REQUIRE(grid_count == 1);
+  REQUIRE(name_length == 2);  // "ls"
+  const size_t left_after_name = good.size() - 69;
+  struct Case {
+    std::string bytes;
+    std::string message;
+  };
+  const Case cases[] = {
+      {put32(good, 0, 0x12345678), "byte 0: not a .vdb file (no OpenVDB magic number)"},
+      {put32(good, 8, 300), "byte 8: file format version 300; this build reads 211 to 224"},
+      {put32(good, 57, 0x7fffffff), "byte 57: the file declares 2147483647 metadata entries, which do not fit in the " +
+                                        std::to_string(good.size() - 61) + " bytes left"},
+      {put32(good, 61, 0xffffffff), "byte 61: the file declares -1 grids, which is negative"},
+      {put32(good, 65, 0x44000009), "byte 65: grid 0's name declares 1140850697 bytes, but only " +
+                                        std::to_string(left_after_name) + " are left in the file"},
+      {good.substr(0, good.size() - 10), "byte 95: grid 0's offsets (grid 119, "},
+  };
+  int n = 0;
+  for (const Case& c : cases) {
+    const std::string path = dir + "/damaged" + std::to_string(n++) + ".vdb";
+    std::ofstream(path, std::ios::binary) << c.bytes;
+    CAPTURE(c.message);
+    std::string message;
+    try {
+      read_vdb_level_set(path);
+    } catch (const Error& e) {
+      message = e.what();
+    }
+    CHECK(message.find(path + ": cannot read as an OpenVDB file: " + c.message) == 0);
+  }
 }
