@@ -22,7 +22,9 @@ property, and checks:
     relative to itself needs none; 2% bounds the weak compression the drop
     starts with).
 Exit 77 (ctest's skip) when Open3D is not installed (Debian's
-python3-open3d, not in CI's packages: it would add about 50 packages).
+python3-open3d, which .ci/quickstart installs: 69 packages, 71 MB), and
+a failure instead when CI is set, as for a missing CGAL mesh
+(tests/test_skip.h).
 """
 import os
 import subprocess
@@ -32,6 +34,9 @@ try:
     import numpy as np
     import open3d as o3d
 except ImportError as e:
+    if os.environ.get("CI", "") not in ("", "0", "false"):
+        print(f"FAILED: CI is set and Open3D is not installed ({e}); apt-get install python3-open3d")
+        sys.exit(1)
     print(f"skipped: Open3D is not installed ({e}); apt-get install python3-open3d")
     sys.exit(77)
 
