@@ -1,9 +1,13 @@
-// The incompressible particle fluid of fluid_solver.h: implicit
-// incompressible SPH (IISPH: Ihmsen et al. 2014, in the two-loop form of the
-// SPH tutorial of Koschier et al. 2019) with boundary particles whose volume
-// comes from their own number density (Akinci et al. 2012). The method, why
-// it replaced the chapter-7 MLS projection, and its measured accuracy are in
-// docs/fluids.md; the section numbers below are that page's.
+// The particle fluid of fluid_solver.h: weakly compressible SPH (WCSPH).
+// Density by the SPH summation over fluid and wall particles, Tait's
+// equation of state with a sound speed of 10 times the flow's largest
+// speed (so the density varies by about 1%), the symmetric SPH pressure
+// force, Monaghan's artificial viscosity, walls and obstacles of dummy
+// particles whose pressure is extrapolated from the fluid with the
+// hydrostatic term (Adami, Hu and Adams 2012), symplectic Euler. Why this
+// replaced the pressure-projection (ISPH) solver that stood here before,
+// and the measurements, are in docs/fluids.md; the section numbers below
+// are that page's.
 #include "pbls/fluids/fluid_solver.h"
 
 #include "pbls/base/error.h"
@@ -15,6 +19,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <cstdlib>
@@ -84,6 +89,11 @@ std::vector<VecD<D>> lattice_offsets(double h, double H) {
 
 constexpr size_t kGrain = 256;
 
+/// delta of delta-SPH (Molteni and Colagrossi 2009; Antuono et al. 2010
+/// recommend 0.1): the density diffusion's strength.
+constexpr double kDelta = 0.1;
+
+
 template <class F>
 void parallel(size_t n, F&& f) {
   // A fixed grain and simple_partitioner: which thread runs a block never
@@ -105,20 +115,33 @@ struct FluidSolver<D>::Impl {
   FluidStats stats;
   FluidParticles<D> out;  // the public copy, synced after every change
 
-  double h = 0.0, H = 0.0, mass = 0.0, visc_scale = 1.0, grad_scale = 1.0, wall_scale = 1.0;
+  double h = 0.0, H = 0.0, mass = 0.0, visc_scale = 1.0, grad_scale = 1.0;
+  double c0 = 0.0, tait_B = 0.0;
+  // Verlet lists (sec. 3): the pairs within Rs = H + skin, found when the
+  // particles were last sorted (at x_built); reused, with their W and grad W
+  // recomputed, until a particle has moved skin / 2 since. The periodic
+  // projection rebuilds every step (skin 0).
+  double skin = 0.0, Rs = 0.0;
+  bool lists_valid = false;
+  std::vector<VecD<D>> x_built;  // sound speed and Tait stiffness rho0 c0^2 / 7 (sec. 2)
   CubicKernel<D> ker{1.0};
 
   // Fluid state (in cell order after each step's sort).
   std::vector<VecD<D>> x, v;
   std::vector<double> pres;
   // Per-step work arrays.
-  std::vector<double> rho, p_rho2, rho_adv, aii, ap_rhs, lapc;
-  std::vector<VecD<D>> vadv, dii, acc;
+  // rho: the density, advanced by the continuity equation with delta-SPH
+  // diffusion (sec. 3); set from the summation density (rsum) at the start
+  // and after a restore (density_fresh = false).
+  std::vector<double> rho, rsum, drho, p_rho2, bpres, brho2;
+  bool density_fresh = false;
+  std::vector<VecD<D>> vadv, acc;
+  std::vector<char> bactive;
   std::vector<char> in_inflow;
 
-  // Boundary particles: fixed, their Akinci volume times rho0 (psi).
+  // Boundary (dummy) particles: fixed, on the fluid's lattice, each of the
+  // fluid's lattice mass (sec. 4).
   std::vector<VecD<D>> bx;
-  std::vector<double> bpsi;
 
   // The cell grid: cell size >= H, so a particle's neighbours lie in the
   // 3^D cells around its own.
@@ -160,6 +183,10 @@ struct FluidSolver<D>::Impl {
       bad("density_tolerance", "must be in (0, 1), got " + format_number(p.density_tolerance));
     if (p.max_iterations < 1) bad("max_iterations", "must be >= 1, got " + std::to_string(p.max_iterations));
     if (!(p.xsph >= 0.0) || !(p.xsph < 1.0)) bad("xsph", "must be in [0, 1), got " + format_number(p.xsph));
+    if (!(p.sound_speed >= 0.0) || !std::isfinite(p.sound_speed))
+      bad("sound_speed", "must be >= 0 (0: automatic) and finite, got " + format_number(p.sound_speed));
+    if (!(p.artificial_viscosity >= 0.0) || !(p.artificial_viscosity <= 1.0))
+      bad("artificial_viscosity", "must be in [0, 1], got " + format_number(p.artificial_viscosity));
     if (p.periodic) {
       if (!p.obstacles.empty()) bad("obstacles", "are not supported in a periodic domain");
       if (!p.inflows.empty()) bad("inflows", "are not supported in a periodic domain");
@@ -179,9 +206,11 @@ struct FluidSolver<D>::Impl {
         if (!std::isfinite(in.velocity[k])) bad(name, "velocity must be finite");
         if (in.lo[k] < p.domain_lo[k] || in.hi[k] > p.domain_hi[k]) bad(name, "box must lie inside the domain");
       }
-      // start may be -infinity (a scene's default: on from the beginning).
-      if (std::isnan(in.start) || !(in.end >= in.start) || in.start == std::numeric_limits<double>::infinity())
-        bad(name, "needs a start <= end");
+      // start may be -infinity (the scene file's "no start": active from the
+      // beginning) and end +infinity; neither may be NaN.
+      if (std::isnan(in.start) || std::isnan(in.end) || !(in.end >= in.start) ||
+          in.start == std::numeric_limits<double>::infinity())
+        bad(name, "needs start <= end (neither NaN), got " + format_number(in.start) + " to " + format_number(in.end));
     }
   }
 
@@ -247,9 +276,9 @@ struct FluidSolver<D>::Impl {
       // A margin of one support beyond the domain holds every boundary
       // particle a fluid particle can see (fluid never leaves the domain).
       for (int k = 0; k < D; ++k) {
-        glo[k] = p.domain_lo[k] - 1.01 * H;
-        cs[k] = H;
-        dims[k] = int(std::ceil((p.domain_hi[k] + 1.01 * H - glo[k]) / H)) + 1;
+        glo[k] = p.domain_lo[k] - 1.01 * Rs;
+        cs[k] = Rs;
+        dims[k] = int(std::ceil((p.domain_hi[k] + 1.01 * Rs - glo[k]) / Rs)) + 1;
       }
     }
     ncell = 1;
@@ -292,13 +321,13 @@ struct FluidSolver<D>::Impl {
   }
 
   /// Calls f(j, r, len) for every point j of `pts` (sorted, with `start`)
-  /// within H of q (r = q - x_j, minimum image when periodic).
+  /// within Rs of q (r = q - x_j, minimum image when periodic).
   template <class F>
   void for_near(const VecD<D>& q, const std::vector<VecD<D>>& pts, const std::vector<uint32_t>& start, F&& f) const {
     const std::array<int, D> c = cell_of(q);
     std::array<int, D> o;
     o.fill(-1);
-    const double H2 = H * H;
+    const double H2 = Rs * Rs;
     while (true) {
       std::array<int, D> nc;
       bool ok = true;
@@ -390,20 +419,6 @@ struct FluidSolver<D>::Impl {
     const std::vector<uint32_t> perm = sort_by_cell(pts, bcell_start);
     bx.resize(pts.size());
     for (size_t i = 0; i < pts.size(); ++i) bx[i] = pts[perm[i]];
-    // Akinci et al. 2012: psi_b = rho0 / sum_k W_bk over boundary particles,
-    // so that overlapping samples (the corners, where two faces' layers
-    // coincide) weigh together as one. Capped at the fluid's lattice mass:
-    // the layers here are a full support deep, so a fluid particle at the
-    // wall sees a complete lattice, and Akinci's value, made for one layer,
-    // would count the outer layer's half-empty sums as extra mass (it put
-    // 3% excess density on the fluid's bottom row, and the first step
-    // blew that out at several m/s; docs/fluids.md sec. 4).
-    bpsi.resize(bx.size());
-    parallel(bx.size(), [&](size_t b) {
-      double s = 0.0;
-      for_near(bx[b], bx, bcell_start, [&](uint32_t, const VecD<D>&, double len) { s += ker.W(len); });
-      bpsi[b] = std::min(mass, p.density / s);
-    });
   }
 
   void init(const FluidParams<D>& params) {
@@ -411,6 +426,11 @@ struct FluidSolver<D>::Impl {
     validate_params();
     h = p.spacing;
     H = 2.0 * h;  // support radius: 2 spacings (sec. 2)
+    // A skin of 0.3 h: at the acoustic time step a particle moves about
+    // 0.02 h per step (cfl 0.25, |v| <= c0 / 10), so the lists last some 7
+    // steps, for ((2.3 / 2)^D - 1) = 32% (2D) to 52% (3D) more pairs.
+    skin = p.periodic ? 0.0 : 0.3 * h;
+    Rs = H + skin;
     ker = CubicKernel<D>(H);
     // The mass that gives rest density exactly on the initial lattice, and
     // the factor that makes the Morris Laplacian exact for quadratics there
@@ -437,29 +457,30 @@ struct FluidSolver<D>::Impl {
       if (len > 0.0) M += -ker.dW(len) * r[0] * r[0] / len / wsum;
     }
     grad_scale = 1.0 / M;
-    // The wall's source: a fluid particle h/2 above a flat wall of boundary
-    // lattice, at rest under g. The zero-flux Laplacian row needs the source
-    // rho0 |g| sum_j c_ij (y_j - y_i) for the hydrostatic pressure; the
-    // boundary divergence gives |g| (-B_y), B = sum_b psi grad W_ib.
-    // wall_scale is their ratio (sec. 4).
-    {
-      double flux = 0.0, By = 0.0;
-      const VecD<D> xi = VecD<D>::Zero();
-      for (const VecD<D>& r : lattice_offsets<D>(h, 2.0 * H)) {
-        VecD<D> xj = r;
-        xj[D - 1] += 0.0;
-        const VecD<D> d = xi - xj;
-        const double len = d.norm();
-        if (len <= 0.0 || len >= H) continue;
-        if (xj[D - 1] >= 0.0) {
-          const double c = visc_scale * 2.0 / wsum * -d.dot(ker.grad(d, len)) / (len * len + eta2);
-          flux += c * (xj[D - 1] - xi[D - 1]);
-        } else {
-          By += mass * ker.grad(d, len)[D - 1];
-        }
+    // The sound speed (sec. 2): given, or 10 times the largest speed the
+    // parameters imply, so that the density varies by about (1/10)^2 = 1%:
+    // a fall or a column over the domain's height Z along g reaches at most
+    // 2 sqrt(|g| Z) (the dam-break front's shallow-water speed for a column
+    // of height Z; sqrt(2 |g| Z) for a free fall), and an inflow its own
+    // speed. It depends on the parameters only, so that a restore gives the
+    // same steps as the run it resumes.
+    c0 = p.sound_speed;
+    if (!(c0 > 0.0)) {
+      double u = 0.0;
+      const double g = p.gravity.norm();
+      if (g > 0.0) {
+        double z = 0.0;
+        for (int k = 0; k < D; ++k) z += std::abs(p.gravity[k]) / g * (p.domain_hi[k] - p.domain_lo[k]);
+        u = 2.0 * std::sqrt(g * z);
       }
-      wall_scale = By < 0.0 ? p.density * flux / (-By) : 1.0;
+      for (const FluidInflow<D>& in : p.inflows) u = std::max(u, in.velocity.norm());
+      c0 = 10.0 * u;
+      if (!(c0 > 0.0) && !p.periodic)
+        throw Error("fluid: FluidParams.sound_speed must be given (> 0) when no gravity or inflow sets the flow's "
+                    "speed scale");
     }
+    if (p.periodic) c0 = 0.0;  // the projection (sec. 5) has no sound speed
+    tait_B = p.density * c0 * c0 / 7.0;
     setup_grid();
     sample_boundary();
   }
@@ -503,6 +524,8 @@ struct FluidSolver<D>::Impl {
           x.push_back(q);
           v.push_back(in.velocity);
           pres.push_back(0.0);
+          rho.push_back(p.density);
+          lists_valid = false;
           ++stats.emitted;
         }
         int k = 0;
@@ -527,18 +550,30 @@ struct FluidSolver<D>::Impl {
 
   void sort_and_search() {
     const size_t n = x.size();
+    if (lists_valid && x_built.size() == n) {
+      double m2 = 0.0;
+      for (size_t i = 0; i < n; ++i) m2 = std::max(m2, (x[i] - x_built[i]).squaredNorm());
+      if (4.0 * m2 <= skin * skin) {
+        refresh_lists();
+        return;
+      }
+    }
+    lists_valid = skin > 0.0;
     const std::vector<uint32_t> perm = sort_by_cell(x, fcell_start);
     {
       std::vector<VecD<D>> x2(n), v2(n);
-      std::vector<double> p2(n);
+      std::vector<double> p2(n), r2(n);
+      if (rho.size() != n) rho.assign(n, p.density);
       for (size_t i = 0; i < n; ++i) {
         x2[i] = x[perm[i]];
         v2[i] = v[perm[i]];
         p2[i] = pres[perm[i]];
+        r2[i] = rho[perm[i]];
       }
       x.swap(x2);
       v.swap(v2);
       pres.swap(p2);
+      rho.swap(r2);
     }
     std::vector<uint32_t> nc(n), bc(n);
     parallel(n, [&](size_t i) {
@@ -558,7 +593,7 @@ struct FluidSolver<D>::Impl {
     ngrad.resize(nstart[n]);
     bidx.resize(bstart[n]);
     bgrad.resize(bstart[n]);
-    rho.resize(n);
+    rsum.resize(n);
     parallel(n, [&](size_t i) {
       uint32_t a = nstart[i], b = bstart[i];
       double s = mass * ker.W(0.0);
@@ -572,19 +607,47 @@ struct FluidSolver<D>::Impl {
         for_near(x[i], bx, bcell_start, [&](uint32_t j, const VecD<D>& r, double len) {
           bidx[b] = j;
           bgrad[b++] = ker.grad(r, len);
-          s += bpsi[j] * ker.W(len);
+          s += mass * ker.W(len);
         });
-      rho[i] = s;  // the SPH density sum (eq. 2 of sec. 3)
+      rsum[i] = s;  // the SPH density sum over fluid and wall particles (sec. 3)
+    });
+    x_built = x;
+  }
+
+  /// The Verlet lists' pairs at the current positions: W and grad W (zero
+  /// beyond H), and the summation density.
+  void refresh_lists() {
+    const size_t n = x.size();
+    parallel(n, [&](size_t i) {
+      double s = mass * ker.W(0.0);
+      for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+        const VecD<D> r = displacement(x[i], x[nidx[e]]);
+        const double len = r.norm();
+        ngrad[e] = ker.grad(r, len);
+        s += mass * ker.W(len);
+      }
+      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) {
+        const VecD<D> r = x[i] - bx[bidx[e]];
+        const double len = r.norm();
+        bgrad[e] = ker.grad(r, len);
+        s += mass * ker.W(len);
+      }
+      rsum[i] = s;
     });
   }
 
   double choose_dt(double remaining) const {
     double vmax = 0.0;
     for (const VecD<D>& w : v) vmax = std::max(vmax, w.norm());
+    // The acoustic CFL bound of weakly compressible SPH (sec. 3): a signal
+    // crosses at most cfl spacings per step, at the sound speed plus the
+    // flow speed.
+    // The periodic box's projection has no sound speed: dt <= cfl h / v_max.
     double dt = p.max_dt;
-    if (vmax > 0.0) dt = std::min(dt, p.cfl * h / vmax);
-    // Two more bounds of explicit SPH (sec. 3): the body force, dt <=
-    // 0.25 sqrt(h / |g|), and the explicit viscosity, dt <= 0.125 h^2 / nu.
+    if (c0 + vmax > 0.0 && !(p.periodic && vmax == 0.0))
+      dt = std::min(dt, p.cfl * h / ((p.periodic ? 0.0 : c0) + vmax));
+    // Two more bounds of explicit SPH: the body force, dt <= 0.25 sqrt(h /
+    // |g|), and the explicit viscosity, dt <= 0.125 h^2 / nu.
     const double g = p.gravity.norm();
     if (g > 0.0) dt = std::min(dt, 0.25 * std::sqrt(h / g));
     if (p.viscosity > 0.0) dt = std::min(dt, 0.125 * h * h / (p.viscosity * visc_scale));
@@ -595,20 +658,19 @@ struct FluidSolver<D>::Impl {
     return dt;
   }
 
-  void step(double dt) {
-    const Clock::time_point t0 = Clock::now();
-    emit_inflows();
-    sort_and_search();
-    const Clock::time_point t1 = Clock::now();
+  /// The periodic box's step (sec. 5): the pressure projection (ISPH) this
+  /// solver used before, kept for the periodic case only, where it is
+  /// stable and measured (the Taylor-Green vortex within 2%), while the
+  /// weakly compressible step, with no initial pressure field, lost 80% of
+  /// the vortex's energy by t = 0.2 (docs/fluids.md sec. 4). Fills acc with
+  /// the viscous and pressure accelerations; returns the CG iterations.
+  int periodic_projection(double dt, double& mean_err) {
     const size_t n = x.size();
     const double rho0 = p.density, dt2 = dt * dt;
     const double eta2 = 0.01 * h * h;
-
     // Non-pressure forces and the predicted velocity v* (sec. 3).
-    vadv.resize(n);
-    dii.resize(n);
-    rho_adv.resize(n);
-    aii.resize(n);
+    std::vector<VecD<D>> vstar(n);
+    std::vector<double> rho_adv(n), aii(n), lapc, ap_rhs;
     in_inflow.assign(n, 0);
     parallel(n, [&](size_t i) {
       VecD<D> a = p.gravity;
@@ -619,14 +681,14 @@ struct FluidSolver<D>::Impl {
         for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
           const uint32_t j = nidx[e];
           const VecD<D> r = displacement(x[i], x[j]);
-          lap += (2.0 * mass / rho[j]) * r.dot(ngrad[e]) / (r.squaredNorm() + eta2) * (v[i] - v[j]);
+          lap += (2.0 * mass / rsum[j]) * r.dot(ngrad[e]) / (r.squaredNorm() + eta2) * (v[i] - v[j]);
         }
         a += p.viscosity * visc_scale * lap;
       }
-      vadv[i] = v[i] + dt * a;
+      vstar[i] = v[i] + dt * a;
       VecD<D> vin;
       if (!p.inflows.empty() && inside_active_inflow(x[i], vin)) {
-        vadv[i] = vin;
+        vstar[i] = vin;
         in_inflow[i] = 1;
       }
     });
@@ -635,9 +697,7 @@ struct FluidSolver<D>::Impl {
     //   lap p_i = -sum_j c_ij (p_i - p_j),
     //   c_ij = 2 V_j (-(r_ij . grad W_ij)) / (r_ij^2 + eta^2) >= 0,
     // an M-matrix (no checkerboard mode: the composed div(grad) of IISPH,
-    // tried first, has one, and the warm start carried it from step to step
-    // into a 0.2 m/s churn of a tank at rest; docs/fluids.md sec. 3). The
-    // wall treatment is NOT yet stable: see docs/fluids.md sec. 4.
+    // tried first, has one; docs/fluids.md sec. 4).
     lapc.resize(nidx.size());
     ap_rhs.resize(n);
     parallel(n, [&](size_t i) {
@@ -648,37 +708,26 @@ struct FluidSolver<D>::Impl {
         const double c = visc_scale * 2.0 * mass / rho0 * -r.dot(ngrad[e]) / (r.squaredNorm() + eta2);
         lapc[e] = c;
         diag += c;
-        div += grad_scale * mass * (vadv[i] - vadv[j]).dot(ngrad[e]);
+        div += grad_scale * mass * (vstar[i] - vstar[j]).dot(ngrad[e]);
       }
-      // Walls: p_b = p_i in the Laplacian (zero flux), the wall's push
-      // entering through the source, whose boundary divergence term is the
-      // compression v* makes against the wall (sec. 4).
-      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) div += wall_scale * bpsi[bidx[e]] * vadv[i].dot(bgrad[e]);
       // Continuity over the step with v*: rho_adv = rho + dt sum m (v*_i -
-      // v*_j) . grad W_ij + dt sum psi v*_i . grad W_ib (walls at rest).
-      rho_adv[i] = rho[i] + dt * div;
+      // v*_j) . grad W_ij.
+      rho_adv[i] = rsum[i] + dt * div;
       aii[i] = diag;
       ap_rhs[i] = 0.0;
       pres[i] = p.periodic ? pres[i] : std::max(0.0, pres[i]);  // warm start: the last step's pressure
     });
-    const Clock::time_point t2 = Clock::now();
 
     acc.resize(n);
     p_rho2.resize(n);
     int it = 0;
-    double mean_err = 0.0;
     auto pressure_acc = [&]() {
-      parallel(n, [&](size_t i) { p_rho2[i] = pres[i] / (rho[i] * rho[i]); });
+      parallel(n, [&](size_t i) { p_rho2[i] = pres[i] / (rsum[i] * rsum[i]); });
       parallel(n, [&](size_t i) {
         // a_i = -sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij, with the
         // boundary particles' extrapolated p_b (>= 0) and rho_i.
         VecD<D> a = VecD<D>::Zero();
         for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) a -= mass * (p_rho2[i] + p_rho2[nidx[e]]) * ngrad[e];
-        for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) {
-          const uint32_t b = bidx[e];
-          const double pb = std::max(0.0, pres[i] + rho0 * p.gravity.dot(bx[b] - x[i]));
-          a -= bpsi[b] * (p_rho2[i] + pb / (rho[i] * rho[i])) * bgrad[e];
-        }
         acc[i] = grad_scale * a;
       });
     };
@@ -705,7 +754,7 @@ struct FluidSolver<D>::Impl {
     double max_diag = 0.0;
     for (size_t i = 0; i < n; ++i) max_diag = std::max(max_diag, aii[i]);
     for (size_t i = 0; i < n; ++i) {
-      surface[i] = !p.periodic && (rho[i] < 0.95 * rho0 || in_inflow[i] || aii[i] < 0.05 * max_diag);
+      surface[i] = !p.periodic && (rsum[i] < 0.95 * rho0 || in_inflow[i] || aii[i] < 0.05 * max_diag);
       if (!p.periodic) aii[i] *= 1.0 + 1e-6;
     }
     std::vector<double> rvec(n), z(n), dir(n), Ad(n);
@@ -761,11 +810,155 @@ struct FluidSolver<D>::Impl {
       for (size_t i = 0; i < n; ++i) pres[i] = std::max(0.0, pres[i]);
     const int iterations = std::min(it, p.max_iterations);
     pressure_acc();
-    const Clock::time_point t3 = Clock::now();
+    parallel(n, [&](size_t i) { acc[i] += (vstar[i] - v[i]) / dt; });
+    return iterations;
+  }
+
+  void step(double dt) {
+    const Clock::time_point t0 = Clock::now();
+    emit_inflows();
+    sort_and_search();
+    const Clock::time_point t1 = Clock::now();
+    const size_t n = x.size();
+    const double rho0 = p.density;
+    const double eta2 = 0.01 * h * h;
+    p_rho2.resize(n);
+    pres.resize(n);
+
+    // delta-SPH (Molteni and Colagrossi 2009) with the hydrostatic part
+    // taken out (Fourtakis; as DualSPHysics' "DDT"): the diffusion acts on
+    // rho - rho_H, rho_H,j - rho_H,i = rho0 g . (x_j - x_i) / c0^2 (Tait
+    // linearised: the column's own density gradient is not smoothed away,
+    // which would pull a tank at rest off its hydrostatic state).
+    const double ddt = 2.0 * kDelta * h * c0;
+    int iterations = 0;
+    double mean_err = 0.0;
+    Clock::time_point t2, t3;
+    if (p.periodic) {
+      t2 = Clock::now();
+      iterations = periodic_projection(dt, mean_err);
+      vadv.resize(n);
+      t3 = Clock::now();
+    } else {
+    // Tait's equation of state (Monaghan 1994; Becker and Teschner 2007):
+    // p = B ((rho / rho0)^7 - 1), B = rho0 c0^2 / 7, so dp/drho = c0^2 at
+    // rho0. Clipped at 0: the summation density of a
+    // particle at the free surface is short of rho0 (its support is cut),
+    // and p = 0 there is the free-surface condition; a negative pressure
+    // would also pull particles together (SPH's tensile instability).
+    if (!density_fresh) {
+      // The start and a restore: the summation density, raised to rho0
+      // where it is short of it off the periodic case (a particle near the
+      // free surface, whose support is cut, is at rest density, not
+      // expanded). A column given at rest in its compressed state
+      // (fluid_validation.cpp) starts with its hydrostatic pressure. This
+      // depends on the positions only, so a resume from a cache matches the
+      // run that wrote it (that run restores at every frame too).
+      parallel(n, [&](size_t i) { rho[i] = p.periodic ? rsum[i] : std::max(rsum[i], rho0); });
+      density_fresh = true;
+    }
+    parallel(n, [&](size_t i) {
+      const double q = rho[i] / rho0, q2 = q * q, q3 = q2 * q;
+      const double pr = tait_B * (q3 * q3 * q - 1.0);
+      pres[i] = std::max(0.0, pr);
+      p_rho2[i] = pres[i] / (rho[i] * rho[i]);
+    });
+    // The dummy wall particles' pressure (Adami, Hu and Adams 2012, eq. 27,
+    // walls at rest): p_b = (sum_f p_f W_bf + g . sum_f rho_f (x_b - x_f)
+    // W_bf) / sum_f W_bf, the fluid's pressure extrapolated with the
+    // hydrostatic term, so that a wall holds a column at rest with the same
+    // symmetric force the fluid uses between its own particles; rho_b from
+    // the inverse of Tait's equation. Only the boundary particles some
+    // fluid particle sees are evaluated (marked serially: deterministic).
+    if (!bx.empty()) {
+      bactive.assign(bx.size(), 0);
+      for (uint32_t b : bidx) bactive[b] = 1;
+      bpres.resize(bx.size());
+      brho2.resize(bx.size());
+      parallel(bx.size(), [&](size_t b) {
+        if (!bactive[b]) return;
+        double sw = 0.0, sp = 0.0;
+        for_near(bx[b], x, fcell_start, [&](uint32_t f, const VecD<D>& r, double len) {
+          const double w = ker.W(len);
+          sw += w;
+          sp += (pres[f] + rho[f] * p.gravity.dot(r)) * w;  // r = x_b - x_f
+        });
+        const double pb = sw > 0.0 ? std::max(0.0, sp / sw) : 0.0;
+        const double rb = rho0 * std::pow(pb / tait_B + 1.0, 1.0 / 7.0);
+        bpres[b] = pb;
+        brho2[b] = pb / (rb * rb);
+      });
+    }
+    t2 = Clock::now();
+
+    // The accelerations (sec. 3):
+    //   a_i = g - grad_scale sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij
+    //         - sum_j m Pi_ij grad W_ij + nu lap(u)_i,
+    // over fluid and wall neighbours for the pressure, fluid ones for the
+    // viscous terms (the walls are free-slip). Pi_ij is Monaghan's (1992)
+    // artificial viscosity, -alpha h c0 (v_ij . r_ij) / (rhobar_ij (r_ij^2 +
+    // eta^2)) for approaching pairs, 0 otherwise: it damps the acoustic
+    // noise of the weak compressibility; its shear viscosity is about
+    // alpha h c0 / (2 (D + 2)) (sec. 3).
+    acc.resize(n);
+    vadv.resize(n);
+    in_inflow.assign(n, 0);
+    const double av = p.artificial_viscosity * h * c0;
+    parallel(n, [&](size_t i) {
+      VecD<D> ap = VecD<D>::Zero(), lap = VecD<D>::Zero(), pi = VecD<D>::Zero();
+      for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+        const uint32_t j = nidx[e];
+        ap -= (p_rho2[i] + p_rho2[j]) * ngrad[e];
+        const VecD<D> r = displacement(x[i], x[j]);
+        const VecD<D> vij = v[i] - v[j];
+        const double r2e = r.squaredNorm() + eta2;
+        if (p.viscosity > 0.0) lap += (2.0 / rho[j]) * r.dot(ngrad[e]) / r2e * vij;
+        const double vr = vij.dot(r);
+        if (vr < 0.0 && av > 0.0) pi -= (-av * vr / (0.5 * (rho[i] + rho[j]) * r2e)) * ngrad[e];
+      }
+      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) ap -= (p_rho2[i] + brho2[bidx[e]]) * bgrad[e];
+      VecD<D> a = p.gravity + (grad_scale * mass) * ap + mass * pi;
+      if (p.viscosity > 0.0) a += (p.viscosity * visc_scale * mass) * lap;  // Morris et al. 1997, scaled as in init()
+      acc[i] = a;
+      VecD<D> vin;
+      if (!p.inflows.empty() && inside_active_inflow(x[i], vin)) {
+        vadv[i] = vin;
+        in_inflow[i] = 1;
+      }
+    });
+    t3 = Clock::now();
+    }
 
     // Symplectic Euler, then the walls' and obstacles' safety net (sec. 4).
     std::vector<char> keep(n, 1);
-    parallel(n, [&](size_t i) { vadv[i] = in_inflow[i] ? vadv[i] : VecD<D>(vadv[i] + dt * acc[i]); });
+    parallel(n, [&](size_t i) { vadv[i] = in_inflow[i] ? vadv[i] : VecD<D>(v[i] + dt * acc[i]); });
+    // Continuity with the new velocities (symplectic in (rho, v): with the
+    // old ones the acoustic pair rho_t = -rho0 div u, u_t = -c0^2 grad rho /
+    // rho0 is forward Euler, which amplifies every acoustic mode by
+    // sqrt(1 + (omega dt)^2) per step; measured: the tank at rest reached a
+    // 35% pressure error in 0.3 s that way, docs/fluids.md sec. 4):
+    //   drho_i/dt = sum_j m (v_i - v_j) . grad W_ij + sum_b m v_i . grad W_ib
+    //               + delta-SPH diffusion (over the fluid neighbours).
+    drho.resize(n);
+    if (!p.periodic)
+    parallel(n, [&](size_t i) {
+      double cont = 0.0, diff = 0.0;
+      for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+        const uint32_t j = nidx[e];
+        const VecD<D> r = displacement(x[i], x[j]);
+        const double rg = -r.dot(ngrad[e]);  // (x_j - x_i) . grad_i W_ij >= 0
+        cont += (vadv[i] - vadv[j]).dot(ngrad[e]);
+        diff += (rho[j] - rho[i] + rho0 * p.gravity.dot(r) / (c0 * c0)) * rg / ((r.squaredNorm() + eta2) * rho[j]);
+      }
+      for (uint32_t e = bstart[i]; e < bstart[i + 1]; ++e) cont += vadv[i].dot(bgrad[e]);  // the wall at rest
+      drho[i] = mass * (cont + ddt * diff);
+    });
+    if (p.periodic) {
+      rho = rsum;  // the projection's density is the summation
+    } else {
+      parallel(n, [&](size_t i) { rho[i] += dt * drho[i]; });
+      for (size_t i = 0; i < n; ++i) mean_err = std::max(mean_err, rho[i] / rho0 - 1.0);
+    }
     parallel(n, [&](size_t i) {
       v[i] = vadv[i];
       if (p.xsph > 0.0 && !in_inflow[i]) {
@@ -834,6 +1027,7 @@ struct FluidSolver<D>::Impl {
         ++m;
       }
     stats.removed += n - m;
+    if (m != n) lists_valid = false;
     x.resize(m);
     v.resize(m);
     pres.resize(m);
@@ -936,14 +1130,23 @@ void FluidSolver<D>::restore(double time, const std::vector<VecD<D>>& positions,
   s.v = velocities;
   s.pres.assign(positions.size(), 0.0);
   s.rho.assign(positions.size(), s.p.density);
+  s.density_fresh = false;  // recomputed from the positions at the next step
+  s.lists_valid = false;
   s.sync_out();
 }
 
 template <int D>
+double FluidSolver<D>::sound_speed() const {
+  return impl_->c0;
+}
+
+template <int D>
 double FluidSolver<D>::cfl_limit() {
-  // Measured (docs/fluids.md sec. 6): the 2D dam break runs at 0.5 with its
-  // front within 1% of the 0.25 run; beyond it the symplectic step with a
-  // 2-spacing kernel support starts to jitter at the surge front.
+  // Measured with the weakly compressible step (dt <= cfl h / (c0 + v)):
+  // the 2D dam break at a/20 with cfl 0.5 gives the same front as with 0.25
+  // (largest difference from Martin and Moyce 18.93% against 18.93%, Z
+  // within 0.01 at every T), in half the steps. Higher values were not
+  // measured.
   return 0.5;
 }
 

@@ -11,6 +11,30 @@ namespace pbls {
 
 namespace {
 constexpr double kG = 9.81;
+
+/// A fluid at rest under g in a weakly compressible solver is compressed
+/// by its own weight: Tait's rho = rho0 (1 + rho0 g d / B)^(1/7), B = rho0
+/// c0^2 / 7, so a layer at depth d is thinner by rho0 / rho ~ 1 - g d /
+/// c0^2. The lattice of a column of height `top` along the last axis is
+/// moved to y' = y - g (top y - y^2 / 2) / c0^2 (the integral of that
+/// factor from the floor), the state the column holds at rest, so the run
+/// starts without the acoustic transient of an uncompressed column (the
+/// experiments' columns were at rest too). The shift is at most g top^2 /
+/// (2 c0^2): with the automatic c0 = 20 sqrt(g Z), Z >= top the domain's
+/// height, at most 1/800 of the column's height.
+template <int D>
+std::vector<VecD<D>> settled(std::vector<VecD<D>> x, double top, double c0) {
+  for (VecD<D>& q : x) {
+    const double y = q[D - 1];
+    q[D - 1] = y - kG * (top * y - 0.5 * y * y) / (c0 * c0);
+  }
+  return x;
+}
+
+template <int D>
+double automatic_sound_speed(const FluidParams<D>& p) {
+  return FluidSolver<D>(p, {}).sound_speed();
+}
 }
 
 template <int D>
@@ -26,7 +50,8 @@ HydrostaticResult run_hydrostatic_tank(double height, int cells, double end_time
   p.gravity[D - 1] = -kG;
   p.viscosity = 1e-6;
   const double H = cells * h;  // the filled height: `cells` layers
-  FluidSolver<D> s(p, sample_fluid_region<D>(p, [&](const VecD<D>& x) { return x[D - 1] < H; }));
+  FluidSolver<D> s(p, settled<D>(sample_fluid_region<D>(p, [&](const VecD<D>& x) { return x[D - 1] < H; }), H,
+                                  automatic_sound_speed(p)));
   HydrostaticResult r;
   r.particles = s.particles().size();
   r.spacing = h;
@@ -81,7 +106,7 @@ TaylorGreenResult run_taylor_green(int cells, double reynolds, double end_time, 
   p.domain_lo = VecD<2>::Zero();
   p.domain_hi = VecD<2>::Constant(L);
   p.viscosity = U * L / reynolds;
-  p.density_tolerance = 1e-4;
+  p.density_tolerance = 1e-4;  // the periodic box runs the projection (docs/fluids.md sec. 5)
   if (max_dt > 0.0) {
     p.max_dt = max_dt;
     p.cfl = FluidSolver<2>::cfl_limit();
@@ -140,7 +165,9 @@ DamBreakResult run_dam_break(double a, int cells_per_a, double cfl, double T_end
   p.gravity = VecD<D>::Zero();
   p.gravity[D - 1] = -kG;
   p.viscosity = 1e-6;  // water
-  FluidSolver<D> s(p, sample_fluid_region<D>(p, [&](const VecD<D>& x) { return x[0] < a && x[D - 1] < 2.0 * a; }));
+  FluidSolver<D> s(p, settled<D>(sample_fluid_region<D>(
+                                      p, [&](const VecD<D>& x) { return x[0] < a && x[D - 1] < 2.0 * a; }),
+                                  2.0 * a, automatic_sound_speed(p)));
   DamBreakResult r;
   r.particles = s.particles().size();
   r.a = a;

@@ -1,10 +1,12 @@
-// pbls bench fluid-*: the incompressible particle fluid (fluid_solver.h,
+// pbls bench fluid-*: the particle fluid (fluid_solver.h,
 // docs/fluids.md sec. 5 and 6). Each prints one JSON object.
 //   fluid-taylor-green  energy decay vs exp(-4 nu k^2 t), orders in h and dt
 //   fluid-tank          hydrostatic tank at rest for 10 s (2D)
 //   fluid-dam-break     Martin and Moyce (1952) surge front, 2D and 3D
 //   fluid-speed         particle-steps/s per thread and the stage shares,
-//                       3D periodic box, 1e4 to 1e5 particles
+//                       3D dam break, 1e4 to 1e5 particles
+// The walls and free surface run the weakly compressible solver, the
+// periodic box the projection (docs/fluids.md sec. 3).
 // A run the solver aborts (a non-finite particle) is reported with the
 // solver's message and "failed": true, never hidden.
 #include "render/bench/benchmarks.h"
@@ -20,7 +22,7 @@
 
 #include <cmath>
 #include <iostream>
-#include <random>
+#include <limits>
 
 namespace pbls::app {
 
@@ -44,33 +46,60 @@ double order(double e_coarse, double e_fine) { return std::log2(e_coarse / e_fin
 int bench_fluid_taylor_green(int argc, char** argv) {
   Args args("pbls bench fluid-taylor-green",
             "2D Taylor-Green vortex, periodic unit square, Re = 100, t = 0.2: E/E0 against exp(-4 nu k^2 t), "
-            "observed order in h (16, 32, 64 per side) and in dt (fixed dt, halved twice at 64 per side).");
+            "observed order in h (16, 32, 64 per side) and in dt (fixed dt 4e-3, 2e-3, 1e-3 at 32 per side; the dt "
+            "order is also given from the differences between successive runs, since the error in h dominates).");
   args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
                          size_t(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency())));
   Json out = {{"benchmark", "fluid-taylor-green"}, {"reynolds", 100}, {"end_time", 0.2}};
+  // A run the solver aborts is reported ("failed") and left out of the
+  // orders, which need two successive runs.
+  auto orders = [](const std::vector<double>& e) {
+    Json o = Json::array();
+    for (size_t k = 0; k + 1 < e.size(); ++k)
+      o.push_back(std::isfinite(e[k]) && std::isfinite(e[k + 1]) ? Json(order(e[k], e[k + 1])) : Json(nullptr));
+    return o;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   Json h_runs = Json::array();
   std::vector<double> eh;
   for (int cells : {16, 32, 64}) {
-    const TaylorGreenResult r = run_taylor_green(cells, 100.0, 0.2);
-    eh.push_back(r.max_rel_error);
-    h_runs.push_back({{"cells", cells}, {"particles", r.particles}, {"dt", r.dt},
-                      {"max_rel_error", r.max_rel_error}, {"energy_ratio_end", r.energy_ratio.back()},
-                      {"exact_ratio_end", r.exact_ratio.back()}, {"stats", stats_json(r.stats)}});
+    try {
+      const TaylorGreenResult r = run_taylor_green(cells, 100.0, 0.2);
+      eh.push_back(r.max_rel_error);
+      h_runs.push_back({{"cells", cells}, {"failed", false}, {"particles", r.particles}, {"dt", r.dt},
+                        {"max_rel_error", r.max_rel_error}, {"energy_ratio_end", r.energy_ratio.back()},
+                        {"exact_ratio_end", r.exact_ratio.back()}, {"stats", stats_json(r.stats)}});
+    } catch (const Error& e) {
+      eh.push_back(nan);
+      h_runs.push_back({{"cells", cells}, {"failed", true}, {"error", e.what()}});
+    }
   }
   out["h_runs"] = h_runs;
-  out["h_orders"] = {order(eh[0], eh[1]), order(eh[1], eh[2])};
+  out["h_orders"] = orders(eh);
   Json dt_runs = Json::array();
-  std::vector<double> et;
+  std::vector<double> et, eend;
   for (double dt : {4e-3, 2e-3, 1e-3}) {
-    const TaylorGreenResult r = run_taylor_green(64, 100.0, 0.2, dt);
-    et.push_back(r.max_rel_error);
-    dt_runs.push_back({{"cells", 64}, {"dt", dt}, {"max_rel_error", r.max_rel_error}});
+    try {
+      const TaylorGreenResult r = run_taylor_green(32, 100.0, 0.2, dt);
+      et.push_back(r.max_rel_error);
+      eend.push_back(r.energy_ratio.back());
+      dt_runs.push_back({{"cells", 32}, {"dt", dt}, {"failed", false}, {"steps", r.stats.steps},
+                         {"max_rel_error", r.max_rel_error}, {"energy_ratio_end", r.energy_ratio.back()}});
+    } catch (const Error& e) {
+      et.push_back(nan);
+      eend.push_back(nan);
+      dt_runs.push_back({{"cells", 32}, {"dt", dt}, {"failed", true}, {"error", e.what()}});
+    }
   }
   out["dt_runs"] = dt_runs;
-  out["dt_orders"] = {order(et[0], et[1]), order(et[1], et[2])};
+  out["dt_orders"] = orders(et);
+  // Self-convergence in dt: log2 |E(dt) - E(dt/2)| / |E(dt/2) - E(dt/4)|
+  // at t = 0.2, free of the (larger) error in h.
+  if (eend.size() == 3 && std::isfinite(eend[0] + eend[1] + eend[2]))
+    out["dt_order_self_convergence"] = order(std::abs(eend[0] - eend[1]), std::abs(eend[1] - eend[2]));
   std::cout << out.dump(2) << "\n";
   return 0;
 }
@@ -107,8 +136,10 @@ int bench_fluid_tank(int argc, char** argv) {
 int bench_fluid_dam_break(int argc, char** argv) {
   Args args("pbls bench fluid-dam-break",
             "Martin and Moyce (1952): a = 0.05715 m column of height 2a, front Z = z / a at the experiment's T; "
-            "2D at a/20, a/40, a/80 and 3D (0.5 a deep) at a/16.");
+            "2D at a/20 and a/40 (--finest) and 3D (0.5 a deep) at a/10 (--cells-3d).");
   args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
+  args.add_option("--finest", "N", "finest 2D resolution (cells per a: 20, 40, ... up to N)").integer(20, 160).default_value(40);
+  args.add_option("--cells-3d", "N", "3D resolution (cells per a; 0: no 3D run)").integer(0, 64).default_value(10);
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
@@ -133,38 +164,34 @@ int bench_fluid_dam_break(int argc, char** argv) {
     }
     runs.push_back(j);
   };
-  for (int c : {20, 40, 80}) one(2, c);
-  one(3, 16);
+  for (int c = 20; c <= int(args.integer("finest")); c *= 2) one(2, c);
+  if (args.integer("cells-3d") > 0) one(3, int(args.integer("cells-3d")));
   std::cout << Json{{"benchmark", "fluid-dam-break"}, {"a", a}, {"runs", runs}}.dump(2) << "\n";
   return 0;
 }
 
 int bench_fluid_speed(int argc, char** argv) {
   Args args("pbls bench fluid-speed",
-            "Cost per step on one thread: a 3D periodic box with a smooth random velocity, 1e4 to 1e5 particles, "
-            "the stage shares from FluidStats.");
+            "Cost per step on one thread: a 3D dam break (a cube of water released in a closed tank), 1e4 to 1e5 "
+            "particles, the stage shares from FluidStats.");
   args.add_option("--steps", "N", "steps per size").integer(1, 1000).default_value(10);
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
   Json runs = Json::array();
   for (int cells : {22, 32, 46}) {  // 10648, 32768, 97336 particles
+    // A 3D dam break: a cube of water (side 1, `cells` per side) in the
+    // corner of a closed tank 2 x 1 x 1.5, released under g; the
+    // weakly compressible solver with its walls, as the scenes run it.
     FluidParams<3> p;
-    p.periodic = true;
     p.spacing = 1.0 / cells;
-    p.viscosity = 1e-3;
-    const auto pos = sample_fluid_region<3>(p, [](const VecD<3>&) { return true; });
-    std::vector<VecD<3>> vel(pos.size());
-    for (size_t i = 0; i < pos.size(); ++i) {
-      const VecD<3>& x = pos[i];
-      const double k = 2.0 * 3.141592653589793;
-      vel[i] = VecD<3>(std::sin(k * x[0]) * std::cos(k * x[1]), -std::cos(k * x[0]) * std::sin(k * x[1]),
-                       0.1 * std::sin(k * x[2]));
-    }
+    p.domain_hi = VecD<3>(2.0, 1.0, 1.5);
+    p.gravity = VecD<3>(0.0, 0.0, -9.81);
+    p.viscosity = 1e-6;
+    const auto pos = sample_fluid_region<3>(p, [](const VecD<3>& x) { return x[0] < 1.0 && x[2] < 1.0; });
     FluidSolver<3> s(p, pos);
-    s.restore(0.0, pos, vel);
     const int steps = int(args.integer("steps"));
-    const double dt = 0.25 * p.spacing / 1.0;
+    const double dt = p.cfl * p.spacing / s.sound_speed();  // the acoustic step at rest
     s.advance_to(steps * dt);
     const FluidStats& st = s.stats();
     runs.push_back({{"particles", pos.size()},

@@ -1,6 +1,8 @@
-// The incompressible particle fluid (pbls/fluids/fluid_solver.h,
-// docs/fluids.md): bad input, the Taylor-Green vortex's energy decay against
-// exp(-4 nu k^2 t), bit-identity over thread counts and restores.
+// The particle fluid (pbls/fluids/fluid_solver.h, docs/fluids.md): bad
+// input, the Taylor-Green vortex's energy decay against exp(-4 nu k^2 t), a
+// hydrostatic tank for 10 s, Martin and Moyce's dam break in 2D and 3D, a 3D
+// dam break sloshing against the far wall (energy, density, time step), and
+// bit-identity over thread counts and restores.
 #include "pbls/fluids/fluid_validation.h"
 
 #include "pbls/base/error.h"
@@ -56,6 +58,12 @@ TEST_CASE("fluid solver: bad parameters name the field") {
         std::string::npos);
   CHECK(with([](auto& p) { p.max_dt = 0.0; }).find("FluidParams.max_dt") != std::string::npos);
   CHECK(with([](auto& p) { p.viscosity = std::nan(""); }).find("FluidParams.viscosity") != std::string::npos);
+  CHECK(with([](auto& p) { p.sound_speed = -1.0; }).find("FluidParams.sound_speed") != std::string::npos);
+  CHECK(with([](auto& p) { p.artificial_viscosity = 2.0; }).find("FluidParams.artificial_viscosity") !=
+        std::string::npos);
+  // Nothing sets the speed scale: no gravity, no inflow, no sound speed.
+  CHECK(with([](auto& p) { p.gravity = VecD<2>::Zero(); }).find("FluidParams.sound_speed must be given") !=
+        std::string::npos);
 }
 
 TEST_CASE("fluid solver: fluid outside the domain or inside an obstacle names the particle") {
@@ -96,8 +104,8 @@ TEST_CASE("fluid solver: a NaN during the run names the particle and the time") 
 
 TEST_CASE("fluid solver: Taylor-Green vortex energy decay, periodic") {
   // Re = 100, nu = 0.01, k = 2 pi: E/E0 = exp(-4 nu k^2 t), 0.73 at t = 0.2.
-  // Tolerance 3%: measured 2.0% at 32^2 (docs/fluids.md sec. 5). A
-  // viscosity 20% too large fails it (seen), a 5% bound did not.
+  // Tolerance 3%: measured at 32^2 in docs/fluids.md sec. 5 (the INFO
+  // line prints it). A viscosity 20% too large fails it (seen).
   const TaylorGreenResult r = run_taylor_green(32, 100.0, 0.2);
   INFO("max relative error " << r.max_rel_error);
   CHECK(r.max_rel_error < 0.03);
@@ -127,4 +135,93 @@ TEST_CASE("fluid solver: bit-identical for 1 and 2 threads, and after a restore"
   const auto a = run(1), b = run(2);
   REQUIRE(a.size() == b.size());
   CHECK(a == b);
+}
+
+TEST_CASE("fluid solver: hydrostatic tank at rest for 10 s (2D)") {
+  // H = 1 m, 10 layers (h = 0.1 m), 10 s. Bounds: the pressure's RMS error
+  // against rho g depth below 3% of rho g H, and the RMS speed after 1 s
+  // below 2% of sqrt(g H). Measured at 10 layers: 1.2% and 1.25% (the
+  // largest RMS speed is the start's acoustic settling; 0.08% at 10 s);
+  // docs/fluids.md sec. 5 (the benchmark runs 20 layers). The ISPH solver
+  // this replaced blew up at t = 1.77 s here; a tank that churns or leaks
+  // through a wall fails both bounds.
+  const HydrostaticResult r = run_hydrostatic_tank<2>(1.0, 10, 10.0);
+  INFO("pressure rel RMS " << r.pressure_rel_rms << ", interior " << r.pressure_rel_rms_interior
+                           << ", RMS speed / sqrt(gH) max " << r.rms_velocity_ratio_max << ", end "
+                           << r.rms_velocity_ratio_end << ", surface drop " << r.surface_drop << " spacings");
+  CHECK(r.pressure_rel_rms < 0.03);
+  CHECK(r.rms_velocity_ratio_max < 0.02);
+  CHECK(r.rms_velocity_ratio_end < 0.005);  // and it settles
+  CHECK(std::abs(r.surface_drop) < 0.5);  // the column neither sinks into the floor nor swells
+}
+
+TEST_CASE("fluid solver: dam break against Martin and Moyce (1952), 2D and 3D") {
+  // Column a x 2a, a = 0.05715 m (the experiment's), at a/20 in 2D and a/8
+  // in 3D (0.5 a deep); the benchmark runs finer. Bound: the largest
+  // relative difference of Z = z/a over T <= 3.33 below 22% (measured 18.9%
+  // in 2D, 13.6% in 3D; half the gravity gives 26%). At these
+  // resolutions SPH runs ahead of the experiment (whose gate took time to
+  // lift, and whose floor had friction; docs/fluids.md sec. 5). The front
+  // must also move at all: Z(3.33) > 3.
+  const double a = 0.05715;
+  const DamBreakResult r2 = run_dam_break<2>(a, 20);
+  const DamBreakResult r3 = run_dam_break<3>(a, 8);
+  for (const DamBreakResult* r : {&r2, &r3}) {
+    std::string z;
+    for (size_t k = 0; k < r->T.size(); ++k) z += std::to_string(r->Z[k]).substr(0, 4) + " ";
+    INFO("Z: " << z << " max rel diff " << r->max_rel_diff);
+    REQUIRE(r->T.size() == martin_moyce_data().size());
+    CHECK(r->max_rel_diff < 0.22);
+    CHECK(r->Z.back() > 3.0);
+  }
+}
+
+TEST_CASE("fluid solver: a 3D dam break hits the far wall and sloshes back: energy, density, time step") {
+  // A 3D tank 4a x 0.5a x 3a (a = 0.1 m, h = a/8), column a x 2a against
+  // the left wall, run for 0.7 s: the front reaches the far wall at about
+  // t = 0.25 s and the water runs up it and falls back. Checked at every 0.05 s:
+  // no non-finite particle (advance_to would throw), the mechanical energy
+  // never exceeds the initial one (the method dissipates; a growing energy
+  // is an instability), the largest compression stays below 6% (c0 = 10
+  // u_max gives (u / c0)^2 ~ 1% in the flow; the jet's impact on the far
+  // wall, p ~ rho c0 u, compresses most: 4.2% measured) and the time step
+  // stays above 0.45 of the acoustic CFL bound at the flow's speed (0.5 is
+  // the halving that lands a step on a sample time), i.e. no collapse.
+  const double a = 0.1, g = 9.81;
+  FluidParams<3> p;
+  p.spacing = a / 8;
+  p.domain_hi = VecD<3>(4.0 * a, 0.5 * a, 3.0 * a);
+  p.gravity = VecD<3>(0.0, 0.0, -g);
+  p.viscosity = 1e-6;
+  FluidSolver<3> s(p, sample_fluid_region<3>(p, [&](const VecD<3>& x) { return x[0] < a && x[2] < 2.0 * a; }));
+  auto energy = [&]() {
+    double e = 0.0;
+    const FluidParticles<3>& f = s.particles();
+    for (size_t i = 0; i < f.size(); ++i) e += 0.5 * f.velocity_of(i).squaredNorm() + g * f.position[i][2];
+    return e;
+  };
+  const double e0 = energy();
+  const double c0 = s.sound_speed();
+  double max_comp = 0.0, min_dt_ratio = 1e300, max_x = 0.0, e_max_ratio = 0.0;
+  double back = 0.0;  // the far wall's run-up: the largest z of a particle in its last a/2
+  for (int k = 1; k <= 14; ++k) {
+    s.advance_to(0.05 * k);
+    const FluidStats& st = s.stats();
+    max_comp = std::max(max_comp, st.last_density_error);
+    min_dt_ratio = std::min(min_dt_ratio, st.last_dt / (p.cfl * p.spacing / (c0 + st.max_speed)));
+    e_max_ratio = std::max(e_max_ratio, energy() / e0);
+    for (const VecD<3>& x : s.particles().position) {
+      max_x = std::max(max_x, x[0]);
+      if (x[0] > 3.5 * a) back = std::max(back, x[2]);
+    }
+  }
+  INFO("max compression " << max_comp << ", min dt / CFL bound " << min_dt_ratio << ", max E/E0 " << e_max_ratio
+                          << ", run-up " << back / a << " a");
+  CHECK(max_x > 3.9 * a);    // it reached the far wall
+  CHECK(back > 1.0 * a);     // and ran up it
+  CHECK(e_max_ratio <= 1.0 + 1e-3);
+  CHECK(max_comp < 0.06);
+  MESSAGE("max compression " << max_comp << ", min dt / CFL bound " << min_dt_ratio << ", max E/E0 " << e_max_ratio
+                             << ", run-up " << back / a << " a");
+  CHECK(min_dt_ratio > 0.45);
 }

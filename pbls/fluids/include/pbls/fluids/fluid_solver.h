@@ -1,5 +1,6 @@
 /// @file fluid_solver.h
-/// @brief The incompressible particle fluid with solid walls, obstacles,
+/// @brief The particle fluid (weakly compressible: density within about 1%
+/// of rest, docs/fluids.md) with solid walls, obstacles,
 /// inflows and a free surface: what a scene file's `fluid` simulation and
 /// the fluid benchmarks drive.
 ///
@@ -59,8 +60,8 @@ struct FluidParams {
   double density = 1000.0;            ///< rest density rho0, > 0
   double viscosity = 0.0;             ///< kinematic viscosity nu >= 0
   double spacing = 0.0;               ///< particle spacing h, > 0
-  /// Time step control: dt <= cfl * spacing / max speed, and dt <= max_dt
-  /// (> 0); 0 < cfl <= cfl_limit().
+  /// Time step control: dt <= cfl * spacing / (sound speed + max speed),
+  /// and dt <= max_dt (> 0); 0 < cfl <= cfl_limit().
   double cfl = 0.25;
   double max_dt = 1e-2;
   /// A periodic box: every face wraps to the opposite one (positions are
@@ -69,14 +70,25 @@ struct FluidParams {
   /// inflows are not allowed with it. Each side must be at least 6 spacings
   /// (3 kernel supports). Used by the Taylor-Green vortex.
   bool periodic = false;
-  /// The pressure iterations stop when the mean predicted density error is
-  /// below density_tolerance * density (docs/fluids.md sec. 3), or after
-  /// max_iterations (> 0).
+  /// The periodic box's pressure projection (docs/fluids.md sec. 3) stops
+  /// when the RMS predicted density error is below 0.1 density_tolerance *
+  /// density, or after max_iterations (> 0). With walls the weakly
+  /// compressible method has no pressure iterations (both still validated);
+  /// its density error is set by sound_speed (docs/fluids.md sec. 2).
   double density_tolerance = 1e-3;
   int max_iterations = 100;
   /// XSPH velocity filter strength eps in [0, 1) (docs/fluids.md sec. 3):
   /// damps the particles' relative jitter; 0 turns it off.
   double xsph = 0.0;
+  /// The sound speed c0 of the weakly compressible method (docs/fluids.md
+  /// sec. 2), >= 0; 0 chooses 10 times the largest speed the parameters
+  /// imply (2 sqrt(|g| Z) for the domain's height Z along g, the inflows'
+  /// speeds), which keeps the density within about 1% of rest. Required
+  /// (> 0) without gravity and inflows, e.g. in a periodic box.
+  double sound_speed = 0.0;
+  /// Monaghan's artificial viscosity alpha in [0, 1] (docs/fluids.md sec.
+  /// 3): damps the acoustic noise; 0 turns it off.
+  double artificial_viscosity = 0.02;
 
   static std::array<bool, 2 * D> filled(bool v) {
     std::array<bool, 2 * D> a;
@@ -96,8 +108,8 @@ struct FluidStats {
   double seconds_solve = 0.0;      ///< the pressure solve
   double seconds_total = 0.0;      ///< all of advance_to
   size_t iterations = 0;           ///< pressure iterations, summed over the steps
-  int last_iterations = 0;         ///< pressure iterations of the last step
-  double last_density_error = 0.0; ///< its mean predicted density error / density
+  int last_iterations = 0;         ///< pressure iterations of the last step (0: no iterations)
+  double last_density_error = 0.0; ///< the last step's largest compression, max(rho / rho0) - 1
 };
 
 template <int D>
@@ -126,6 +138,10 @@ class FluidSolver {
   /// velocities at `time`; the rest is recomputed. Two solvers restored
   /// from the same state and advanced to the same time agree bit for bit.
   void restore(double time, const std::vector<VecD<D>>& positions, const std::vector<VecD<D>>& velocities);
+
+  /// The sound speed c0 in use (FluidParams.sound_speed, or the automatic
+  /// choice when that is 0).
+  double sound_speed() const;
 
   /// The largest cfl value the method is stable with.
   static double cfl_limit();
