@@ -1136,6 +1136,25 @@ void FluidSolver<D>::restore(double time, const std::vector<VecD<D>>& positions,
 }
 
 template <int D>
+void FluidSolver<D>::restore(double time, const std::vector<VecD<D>>& positions,
+                             const std::vector<VecD<D>>& velocities, const std::vector<double>& densities) {
+  if (densities.size() != positions.size())
+    throw Error("fluid restore: " + std::to_string(positions.size()) + " positions but " +
+                std::to_string(densities.size()) + " densities");
+  for (size_t i = 0; i < densities.size(); ++i)
+    if (!(densities[i] > 0.0) || !std::isfinite(densities[i]))
+      throw Error("fluid restore: density of particle " + std::to_string(i) + " is " +
+                  format_number(densities[i]) + ", not positive and finite");
+  restore(time, positions, velocities);
+  Impl& s = *impl_;
+  s.rho = densities;
+  // The periodic projection's density is the summation, recomputed at
+  // every step; the weakly compressible one continues from this.
+  s.density_fresh = !s.p.periodic;
+  s.sync_out();
+}
+
+template <int D>
 double FluidSolver<D>::sound_speed() const {
   return impl_->c0;
 }

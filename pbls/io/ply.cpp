@@ -116,6 +116,17 @@ class Reader {
 template <int D>
 void write_ply(const std::string& path, const PointCloud<D>& cloud, const PlyInfo& info) {
   static_assert(D == 2 || D == 3);
+  // Checked before the file is opened: nothing is written for a bad one.
+  static const char* const kOwn[] = {"x", "y", "z", "value", "radius", "vx", "vy", "vz"};
+  for (const auto& [k, vals] : info.extra) {
+    if (k.empty() || k.find_first_of(" \n") != std::string::npos)
+      throw Error(path + ": PLY property name must be one word: '" + k + "'");
+    for (const char* own : kOwn)
+      if (k == own) throw Error(path + ": extra PLY property '" + k + "' is one of the cloud's own");
+    if (vals.size() != cloud.size())
+      throw Error(path + ": extra PLY property '" + k + "' has " + std::to_string(vals.size()) +
+                  " values for " + std::to_string(cloud.size()) + " points");
+  }
   write_atomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary);
     if (!out) throw Error(path + ": cannot open for writing");
@@ -130,8 +141,9 @@ void write_ply(const std::string& path, const PointCloud<D>& cloud, const PlyInf
     out << "property float x\nproperty float y\nproperty float z\nproperty float value\n";
     if (cloud.has_radius()) out << "property float radius\n";
     if (cloud.has_velocity()) out << "property float vx\nproperty float vy\nproperty float vz\n";
+    for (const auto& kv : info.extra) out << "property float " << kv.first << "\n";
     out << "end_header\n";
-    const size_t nf = 4 + (cloud.has_radius() ? 1 : 0) + (cloud.has_velocity() ? 3 : 0);
+    const size_t nf = 4 + (cloud.has_radius() ? 1 : 0) + (cloud.has_velocity() ? 3 : 0) + info.extra.size();
     std::vector<float> buf;
     buf.reserve(nf * 65536);
     static_assert(std::endian::native == std::endian::little, "writer assumes a little-endian host");
@@ -141,6 +153,7 @@ void write_ply(const std::string& path, const PointCloud<D>& cloud, const PlyInf
       if (cloud.has_radius()) buf.push_back(cloud.radius[i]);
       if (cloud.has_velocity())
         for (int k = 0; k < 3; ++k) buf.push_back(k < D ? cloud.velocity[k][i] : 0.0f);
+      for (const auto& kv : info.extra) buf.push_back(kv.second[i]);
       if (buf.size() >= nf * 65536 || i + 1 == cloud.size()) {
         out.write(reinterpret_cast<const char*>(buf.data()), std::streamsize(buf.size() * sizeof(float)));
         buf.clear();
@@ -278,6 +291,17 @@ PointCloud<D> read_ply(std::istream& in, const std::string& path, PlyInfo* info,
   const bool vel = ivx >= 0 && ivy >= 0 && (D == 2 || ivz >= 0);
   std::vector<float> radius;
   std::array<std::vector<float>, D> velocity;
+  // The scalar properties the cloud does not take, for PlyInfo::extra.
+  std::vector<std::pair<size_t, std::vector<float>>> extra;
+  if (info)
+    for (size_t k = 0; k < ve.props.size(); ++k) {
+      const int ik = int(k);
+      if (ve.props[k].is_list || ik == ix || ik == iy || ik == iz || ik == iv || ik == ir ||
+          (vel && (ik == ivx || ik == ivy || ik == ivz)))
+        continue;
+      extra.emplace_back(k, std::vector<float>());
+      extra.back().second.reserve(size_t(reserve));
+    }
   std::vector<double> row(ve.props.size());
   for (size_t n = 0; n < ve.count; ++n) {
     for (size_t k = 0; k < ve.props.size(); ++k) {
@@ -304,11 +328,13 @@ PointCloud<D> read_ply(std::istream& in, const std::string& path, PlyInfo* info,
       if constexpr (D == 3) velocity[2].push_back(float(row[size_t(ivz)]));
     }
     if (ir >= 0) radius.push_back(float(row[size_t(ir)]));
+    for (auto& [k, vals] : extra) vals.push_back(float(row[k]));
     cloud.push_back(pos, iv >= 0 ? float(row[size_t(iv)]) : 0.0f);
   }
   if (ir >= 0) cloud.radius = std::move(radius);
   if (vel) cloud.velocity = std::move(velocity);
   cloud.validate(path);
+  for (auto& [k, vals] : extra) local.extra[ve.props[k].name] = std::move(vals);
   if (info) *info = std::move(local);
   return cloud;
 }

@@ -246,7 +246,8 @@ std::shared_ptr<const SimulationPlan> read_fluid(const JsonValue& v, SceneBuilde
                              {"start", seq.start},
                              {"steps_per_frame", seq.steps_per_frame},
                              // The solver and the surface builder are part of what a cache is.
-                             {"method", "fluid-1"}};
+                             // fluid-2: the caches carry the density (sequence.h).
+                             {"method", "fluid-2"}};
   plan->key = fingerprint(identity.dump());
   plan->fluid = fluid;
   return plan;

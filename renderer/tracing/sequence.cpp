@@ -74,8 +74,14 @@ void write_point_cache(const std::string& path, const LevelSet<3>& ls, int frame
 }
 
 void write_fluid_cache(const std::string& path, const PointCloud<3>& points, float kernel_radius, size_t particles,
-                       int frame, double time, const std::string& key) {
+                       const std::vector<double>& density, int frame, double time, const std::string& key) {
+  if (density.size() != particles || particles > points.size())
+    throw Error(path + ": " + std::to_string(density.size()) + " densities for " + std::to_string(particles) +
+                " particles of " + std::to_string(points.size()) + " points");
   PlyInfo info;
+  std::vector<float>& d = info.extra["density"];
+  d.assign(points.size(), 0.0f);
+  for (size_t i = 0; i < particles; ++i) d[i] = float(density[i]);
   char b[40];
   std::snprintf(b, sizeof b, "%.9g", double(kernel_radius));
   info.comments["kernel_radius"] = b;
@@ -112,6 +118,15 @@ PointCache read_point_cache(const std::string& path) {
                 std::to_string(cloud.size()) + " (the file's vertex count)");
   if (c.particles > 0 && !cloud.has_velocity())
     throw Error(path + ": a fluid's point cache needs vx, vy, vz");
+  if (const auto it = info.extra.find("density"); c.particles > 0 && it != info.extra.end()) {
+    c.density.resize(size_t(c.particles));
+    for (size_t j = 0; j < c.density.size(); ++j) {
+      c.density[j] = double(it->second[j]);
+      if (!(c.density[j] > 0.0) || !std::isfinite(c.density[j]))
+        throw Error(path + ": the density of particle " + std::to_string(j) + " (vertex " + std::to_string(j) +
+                    ") is " + format_number(c.density[j]) + ", not positive and finite");
+    }
+  }
   c.level_set = LevelSet<3>(std::move(cloud), lp);
   return c;
 }
@@ -154,6 +169,12 @@ SequenceSimulation::SequenceSimulation(std::shared_ptr<const Sequence> sequence,
     // the count; restored in file order.
     const LevelSet<3>& ls = cache.level_set;
     const size_t n = size_t(cache.particles);
+    // The density is state (sequence.h); a cache without it cannot be
+    // continued (an older solver's has another fingerprint and never gets
+    // here).
+    if (cache.density.size() != n)
+      throw Error("sequence: the point cache of frame " + std::to_string(frame_) +
+                  " has no 'density' property for its fluid particles; simulate again (--force)");
     std::vector<Vec3d> x(n), v(n);
     for (size_t i = 0; i < ls.size(); ++i) {
       const uint32_t j = ls.input_index()[i];
@@ -164,7 +185,7 @@ SequenceSimulation::SequenceSimulation(std::shared_ptr<const Sequence> sequence,
     // The solver validates its parameters and the first particles; the
     // cached state then replaces them.
     fluid_ = std::make_unique<FluidSolver<3>>(fluid->params, std::vector<Vec3d>{});
-    fluid_->restore(t, x, v);
+    fluid_->restore(t, x, v, cache.density);
     current_ = std::make_shared<const LevelSet<3>>(std::move(cache.level_set));
     return;
   }
@@ -263,24 +284,28 @@ void SequenceSimulation::write_cache(const std::string& path, const std::string&
   const std::shared_ptr<const LevelSet<3>> ls = level_set();
   const double t = seq_->time_of(frame_);
   if (fluid_)
-    write_fluid_cache(path, input_order_points(*ls), ls->radius(), fluid_->particles().size(), frame_, t, key);
+    write_fluid_cache(path, input_order_points(*ls), ls->radius(), fluid_->particles().size(),
+                      fluid_->particles().density, frame_, t, key);
   else
     write_point_cache(path, *ls, frame_, t, key);
 }
 
 void SequenceSimulation::snap_fluid() {
-  // What write_fluid_cache stores: the particles' positions and velocities
-  // as floats, taken from the cache's own cloud, so that the state a resume
-  // reads and the state the run continues from are the same numbers.
+  // What write_fluid_cache stores: the particles' positions, velocities
+  // and densities as floats, taken from the cache's own cloud and the same
+  // float rounding, so that the state a resume reads and the state the run
+  // continues from are the same numbers.
   const std::shared_ptr<const LevelSet<3>> ls = level_set();
   const PointCloud<3> cloud = input_order_points(*ls);
   const size_t n = fluid_->particles().size();
   std::vector<Vec3d> x(n), v(n);
+  std::vector<double> rho(n);
   for (size_t i = 0; i < n; ++i) {
     x[i] = cloud.position(i).cast<double>();
     v[i] = cloud.velocity_of(i).cast<double>();
+    rho[i] = double(float(fluid_->particles().density[i]));
   }
-  fluid_->restore(seq_->time_of(frame_), x, v);
+  fluid_->restore(seq_->time_of(frame_), x, v, rho);
 }
 
 // ---------------------------------------------------------------------------

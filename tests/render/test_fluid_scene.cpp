@@ -81,8 +81,18 @@ TEST_CASE("fluid scene: the caches hold the particles with velocities and the su
     const std::string header = bytes.substr(0, bytes.find("end_header"));
     for (const char* line : {"format binary_little_endian 1.0", "element vertex", "property float x",
                              "property float value", "property float vx", "property float vz",
-                             "comment pbls_particles"})
+                             "property float density", "comment pbls_particles"})
       CHECK_MESSAGE(header.find(line) != std::string::npos, line);
+    // The density, state the solver continues from (sequence.h): one a
+    // particle, rho0 = 1000 at frame 0 (the lattice at rest), within 10%
+    // of it after (a 64-particle block has no interior: its summation
+    // density is far from a pool's, but the continuity equation moves it
+    // by a few per cent only at these speeds).
+    REQUIRE(c.density.size() == size_t(c.particles));
+    for (size_t j = 0; j < c.density.size(); ++j) {
+      if (k == 0) CHECK(c.density[j] == 1000.0);
+      CHECK(std::abs(c.density[j] / 1000.0 - 1.0) < 0.1);
+    }
   }
   // Frame 0's particle velocities are zero (the water starts at rest) and
   // its first particle is the lattice cell centre (0.025, 0.025, 0.025).
@@ -152,6 +162,28 @@ TEST_CASE("fluid scene: a run resumed from a point cache is bit-identical to the
   CHECK(resumed.simulated_steps == 2);
   for (int k = 2; k < 4; ++k)
     CHECK_MESSAGE(read_bytes(frame_file(part, "drop", k, "ply")) == read_bytes(frame_file(dir / "full", "drop", k, "ply")),
+                  "frame ", k);
+
+  // A cache of the same scene without the density (as a hand-edited or
+  // foreign file would be) cannot be continued: the run falls back to the
+  // frame before it, and still ends bit-identical.
+  const fs::path strip = dir / "strip";
+  fs::create_directories(strip);
+  for (int k = 0; k <= 1; ++k) fs::copy_file(frame_file(dir / "full", "drop", k, "ply"), frame_file(strip, "drop", k, "ply"));
+  {
+    PlyInfo info;
+    const std::string f1 = frame_file(strip, "drop", 1, "ply").string();
+    const PointCloud<3> cloud = read_ply<3>(f1, &info);
+    REQUIRE(info.extra.count("density") == 1);
+    info.extra.clear();
+    write_ply<3>(f1, cloud, info);
+    CHECK(read_point_cache(f1).density.empty());
+  }
+  opt.out = strip;
+  const SequenceReport fell_back = render_sequence((dir / "drop.json").string(), opt);
+  CHECK(fell_back.resumed_from == 0);
+  for (int k = 2; k < 4; ++k)
+    CHECK_MESSAGE(read_bytes(frame_file(strip, "drop", k, "ply")) == read_bytes(frame_file(dir / "full", "drop", k, "ply")),
                   "frame ", k);
 
   // --frames 2 renders frame 2 alone (from frame 1's cache) and only it.
@@ -240,6 +272,24 @@ TEST_CASE("fluid scene: a bad point cache and a NaN during the run name the fram
   write_ply<3>((dir / "c.ply").string(), c, info);
   CHECK(error_of([&] { read_point_cache((dir / "c.ply").string()); }).find("pbls_particles 31 is not in 1..30") !=
         std::string::npos);
+  // A cache whose particle 3 has a negative density: named by particle.
+  {
+    PointCloud<3> d;
+    d.enable_velocity();
+    for (int i = 0; i < 6; ++i) d.push_back(Vec3f(0.01f * float(i), 0, 0), 0.0f);
+    PlyInfo di;
+    di.comments["kernel_radius"] = "0.1";
+    di.comments["pbls_particles"] = "5";
+    di.extra["density"] = {1000, 1000, 1000, -2, 1000, 0};
+    write_ply<3>((dir / "d.ply").string(), d, di);
+    const std::string e = error_of([&] { read_point_cache((dir / "d.ply").string()); });
+    CHECK_MESSAGE(e.find("the density of particle 3 (vertex 3) is -2, not positive and finite") != std::string::npos, e);
+    // The extra property must have one value a point: nothing is written.
+    di.extra["density"].pop_back();
+    CHECK(error_of([&] { write_ply<3>((dir / "e.ply").string(), d, di); }).find("has 5 values for 6 points") !=
+          std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "e.ply"));
+  }
   // A NaN particle: the check the sequence runs after every step names it.
   FluidParticles<3> p = make_fluid_particles<3>({Vec3d(0, 0, 0), Vec3d(0.1, 0, 0)}, 1000.0, 0.1);
   p.velocity[1][1] = std::nan("");

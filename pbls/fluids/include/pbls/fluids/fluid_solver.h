@@ -137,7 +137,18 @@ class FluidSolver {
   /// Replaces the state (a resume from a point cache): positions and
   /// velocities at `time`; the rest is recomputed. Two solvers restored
   /// from the same state and advanced to the same time agree bit for bit.
+  /// The density is set from the positions (the SPH summation, raised to
+  /// rho0 where it is short of it): right for a state at rest or a fresh
+  /// start, but not for one in motion, whose density the continuity
+  /// equation carries (docs/fluids.md sec. 4: a disordered pool restored
+  /// this way erupts). A resume of a run in motion takes the overload below.
   void restore(double time, const std::vector<VecD<D>>& positions, const std::vector<VecD<D>>& velocities);
+  /// The same with each particle's density (> 0, finite; a pbls::Error
+  /// names the first particle that is not), which the run continues from
+  /// unchanged: restoring the state a step left behind changes nothing but
+  /// the rounding of what was stored.
+  void restore(double time, const std::vector<VecD<D>>& positions, const std::vector<VecD<D>>& velocities,
+               const std::vector<double>& densities);
 
   /// The sound speed c0 in use (FluidParams.sound_speed, or the automatic
   /// choice when that is 0).

@@ -18,10 +18,14 @@
 /// pbls_sequence, a fingerprint of everything that decides the simulated
 /// level sets). Every file is written atomically. A scene's `points` key
 /// reads a cache as any other point file. A fluid's cache (/sequence/fluid,
-/// write_fluid_cache) holds the particles first (x y z value vx vy vz),
-/// then the free surface's points, with comment pbls_particles N; the
-/// fluid continues every frame from exactly those floats, so a resumed run
-/// is bit-identical to an uninterrupted one.
+/// write_fluid_cache) holds the particles first (x y z value vx vy vz
+/// density), then the free surface's points (density 0), with comment
+/// pbls_particles N; the fluid continues every frame from exactly those
+/// floats, its density included (the weakly compressible solver carries it
+/// as state, docs/fluids.md sec. 4), so a resumed run is bit-identical to
+/// an uninterrupted one. A cache of an older solver (no density) has
+/// another pbls_sequence fingerprint: it is not resumed from, the frames
+/// are simulated again.
 ///
 /// Skipping and resuming (unless `force`): a frame whose EXR and PNG both
 /// exist is not rendered again. The simulation starts from the cache of the
@@ -105,6 +109,10 @@ struct PointCache {
   /// A fluid's cache (comment pbls_particles N): its first N points, in file
   /// order, are the particles (positions and velocities); -1 when absent.
   long long particles = -1;
+  /// A fluid cache's particle densities (property `density`), in file
+  /// order: density[j] is the density of file point j < particles. Empty
+  /// when the file has no such property.
+  std::vector<double> density;
 };
 
 /// Writes the level set's points (atomically) with the comments above.
@@ -113,9 +121,11 @@ struct PointCache {
 void write_point_cache(const std::string& path, const LevelSet<3>& ls, int frame, double time,
                        const std::string& key);
 /// A fluid's cache: `points` in the order given (the particles first, as
-/// input_order_points() returns them), with comment pbls_particles.
+/// input_order_points() returns them), with comment pbls_particles and a
+/// float property `density`: `density` (one value a particle, kg/m^3 in
+/// SI scenes) on the particles, 0 on the surface's points (not particles).
 void write_fluid_cache(const std::string& path, const PointCloud<3>& points, float kernel_radius, size_t particles,
-                       int frame, double time, const std::string& key);
+                       const std::vector<double>& density, int frame, double time, const std::string& key);
 /// pbls::Error naming the file when it cannot be read or lacks a
 /// kernel_radius comment.
 PointCache read_point_cache(const std::string& path);
