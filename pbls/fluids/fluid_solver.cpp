@@ -106,6 +106,73 @@ void parallel(size_t n, F&& f) {
       tbb::simple_partitioner());
 }
 
+/// The flow's speed scale u for the automatic sound speed c0 = 10 u (sec.
+/// 2): c0 >= 10 u_max keeps the density within (u_max / c0)^2 ~ 1% of rest
+/// in the flow. With gravity g (|g| = g, "up" = -g / g, heights z along up):
+///   - a column of height Hc collapses with a front no faster than the
+///     shallow-water (Ritter) front 2 sqrt(g Hc); Hc is the tallest
+///     unbroken vertical run of the initial particles (gaps under 1.5
+///     spacings), a pool and a drop resting on it counting as one;
+///   - a particle falling from the highest fluid height z_max to the
+///     domain's lowest point z_lo reaches sqrt(2 g (z_max - z_lo)), the
+///     bound of its own potential energy;
+///   - an inflow's particles at most sqrt(|v|^2 + 2 g (top - z_lo)).
+/// u is the largest of these. Without gravity, the inflows' speeds. Without
+/// any fluid given (a solver built to be restored) and no inflow, the
+/// domain's height stands for the fluid's: u = 2 sqrt(g Z), Z the domain's
+/// extent along g, the bound this replaced (conservative: splash.json's
+/// 0.4 m domain gave c0 = 39.6 m/s where its fluid gives 23.9).
+template <int D>
+double automatic_speed(const FluidParams<D>& p, const std::vector<VecD<D>>& fluid) {
+  const double g = p.gravity.norm();
+  double u = 0.0;
+  for (const FluidInflow<D>& in : p.inflows) u = std::max(u, in.velocity.norm());
+  if (!(g > 0.0)) return u;
+  const VecD<D> up = -p.gravity / g;
+  double z_lo = 0.0;  // the domain's lowest height: its lowest corner
+  for (int k = 0; k < D; ++k) z_lo += up[k] * (up[k] > 0.0 ? p.domain_lo[k] : p.domain_hi[k]);
+  for (const FluidInflow<D>& in : p.inflows) {
+    double top = 0.0;
+    for (int k = 0; k < D; ++k) top += up[k] * (up[k] > 0.0 ? in.hi[k] : in.lo[k]);
+    u = std::max(u, std::sqrt(in.velocity.squaredNorm() + 2.0 * g * std::max(0.0, top - z_lo)));
+  }
+  if (fluid.empty()) {
+    if (!p.inflows.empty()) return u;
+    double z = 0.0;
+    for (int k = 0; k < D; ++k) z += std::abs(up[k]) * (p.domain_hi[k] - p.domain_lo[k]);
+    return std::max(u, 2.0 * std::sqrt(g * z));
+  }
+  const double h = p.spacing;
+  // Columns: the particles keyed by their position across g on a grid of
+  // the spacing, sorted by key then height.
+  struct Item {
+    std::array<long long, D> key;
+    double z;
+  };
+  std::vector<Item> items(fluid.size());
+  double z_max = -std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < fluid.size(); ++i) {
+    const double z = up.dot(fluid[i]);
+    const VecD<D> across = fluid[i] - z * up;
+    for (int k = 0; k < D; ++k) items[i].key[k] = std::llround(across[k] / h);
+    items[i].z = z;
+    z_max = std::max(z_max, z);
+  }
+  std::sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
+    return a.key != b.key ? a.key < b.key : a.z < b.z;
+  });
+  double column = 0.0;
+  for (size_t i = 0; i < items.size();) {
+    size_t j = i;
+    while (j + 1 < items.size() && items[j + 1].key == items[i].key && items[j + 1].z - items[j].z < 1.5 * h) ++j;
+    column = std::max(column, items[j].z - items[i].z + h);  // a particle stands for a layer h thick
+    i = j + 1;
+  }
+  u = std::max(u, 2.0 * std::sqrt(g * column));
+  u = std::max(u, std::sqrt(2.0 * g * std::max(0.0, z_max - z_lo)));
+  return u;
+}
+
 }  // namespace
 
 template <int D>
@@ -421,7 +488,7 @@ struct FluidSolver<D>::Impl {
     for (size_t i = 0; i < pts.size(); ++i) bx[i] = pts[perm[i]];
   }
 
-  void init(const FluidParams<D>& params) {
+  void init(const FluidParams<D>& params, const std::vector<VecD<D>>& fluid) {
     p = params;
     validate_params();
     h = p.spacing;
@@ -457,24 +524,12 @@ struct FluidSolver<D>::Impl {
       if (len > 0.0) M += -ker.dW(len) * r[0] * r[0] / len / wsum;
     }
     grad_scale = 1.0 / M;
-    // The sound speed (sec. 2): given, or 10 times the largest speed the
-    // parameters imply, so that the density varies by about (1/10)^2 = 1%:
-    // a fall or a column over the domain's height Z along g reaches at most
-    // 2 sqrt(|g| Z) (the dam-break front's shallow-water speed for a column
-    // of height Z; sqrt(2 |g| Z) for a free fall), and an inflow its own
-    // speed. It depends on the parameters only, so that a restore gives the
-    // same steps as the run it resumes.
+    // The sound speed (sec. 2): given, or automatic (automatic_speed).
+    // Fixed for the solver's life, so that a restore gives the same steps
+    // as the run it resumes (the scene plumbing stores it in the caches).
     c0 = p.sound_speed;
     if (!(c0 > 0.0)) {
-      double u = 0.0;
-      const double g = p.gravity.norm();
-      if (g > 0.0) {
-        double z = 0.0;
-        for (int k = 0; k < D; ++k) z += std::abs(p.gravity[k]) / g * (p.domain_hi[k] - p.domain_lo[k]);
-        u = 2.0 * std::sqrt(g * z);
-      }
-      for (const FluidInflow<D>& in : p.inflows) u = std::max(u, in.velocity.norm());
-      c0 = 10.0 * u;
+      c0 = 10.0 * automatic_speed<D>(p, fluid);
       if (!(c0 > 0.0) && !p.periodic)
         throw Error("fluid: FluidParams.sound_speed must be given (> 0) when no gravity or inflow sets the flow's "
                     "speed scale");
@@ -957,7 +1012,11 @@ struct FluidSolver<D>::Impl {
       rho = rsum;  // the projection's density is the summation
     } else {
       parallel(n, [&](size_t i) { rho[i] += dt * drho[i]; });
-      for (size_t i = 0; i < n; ++i) mean_err = std::max(mean_err, rho[i] / rho0 - 1.0);
+      for (size_t i = 0; i < n; ++i) {
+        mean_err = std::max(mean_err, rho[i] / rho0 - 1.0);
+        stats.max_compression = std::max(stats.max_compression, rho[i] / rho0 - 1.0);
+        stats.max_expansion = std::max(stats.max_expansion, 1.0 - rho[i] / rho0);
+      }
     }
     parallel(n, [&](size_t i) {
       v[i] = vadv[i];
@@ -1051,7 +1110,7 @@ template <int D>
 FluidSolver<D>::FluidSolver(const FluidParams<D>& params, std::vector<VecD<D>> fluid_positions)
     : impl_(new Impl) {
   try {
-    impl_->init(params);
+    impl_->init(params, fluid_positions);
     impl_->check_placement(fluid_positions, "fluid");
     impl_->x = std::move(fluid_positions);
     impl_->v.assign(impl_->x.size(), VecD<D>::Zero());
@@ -1152,6 +1211,12 @@ void FluidSolver<D>::restore(double time, const std::vector<VecD<D>>& positions,
   // every step; the weakly compressible one continues from this.
   s.density_fresh = !s.p.periodic;
   s.sync_out();
+}
+
+template <int D>
+double FluidSolver<D>::automatic_sound_speed(const FluidParams<D>& params,
+                                             const std::vector<VecD<D>>& fluid_positions) {
+  return 10.0 * automatic_speed<D>(params, fluid_positions);
 }
 
 template <int D>

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <numbers>
 
 namespace pbls {
@@ -20,8 +22,11 @@ constexpr double kG = 9.81;
 /// factor from the floor), the state the column holds at rest, so the run
 /// starts without the acoustic transient of an uncompressed column (the
 /// experiments' columns were at rest too). The shift is at most g top^2 /
-/// (2 c0^2): with the automatic c0 = 20 sqrt(g Z), Z >= top the domain's
-/// height, at most 1/800 of the column's height.
+/// (2 c0^2): with the automatic c0 >= 20 sqrt(g top) (the column's own
+/// front speed, fluid_solver.h), at most 1/800 of the column's height.
+/// The settled column is a little shorter than the lattice it came from,
+/// so the solver's automatic c0 for it is lower by at most that 1/800
+/// relative, a 1/1600 change in c0 (not iterated).
 template <int D>
 std::vector<VecD<D>> settled(std::vector<VecD<D>> x, double top, double c0) {
   for (VecD<D>& q : x) {
@@ -31,9 +36,13 @@ std::vector<VecD<D>> settled(std::vector<VecD<D>> x, double top, double c0) {
   return x;
 }
 
+/// The lattice of `inside`, settled at the automatic sound speed the solver
+/// will choose for it.
 template <int D>
-double automatic_sound_speed(const FluidParams<D>& p) {
-  return FluidSolver<D>(p, {}).sound_speed();
+std::vector<VecD<D>> settled_region(const FluidParams<D>& p, const std::function<bool(const VecD<D>&)>& inside,
+                                    double top) {
+  const std::vector<VecD<D>> x = sample_fluid_region<D>(p, inside);
+  return settled<D>(x, top, FluidSolver<D>::automatic_sound_speed(p, x));
 }
 }
 
@@ -50,8 +59,7 @@ HydrostaticResult run_hydrostatic_tank(double height, int cells, double end_time
   p.gravity[D - 1] = -kG;
   p.viscosity = 1e-6;
   const double H = cells * h;  // the filled height: `cells` layers
-  FluidSolver<D> s(p, settled<D>(sample_fluid_region<D>(p, [&](const VecD<D>& x) { return x[D - 1] < H; }), H,
-                                  automatic_sound_speed(p)));
+  FluidSolver<D> s(p, settled_region<D>(p, [&](const VecD<D>& x) { return x[D - 1] < H; }, H));
   HydrostaticResult r;
   r.particles = s.particles().size();
   r.spacing = h;
@@ -151,8 +159,23 @@ const std::vector<std::array<double, 2>>& martin_moyce_data() {
   return d;
 }
 
+/// The connected front (fluid_validation.h): the particles with height
+/// below `below` (all: infinity) in order of x; the last before a gap wider
+/// than `gap`, plus `half`.
 template <int D>
-DamBreakResult run_dam_break(double a, int cells_per_a, double cfl, double T_end) {
+double connected_front(const std::vector<VecD<D>>& x, double below, double gap, double half) {
+  std::vector<double> xs;
+  for (const VecD<D>& q : x)
+    if (q[D - 1] < below) xs.push_back(q[0]);
+  if (xs.empty()) return 0.0;
+  std::sort(xs.begin(), xs.end());
+  size_t k = 0;
+  while (k + 1 < xs.size() && xs[k + 1] - xs[k] <= gap) ++k;
+  return xs[k] + half;
+}
+
+template <int D>
+DamBreakResult run_dam_break(double a, int cells_per_a, double cfl, double T_end, bool settle) {
   FluidParams<D> p;
   const double h = a / cells_per_a;
   p.spacing = h;
@@ -165,10 +188,11 @@ DamBreakResult run_dam_break(double a, int cells_per_a, double cfl, double T_end
   p.gravity = VecD<D>::Zero();
   p.gravity[D - 1] = -kG;
   p.viscosity = 1e-6;  // water
-  FluidSolver<D> s(p, settled<D>(sample_fluid_region<D>(
-                                      p, [&](const VecD<D>& x) { return x[0] < a && x[D - 1] < 2.0 * a; }),
-                                  2.0 * a, automatic_sound_speed(p)));
+  const std::function<bool(const VecD<D>&)> column = [&](const VecD<D>& x) { return x[0] < a && x[D - 1] < 2.0 * a; };
+  FluidSolver<D> s(p, settle ? settled_region<D>(p, column, 2.0 * a) : sample_fluid_region<D>(p, column));
   DamBreakResult r;
+  r.settled = settle;
+  r.sound_speed = s.sound_speed();
   r.particles = s.particles().size();
   r.a = a;
   r.spacing = h;
@@ -180,10 +204,17 @@ DamBreakResult run_dam_break(double a, int cells_per_a, double cfl, double T_end
     double front = 0.0;
     for (const auto& x : s.particles().position) front = std::max(front, x[0]);
     const double Z = (front + 0.5 * h) / a;
+    const double inf = std::numeric_limits<double>::infinity();
+    const double Zc = connected_front<D>(s.particles().position, inf, 2.0 * h, 0.5 * h) / a;
+    const double Zf = connected_front<D>(s.particles().position, 2.0 * h, 2.0 * h, 0.5 * h) / a;
     r.T.push_back(T);
     r.Z.push_back(Z);
+    r.Z_connected.push_back(Zc);
+    r.Z_floor.push_back(Zf);
     r.Z_experiment.push_back(Zexp);
     r.max_rel_diff = std::max(r.max_rel_diff, std::abs(Z - Zexp) / Zexp);
+    r.max_rel_diff_connected = std::max(r.max_rel_diff_connected, std::abs(Zc - Zexp) / Zexp);
+    r.max_rel_diff_floor = std::max(r.max_rel_diff_floor, std::abs(Zf - Zexp) / Zexp);
   }
   r.seconds = seconds_since(t0);
   r.stats = s.stats();
@@ -192,7 +223,7 @@ DamBreakResult run_dam_break(double a, int cells_per_a, double cfl, double T_end
 
 template HydrostaticResult run_hydrostatic_tank<2>(double, int, double, double);
 template HydrostaticResult run_hydrostatic_tank<3>(double, int, double, double);
-template DamBreakResult run_dam_break<2>(double, int, double, double);
-template DamBreakResult run_dam_break<3>(double, int, double, double);
+template DamBreakResult run_dam_break<2>(double, int, double, double, bool);
+template DamBreakResult run_dam_break<3>(double, int, double, double, bool);
 
 }  // namespace pbls

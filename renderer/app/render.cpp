@@ -130,6 +130,12 @@ int render_frames(const Args& args, const std::string& scene_path, const render:
   if (!quiet && report.simulated_steps > 0)
     std::fprintf(stderr, "pbls render: simulated %d frame%s in %.2f s\n", report.simulated_steps,
                  report.simulated_steps == 1 ? "" : "s", report.simulation_seconds);
+  if (!quiet && report.fluid_steps > 0)
+    std::fprintf(stderr,
+                 "pbls render: fluid: %zu solver steps (%.0f a frame), sound speed %.4g m/s, largest compression "
+                 "%.3g%%, largest expansion %.3g%% (spray, p = 0)\n",
+                 report.fluid_steps, double(report.fluid_steps) / report.simulated_steps, report.fluid_sound_speed,
+                 100.0 * report.fluid_max_compression, 100.0 * report.fluid_max_expansion);
   uint64_t nan = 0;
   nlohmann::json frames = nlohmann::json::array();
   for (const auto& f : report.frames) {
@@ -151,6 +157,10 @@ int render_frames(const Args& args, const std::string& scene_path, const render:
                               {"resumed_from", report.resumed_from},
                               {"simulated_steps", report.simulated_steps},
                               {"simulation_seconds", report.simulation_seconds},
+                              {"fluid_steps", report.fluid_steps},
+                              {"fluid_sound_speed", report.fluid_sound_speed},
+                              {"fluid_max_compression", report.fluid_max_compression},
+                              {"fluid_max_expansion", report.fluid_max_expansion},
                               {"level_sets_reused", report.level_sets_reused},
                               {"frames", frames}});
   }

@@ -139,23 +139,33 @@ int bench_fluid_dam_break(int argc, char** argv) {
             "2D at a/20 and a/40 (--finest) and 3D (0.5 a deep) at a/10 (--cells-3d).");
   args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
   args.add_option("--finest", "N", "finest 2D resolution (cells per a: 20, 40, ... up to N)").integer(20, 160).default_value(40);
-  args.add_option("--cells-3d", "N", "3D resolution (cells per a; 0: no 3D run)").integer(0, 64).default_value(10);
+  args.add_option("--cells-3d", "N", "3D resolutions: N and N/2 (cells per a; 0: no 3D run)").integer(0, 64).default_value(10);
+  args.add_flag("--unsettled", "also run each from the uncompressed lattice at rho0 (docs/fluids.md sec. 5)");
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
                          size_t(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency())));
   const double a = 0.05715;
   Json runs = Json::array();
-  auto one = [&](int dim, int cells) {
-    Json j = {{"dimension", dim}, {"cells_per_a", cells}};
+  auto one = [&](int dim, int cells, bool settle) {
+    Json j = {{"dimension", dim}, {"cells_per_a", cells}, {"settled", settle}};
     try {
-      const DamBreakResult r = dim == 2 ? run_dam_break<2>(a, cells) : run_dam_break<3>(a, cells);
+      const DamBreakResult r =
+          dim == 2 ? run_dam_break<2>(a, cells, 0.25, 3.33, settle) : run_dam_break<3>(a, cells, 0.25, 3.33, settle);
       j["failed"] = false;
       j["particles"] = r.particles;
+      j["sound_speed"] = r.sound_speed;
       j["T"] = r.T;
-      j["Z"] = r.Z;
       j["Z_experiment"] = r.Z_experiment;
+      // Three readings of the front (fluid_validation.h); none is shifted
+      // in time. Z: the farthest particle; Z_connected: the last before a
+      // gap wider than 2h; Z_floor: the same within 2h of the floor.
+      j["Z"] = r.Z;
+      j["Z_connected"] = r.Z_connected;
+      j["Z_floor"] = r.Z_floor;
       j["max_rel_diff"] = r.max_rel_diff;
+      j["max_rel_diff_connected"] = r.max_rel_diff_connected;
+      j["max_rel_diff_floor"] = r.max_rel_diff_floor;
       j["particle_steps_per_second"] = double(r.particles) * double(r.stats.steps) / r.stats.seconds_total;
       j["stats"] = stats_json(r.stats);
     } catch (const Error& e) {
@@ -164,8 +174,18 @@ int bench_fluid_dam_break(int argc, char** argv) {
     }
     runs.push_back(j);
   };
-  for (int c = 20; c <= int(args.integer("finest")); c *= 2) one(2, c);
-  if (args.integer("cells-3d") > 0) one(3, int(args.integer("cells-3d")));
+  const bool unsettled = args.flag("unsettled");
+  for (int c = 20; c <= int(args.integer("finest")); c *= 2) {
+    one(2, c, true);
+    if (unsettled) one(2, c, false);
+  }
+  if (const int c3 = int(args.integer("cells-3d")); c3 > 0) {
+    for (int c : {c3 / 2, c3})
+      if (c >= 4) {
+        one(3, c, true);
+        if (unsettled) one(3, c, false);
+      }
+  }
   std::cout << Json{{"benchmark", "fluid-dam-break"}, {"a", a}, {"runs", runs}}.dump(2) << "\n";
   return 0;
 }

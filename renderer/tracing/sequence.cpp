@@ -74,7 +74,8 @@ void write_point_cache(const std::string& path, const LevelSet<3>& ls, int frame
 }
 
 void write_fluid_cache(const std::string& path, const PointCloud<3>& points, float kernel_radius, size_t particles,
-                       const std::vector<double>& density, int frame, double time, const std::string& key) {
+                       const std::vector<double>& density, double sound_speed, int frame, double time,
+                       const std::string& key) {
   if (density.size() != particles || particles > points.size())
     throw Error(path + ": " + std::to_string(density.size()) + " densities for " + std::to_string(particles) +
                 " particles of " + std::to_string(points.size()) + " points");
@@ -89,6 +90,8 @@ void write_fluid_cache(const std::string& path, const PointCloud<3>& points, flo
   std::snprintf(b, sizeof b, "%.17g", time);
   info.comments["pbls_time"] = b;
   info.comments["pbls_particles"] = std::to_string(particles);
+  std::snprintf(b, sizeof b, "%.17g", sound_speed);
+  info.comments["pbls_sound_speed"] = b;
   if (!key.empty()) info.comments["pbls_sequence"] = key;
   write_ply<3>(path, points, info);
 }
@@ -109,6 +112,7 @@ PointCache read_point_cache(const std::string& path) {
     if (const std::string* f = comment("pbls_frame")) c.frame = std::stoi(*f);
     if (const std::string* t = comment("pbls_time")) c.time = std::stod(*t);
     if (const std::string* n = comment("pbls_particles")) c.particles = std::stoll(*n);
+    if (const std::string* a = comment("pbls_sound_speed")) c.sound_speed = std::stod(*a);
   } catch (const std::exception&) {
     throw Error(path + ": a point cache comment is not a number");
   }
@@ -184,7 +188,16 @@ SequenceSimulation::SequenceSimulation(std::shared_ptr<const Sequence> sequence,
     }
     // The solver validates its parameters and the first particles; the
     // cached state then replaces them.
-    fluid_ = std::make_unique<FluidSolver<3>>(fluid->params, std::vector<Vec3d>{});
+    // The sound speed the run chose from its initial fluid (fixed for a
+    // run, so the resumed steps are the same).
+    FluidParams<3> params = fluid->params;
+    if (!(params.sound_speed > 0.0)) {
+      if (!(cache.sound_speed > 0.0) || !std::isfinite(cache.sound_speed))
+        throw Error("sequence: the point cache of frame " + std::to_string(frame_) +
+                    " has no positive pbls_sound_speed comment; simulate again (--force)");
+      params.sound_speed = cache.sound_speed;
+    }
+    fluid_ = std::make_unique<FluidSolver<3>>(params, std::vector<Vec3d>{});
     fluid_->restore(t, x, v, cache.density);
     current_ = std::make_shared<const LevelSet<3>>(std::move(cache.level_set));
     return;
@@ -285,7 +298,7 @@ void SequenceSimulation::write_cache(const std::string& path, const std::string&
   const double t = seq_->time_of(frame_);
   if (fluid_)
     write_fluid_cache(path, input_order_points(*ls), ls->radius(), fluid_->particles().size(),
-                      fluid_->particles().density, frame_, t, key);
+                      fluid_->particles().density, fluid_->sound_speed(), frame_, t, key);
   else
     write_point_cache(path, *ls, frame_, t, key);
 }
@@ -568,6 +581,12 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
       sim->advance();
       report.simulation_seconds += seconds_since(sim_t0);
       ++report.simulated_steps;
+      if (const FluidSolver<3>* f = sim->fluid()) {
+        report.fluid_steps = f->stats().steps;
+        report.fluid_sound_speed = f->sound_speed();
+        report.fluid_max_compression = f->stats().max_compression;
+        report.fluid_max_expansion = f->stats().max_expansion;
+      }
     }
   } else {
     // This worker's share first, then the others' (claims spread the work).

@@ -10,6 +10,7 @@
 #include <doctest/doctest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -137,6 +138,87 @@ TEST_CASE("fluid solver: bit-identical for 1 and 2 threads, and after a restore"
   CHECK(a == b);
 }
 
+TEST_CASE("fluid solver: a restore with the densities continues the run, without them a column in motion jumps") {
+  // A 2D dam break (a = 0.2 m, h = a/10) run to t1 = 0.1 s, then continued
+  // to t2 = 0.15 s three ways: straight on; restored from its own state
+  // with its densities; restored without them (the summation density,
+  // raised to rho0). The restore re-sorts the particles and rebuilds the
+  // lists, which changes the order of the sums, so the first two agree to
+  // rounding amplified over the 0.05 s (bound 1e-6 of the spacing;
+  // measured 3e-16 m); the third has its pressure reset and misses by far
+  // more (bound: half a spacing; measured 0.12 m, 6 spacings).
+  FluidParams<2> p;
+  const double a = 0.2;
+  p.spacing = a / 10;
+  p.domain_hi = VecD<2>(4.0 * a, 3.0 * a);
+  p.gravity = VecD<2>(0.0, -9.81);
+  p.viscosity = 1e-6;
+  const auto pos = sample_fluid_region<2>(p, [&](const VecD<2>& x) { return x[0] < a && x[1] < 2.0 * a; });
+  FluidSolver<2> s(p, pos);
+  s.advance_to(0.1);
+  const FluidParticles<2> mid = s.particles();
+  std::vector<VecD<2>> v(mid.size());
+  for (size_t i = 0; i < mid.size(); ++i) v[i] = mid.velocity_of(i);
+  s.advance_to(0.15);
+  auto continued = [&](bool with_density) {
+    FluidParams<2> q = p;
+    q.sound_speed = s.sound_speed();  // the run's, as the scene caches keep it
+    FluidSolver<2> t(q, {});
+    if (with_density) t.restore(0.1, mid.position, v, mid.density);
+    else t.restore(0.1, mid.position, v);
+    t.advance_to(0.15);
+    // The particles are in cell order in both; match them by sorting.
+    std::vector<VecD<2>> a1 = s.particles().position, a2 = t.particles().position;
+    auto lex = [](const VecD<2>& x, const VecD<2>& y) { return x[0] != y[0] ? x[0] < y[0] : x[1] < y[1]; };
+    std::sort(a1.begin(), a1.end(), lex);
+    std::sort(a2.begin(), a2.end(), lex);
+    REQUIRE(a1.size() == a2.size());
+    double miss = 0.0;
+    for (size_t i = 0; i < a1.size(); ++i) miss = std::max(miss, (a1[i] - a2[i]).norm());
+    return miss;
+  };
+  const double with = continued(true), without = continued(false);
+  MESSAGE("largest position miss at t2 with the densities " << with << " m, without " << without << " m");
+  CHECK(with < 1e-6 * p.spacing);
+  CHECK(without > 0.5 * p.spacing);
+  // A density that is not positive and finite names the particle.
+  std::vector<double> bad = mid.density;
+  bad[5] = 0.0;
+  FluidSolver<2> t(p, {});
+  std::string msg;
+  try {
+    t.restore(0.1, mid.position, v, bad);
+  } catch (const Error& e) {
+    msg = e.what();
+  }
+  CHECK(msg.find("density of particle 5 is 0") != std::string::npos);
+}
+
+TEST_CASE("fluid solver: the automatic sound speed comes from the fluid's columns and falls, not the domain") {
+  // A column of height 0.5 m (10 layers of 0.05) in a 1 m tank: its front
+  // speed 2 sqrt(g 0.5) = 4.43 m/s beats its fall sqrt(2 g 0.5) = 3.13, so
+  // c0 = 44.3 m/s (the domain's height gave 2 sqrt(g 1) 10 = 62.6). A drop
+  // 0.1 m thick beside it, its top lattice row at 0.775 m, falls to the
+  // floor at 10 sqrt(2 g 0.775) = 39.0 m/s, below the column's. The drop
+  // alone: its fall decides (its own column gives 19.8). Exact formulas
+  // on exact lattice heights: tolerance 1e-12 relative (rounding).
+  const FluidParams<2> p = tank();
+  const double g = 9.81;
+  const auto col = column(p);
+  CHECK(FluidSolver<2>::automatic_sound_speed(p, col) == doctest::Approx(20.0 * std::sqrt(g * 0.5)).epsilon(1e-12));
+  auto with_drop = col;
+  for (const VecD<2>& x : sample_fluid_region<2>(p, [](const VecD<2>& x) { return x[1] > 0.7 && x[1] < 0.8 && x[0] > 0.5; }))
+    with_drop.push_back(x);
+  CHECK(FluidSolver<2>::automatic_sound_speed(p, with_drop) ==
+        doctest::Approx(20.0 * std::sqrt(g * 0.5)).epsilon(1e-12));
+  const auto drop = sample_fluid_region<2>(p, [](const VecD<2>& x) { return x[1] > 0.7 && x[1] < 0.8 && x[0] > 0.5; });
+  CHECK(FluidSolver<2>::automatic_sound_speed(p, drop) == doctest::Approx(10.0 * std::sqrt(2.0 * g * 0.775)).epsilon(1e-12));
+  // A solver built with the fluid uses it; one built empty falls back to
+  // the domain's height (20 sqrt(g 1)).
+  CHECK(FluidSolver<2>(p, col).sound_speed() == doctest::Approx(20.0 * std::sqrt(g * 0.5)).epsilon(1e-12));
+  CHECK(FluidSolver<2>(p, {}).sound_speed() == doctest::Approx(20.0 * std::sqrt(g * 1.0)).epsilon(1e-12));
+}
+
 TEST_CASE("fluid solver: hydrostatic tank at rest for 10 s (2D)") {
   // H = 1 m, 10 layers (h = 0.1 m), 10 s. Bounds: the pressure's RMS error
   // against rho g depth below 3% of rho g H, and the RMS speed after 1 s
@@ -155,25 +237,42 @@ TEST_CASE("fluid solver: hydrostatic tank at rest for 10 s (2D)") {
   CHECK(std::abs(r.surface_drop) < 0.5);  // the column neither sinks into the floor nor swells
 }
 
-TEST_CASE("fluid solver: dam break against Martin and Moyce (1952), 2D and 3D") {
-  // Column a x 2a, a = 0.05715 m (the experiment's), at a/20 in 2D and a/8
-  // in 3D (0.5 a deep); the benchmark runs finer. Bound: the largest
-  // relative difference of Z = z/a over T <= 3.33 below 22% (measured 18.9%
-  // in 2D, 13.6% in 3D; half the gravity gives 26%). At these
-  // resolutions SPH runs ahead of the experiment (whose gate took time to
-  // lift, and whose floor had friction; docs/fluids.md sec. 5). The front
-  // must also move at all: Z(3.33) > 3.
-  const double a = 0.05715;
-  const DamBreakResult r2 = run_dam_break<2>(a, 20);
-  const DamBreakResult r3 = run_dam_break<3>(a, 8);
-  for (const DamBreakResult* r : {&r2, &r3}) {
-    std::string z;
-    for (size_t k = 0; k < r->T.size(); ++k) z += std::to_string(r->Z[k]).substr(0, 4) + " ";
-    INFO("Z: " << z << " max rel diff " << r->max_rel_diff);
-    REQUIRE(r->T.size() == martin_moyce_data().size());
-    CHECK(r->max_rel_diff < 0.22);
-    CHECK(r->Z.back() > 3.0);
-  }
+namespace {
+
+// The Martin and Moyce check shared by the 2D and 3D cases: a = 0.05715 m
+// (the experiment's), column a x 2a. Bound: the largest relative
+// difference of Z = z/a over T <= 3.33 below 22%. Measured (docs/fluids.md
+// sec. 5): 19.2% in 2D at a/20 (19.9% at a/40: the front converges in h to
+// a curve ahead of the data, at its worst at T = 1.19); 3D 7.3% at a/5,
+// 15.7% at a/10 (coarse 3D is slowed by its few particles, and nears the
+// 2D curve as h falls). The cause is not the reading of the front (the
+// farthest particle, the connected front and the floor's leading edge
+// agree to 0.01), nor the start (settled or at rho0: within 0.01), nor c0
+// (21 or 26 m/s: within 0.01); the likeliest is the experiment's gate,
+// which took time to lift (sec. 5). Half the gravity fails the bound
+// (26%). The front must also move at all: Z(3.33) > 3. Run at cfl 0.5,
+// the method's bound (the benchmark runs 0.25: the 2D front agrees within
+// 0.01 at every T), to keep each case near 5 s.
+void check_martin_moyce(const DamBreakResult& r) {
+  std::string z;
+  for (size_t k = 0; k < r.T.size(); ++k) z += std::to_string(r.Z[k]).substr(0, 4) + " ";
+  MESSAGE("Z: " << z << " max rel diff " << r.max_rel_diff << " (connected " << r.max_rel_diff_connected
+                << ", floor " << r.max_rel_diff_floor << "), c0 " << r.sound_speed << " m/s, " << r.stats.steps
+                << " steps");
+  REQUIRE(r.T.size() == martin_moyce_data().size());
+  CHECK(r.max_rel_diff < 0.22);
+  CHECK(r.max_rel_diff_floor < 0.22);
+  CHECK(r.Z.back() > 3.0);
+}
+
+}  // namespace
+
+TEST_CASE("fluid solver: dam break against Martin and Moyce (1952), 2D at a/20") {
+  check_martin_moyce(run_dam_break<2>(0.05715, 20, FluidSolver<2>::cfl_limit()));
+}
+
+TEST_CASE("fluid solver: dam break against Martin and Moyce (1952), 3D at a/8") {
+  check_martin_moyce(run_dam_break<3>(0.05715, 8, FluidSolver<3>::cfl_limit()));
 }
 
 TEST_CASE("fluid solver: a 3D dam break hits the far wall and sloshes back: energy, density, time step") {
@@ -184,11 +283,15 @@ TEST_CASE("fluid solver: a 3D dam break hits the far wall and sloshes back: ener
   // never exceeds the initial one (the method dissipates; a growing energy
   // is an instability), the largest compression stays below 6% (c0 = 10
   // u_max gives (u / c0)^2 ~ 1% in the flow; the jet's impact on the far
-  // wall, p ~ rho c0 u, compresses most: 4.2% measured) and the time step
+  // wall, p ~ rho c0 u, compresses most: 1.3% measured with c0 = 28 m/s
+  // from the column, 4.2% before with c0 from the domain) and the time step
   // stays above 0.45 of the acoustic CFL bound at the flow's speed (0.5 is
   // the halving that lands a step on a sample time), i.e. no collapse.
+  // Run at cfl 0.5, the method's bound (FluidSolver::cfl_limit: the 2D dam
+  // break's front is the same as at 0.25), to keep the case near 7 s.
   const double a = 0.1, g = 9.81;
   FluidParams<3> p;
+  p.cfl = FluidSolver<3>::cfl_limit();
   p.spacing = a / 8;
   p.domain_hi = VecD<3>(4.0 * a, 0.5 * a, 3.0 * a);
   p.gravity = VecD<3>(0.0, 0.0, -g);

@@ -81,9 +81,9 @@ struct FluidParams {
   /// damps the particles' relative jitter; 0 turns it off.
   double xsph = 0.0;
   /// The sound speed c0 of the weakly compressible method (docs/fluids.md
-  /// sec. 2), >= 0; 0 chooses 10 times the largest speed the parameters
-  /// imply (2 sqrt(|g| Z) for the domain's height Z along g, the inflows'
-  /// speeds), which keeps the density within about 1% of rest. Required
+  /// sec. 2), >= 0; 0 chooses FluidSolver::automatic_sound_speed of the
+  /// initial fluid (10 times the largest speed its columns and falls can
+  /// reach), which keeps the density within about 1% of rest. Required
   /// (> 0) without gravity and inflows, e.g. in a periodic box.
   double sound_speed = 0.0;
   /// Monaghan's artificial viscosity alpha in [0, 1] (docs/fluids.md sec.
@@ -110,6 +110,12 @@ struct FluidStats {
   size_t iterations = 0;           ///< pressure iterations, summed over the steps
   int last_iterations = 0;         ///< pressure iterations of the last step (0: no iterations)
   double last_density_error = 0.0; ///< the last step's largest compression, max(rho / rho0) - 1
+  /// The largest rho / rho0 - 1 (compression) and 1 - rho / rho0
+  /// (expansion) of any particle after any step since construction (walls
+  /// and free surface only; 0 in a periodic box). Compression is what the
+  /// pressure answers; expansion happens only where p = 0 (spray and the
+  /// free surface, whose particles' supports empty), so it has no force.
+  double max_compression = 0.0, max_expansion = 0.0;
 };
 
 template <int D>
@@ -151,8 +157,18 @@ class FluidSolver {
                const std::vector<double>& densities);
 
   /// The sound speed c0 in use (FluidParams.sound_speed, or the automatic
-  /// choice when that is 0).
+  /// choice when that is 0), fixed at construction. A solver built without
+  /// particles to be restored later should be given the c0 of the run it
+  /// continues (the scene's caches store it), or it chooses from the
+  /// domain's height.
   double sound_speed() const;
+  /// 10 u, u the largest of: 2 sqrt(|g| Hc) for the tallest unbroken
+  /// vertical column Hc of the fluid (the shallow-water front), sqrt(2 |g|
+  /// (z_max - z_lo)) for a fall from the highest fluid to the domain's
+  /// lowest point, and sqrt(|v|^2 + 2 |g| (top - z_lo)) for each inflow.
+  /// Without fluid and inflows, 20 sqrt(|g| Z), Z the domain's height along
+  /// g. docs/fluids.md sec. 2.
+  static double automatic_sound_speed(const FluidParams<D>& params, const std::vector<VecD<D>>& fluid_positions);
 
   /// The largest cfl value the method is stable with.
   static double cfl_limit();

@@ -49,24 +49,36 @@ TaylorGreenResult run_taylor_green(int cells, double reynolds, double end_time, 
 
 /// Martin and Moyce (1952): a column of width a and height 2a released at
 /// t = 0 against the left wall of a tank 6a long and 3a high (3D: 0.5a deep
-/// with walls front and back). The surge front z (the largest x of a
-/// particle plus half a spacing) as Z = z / a at T = t sqrt(2 g / a).
+/// with walls front and back). The surge front z as Z = z / a at T = t
+/// sqrt(2 g / a), three ways (docs/fluids.md sec. 5):
+///   - Z: the largest x of any particle plus half a spacing (spray ahead of
+///     the front counts);
+///   - Z_connected: walking the particles in order of x from the wall, the
+///     last one before a gap wider than the kernel support 2h (where the
+///     fluid's level set would break), plus half a spacing;
+///   - Z_floor: the same over the particles within 2 spacings of the floor
+///     only (the leading edge on the floor, what the experiment read).
 struct DamBreakResult {
   size_t particles = 0;
   double a = 0.0, spacing = 0.0;
-  std::vector<double> T, Z, Z_experiment;
+  bool settled = true;
+  std::vector<double> T, Z, Z_connected, Z_floor, Z_experiment;
   double max_rel_diff = 0.0;  ///< max over T <= 3.33 of |Z - Z_exp| / Z_exp
+  double max_rel_diff_connected = 0.0, max_rel_diff_floor = 0.0;
+  double sound_speed = 0.0;
   double seconds = 0.0;
   FluidStats stats;
 };
 /// The experiment's (T, Z) pairs as the issue quotes them.
 const std::vector<std::array<double, 2>>& martin_moyce_data();
+/// `settle`: the column starts in its hydrostatic compression (settled(),
+/// fluid_validation.cpp); false: on the uncompressed lattice at rho0.
 template <int D>
-DamBreakResult run_dam_break(double a, int cells_per_a, double cfl = 0.25, double T_end = 3.33);
+DamBreakResult run_dam_break(double a, int cells_per_a, double cfl = 0.25, double T_end = 3.33, bool settle = true);
 
 extern template HydrostaticResult run_hydrostatic_tank<2>(double, int, double, double);
 extern template HydrostaticResult run_hydrostatic_tank<3>(double, int, double, double);
-extern template DamBreakResult run_dam_break<2>(double, int, double, double);
-extern template DamBreakResult run_dam_break<3>(double, int, double, double);
+extern template DamBreakResult run_dam_break<2>(double, int, double, double, bool);
+extern template DamBreakResult run_dam_break<3>(double, int, double, double, bool);
 
 }  // namespace pbls

@@ -113,6 +113,9 @@ struct PointCache {
   /// order: density[j] is the density of file point j < particles. Empty
   /// when the file has no such property.
   std::vector<double> density;
+  /// A fluid cache's sound speed (comment pbls_sound_speed, m/s in SI
+  /// scenes): the solver continues with it; 0 when absent.
+  double sound_speed = 0.0;
 };
 
 /// Writes the level set's points (atomically) with the comments above.
@@ -125,7 +128,8 @@ void write_point_cache(const std::string& path, const LevelSet<3>& ls, int frame
 /// float property `density`: `density` (one value a particle, kg/m^3 in
 /// SI scenes) on the particles, 0 on the surface's points (not particles).
 void write_fluid_cache(const std::string& path, const PointCloud<3>& points, float kernel_radius, size_t particles,
-                       const std::vector<double>& density, int frame, double time, const std::string& key);
+                       const std::vector<double>& density, double sound_speed, int frame, double time,
+                       const std::string& key);
 /// pbls::Error naming the file when it cannot be read or lacks a
 /// kernel_radius comment.
 PointCache read_point_cache(const std::string& path);
@@ -143,6 +147,8 @@ class SequenceSimulation {
   SequenceSimulation& operator=(const SequenceSimulation&) = delete;
 
   int frame() const { return frame_; }
+  /// The fluid's solver (null for a level-set simulation).
+  const FluidSolver<3>* fluid() const { return fluid_.get(); }
   /// Steps to the next frame.
   void advance();
   /// The level set at the current frame.
@@ -211,6 +217,11 @@ struct SequenceReport {
   /// ran from frame 0, or there is no simulation, or nothing to render).
   int resumed_from = -1;
   int simulated_steps = 0;  ///< frames the simulation advanced
+  /// A fluid's solver steps over those frames, its sound speed and the
+  /// largest compression and expansion after any of them (FluidStats).
+  size_t fluid_steps = 0;
+  double fluid_sound_speed = 0.0;
+  double fluid_max_compression = 0.0, fluid_max_expansion = 0.0;
   /// Building the starting level set, stepping and fitting (not the cache
   /// reads or writes, nor rendering).
   double simulation_seconds = 0.0;
