@@ -192,13 +192,38 @@ int bench_fluid_dam_break(int argc, char** argv) {
 
 int bench_fluid_speed(int argc, char** argv) {
   Args args("pbls bench fluid-speed",
-            "Cost per step on one thread: a 3D dam break (a cube of water released in a closed tank), 1e4 to 1e5 "
-            "particles, the stage shares from FluidStats.");
+            "Cost per step on one thread: 2D and 3D dam breaks (a square or cube of water released in a closed tank), "
+            "1e4 to 1e5 particles, the stage shares from FluidStats.");
   args.add_option("--steps", "N", "steps per size").integer(1, 1000).default_value(10);
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
   Json runs = Json::array();
+  auto record = [&](int dim, size_t n, const FluidStats& st) {
+    runs.push_back({{"dimension", dim},
+                    {"particles", n},
+                    {"steps", st.steps},
+                    {"seconds_per_step", st.seconds_total / double(st.steps)},
+                    {"particle_steps_per_second_per_thread", double(n) * double(st.steps) / st.seconds_total},
+                    {"share_neighbors", st.seconds_neighbors / st.seconds_total},
+                    {"share_assembly", st.seconds_assembly / st.seconds_total},
+                    {"share_solve", st.seconds_solve / st.seconds_total},
+                    {"mean_pressure_iterations", double(st.iterations) / double(st.steps)}});
+  };
+  const int steps = int(args.integer("steps"));
+  for (int cells : {100, 316}) {  // 2D: 10,000 and 99,856 particles
+    // The 2D dam break: a square of water (side 1) in the corner of a
+    // closed tank 2 x 1.5, released under g.
+    FluidParams<2> p;
+    p.spacing = 1.0 / cells;
+    p.domain_hi = VecD<2>(2.0, 1.5);
+    p.gravity = VecD<2>(0.0, -9.81);
+    p.viscosity = 1e-6;
+    const auto pos = sample_fluid_region<2>(p, [](const VecD<2>& x) { return x[0] < 1.0 && x[1] < 1.0; });
+    FluidSolver<2> s(p, pos);
+    s.advance_to(steps * p.cfl * p.spacing / s.sound_speed());  // the acoustic step at rest
+    record(2, pos.size(), s.stats());
+  }
   for (int cells : {22, 32, 46}) {  // 10648, 32768, 97336 particles
     // A 3D dam break: a cube of water (side 1, `cells` per side) in the
     // corner of a closed tank 2 x 1 x 1.5, released under g; the
@@ -210,18 +235,8 @@ int bench_fluid_speed(int argc, char** argv) {
     p.viscosity = 1e-6;
     const auto pos = sample_fluid_region<3>(p, [](const VecD<3>& x) { return x[0] < 1.0 && x[2] < 1.0; });
     FluidSolver<3> s(p, pos);
-    const int steps = int(args.integer("steps"));
-    const double dt = p.cfl * p.spacing / s.sound_speed();  // the acoustic step at rest
-    s.advance_to(steps * dt);
-    const FluidStats& st = s.stats();
-    runs.push_back({{"particles", pos.size()},
-                    {"steps", st.steps},
-                    {"seconds_per_step", st.seconds_total / double(st.steps)},
-                    {"particle_steps_per_second_per_thread", double(pos.size()) * double(st.steps) / st.seconds_total},
-                    {"share_neighbors", st.seconds_neighbors / st.seconds_total},
-                    {"share_assembly", st.seconds_assembly / st.seconds_total},
-                    {"share_solve", st.seconds_solve / st.seconds_total},
-                    {"mean_pressure_iterations", double(st.iterations) / double(st.steps)}});
+    s.advance_to(steps * p.cfl * p.spacing / s.sound_speed());  // the acoustic step at rest
+    record(3, pos.size(), s.stats());
   }
   std::cout << Json{{"benchmark", "fluid-speed"}, {"threads", 1}, {"runs", runs}}.dump(2) << "\n";
   return 0;
