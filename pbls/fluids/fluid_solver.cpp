@@ -902,13 +902,13 @@ struct FluidSolver<D>::Impl {
     // and p = 0 there is the free-surface condition; a negative pressure
     // would also pull particles together (SPH's tensile instability).
     if (!density_fresh) {
-      // The start and a restore: the summation density, raised to rho0
-      // where it is short of it off the periodic case (a particle near the
-      // free surface, whose support is cut, is at rest density, not
-      // expanded). A column given at rest in its compressed state
-      // (fluid_validation.cpp) starts with its hydrostatic pressure. This
-      // depends on the positions only, so a resume from a cache matches the
-      // run that wrote it (that run restores at every frame too).
+      // The start and a restore without densities: the summation density,
+      // raised to rho0 where it is short of it off the periodic case (a
+      // particle near the free surface, whose support is cut, is at rest
+      // density, not expanded). A column given at rest in its compressed
+      // state (fluid_validation.cpp) starts with its hydrostatic pressure.
+      // A restore with densities (the scenes' per-frame restore and their
+      // resumes) skips this: the density is state (docs/fluids.md sec. 4).
       parallel(n, [&](size_t i) { rho[i] = p.periodic ? rsum[i] : std::max(rsum[i], rho0); });
       density_fresh = true;
     }
