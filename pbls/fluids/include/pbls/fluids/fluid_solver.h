@@ -1,5 +1,6 @@
 /// @file fluid_solver.h
-/// @brief The incompressible particle fluid with solid walls, obstacles,
+/// @brief The particle fluid (weakly compressible: density within about 1%
+/// of rest, docs/fluids.md) with solid walls, obstacles,
 /// inflows and a free surface: what a scene file's `fluid` simulation and
 /// the fluid benchmarks drive.
 ///
@@ -59,8 +60,8 @@ struct FluidParams {
   double density = 1000.0;            ///< rest density rho0, > 0
   double viscosity = 0.0;             ///< kinematic viscosity nu >= 0
   double spacing = 0.0;               ///< particle spacing h, > 0
-  /// Time step control: dt <= cfl * spacing / max speed, and dt <= max_dt
-  /// (> 0); 0 < cfl <= cfl_limit().
+  /// Time step control: dt <= cfl * spacing / (sound speed + max speed),
+  /// and dt <= max_dt (> 0); 0 < cfl <= cfl_limit().
   double cfl = 0.25;
   double max_dt = 1e-2;
   /// A periodic box: every face wraps to the opposite one (positions are
@@ -69,14 +70,25 @@ struct FluidParams {
   /// inflows are not allowed with it. Each side must be at least 6 spacings
   /// (3 kernel supports). Used by the Taylor-Green vortex.
   bool periodic = false;
-  /// The pressure iterations stop when the mean predicted density error is
-  /// below density_tolerance * density (docs/fluids.md sec. 3), or after
-  /// max_iterations (> 0).
+  /// The periodic box's pressure projection (docs/fluids.md sec. 3) stops
+  /// when the RMS predicted density error is below 0.1 density_tolerance *
+  /// density, or after max_iterations (> 0). With walls the weakly
+  /// compressible method has no pressure iterations (both still validated);
+  /// its density error is set by sound_speed (docs/fluids.md sec. 2).
   double density_tolerance = 1e-3;
   int max_iterations = 100;
   /// XSPH velocity filter strength eps in [0, 1) (docs/fluids.md sec. 3):
   /// damps the particles' relative jitter; 0 turns it off.
   double xsph = 0.0;
+  /// The sound speed c0 of the weakly compressible method (docs/fluids.md
+  /// sec. 2), >= 0; 0 chooses FluidSolver::automatic_sound_speed of the
+  /// initial fluid (10 times the largest speed its columns and falls can
+  /// reach), which keeps the density within about 1% of rest. Required
+  /// (> 0) without gravity and inflows, e.g. in a periodic box.
+  double sound_speed = 0.0;
+  /// Monaghan's artificial viscosity alpha in [0, 1] (docs/fluids.md sec.
+  /// 3): damps the acoustic noise; 0 turns it off.
+  double artificial_viscosity = 0.02;
 
   static std::array<bool, 2 * D> filled(bool v) {
     std::array<bool, 2 * D> a;
@@ -96,8 +108,14 @@ struct FluidStats {
   double seconds_solve = 0.0;      ///< the pressure solve
   double seconds_total = 0.0;      ///< all of advance_to
   size_t iterations = 0;           ///< pressure iterations, summed over the steps
-  int last_iterations = 0;         ///< pressure iterations of the last step
-  double last_density_error = 0.0; ///< its mean predicted density error / density
+  int last_iterations = 0;         ///< pressure iterations of the last step (0: no iterations)
+  double last_density_error = 0.0; ///< the last step's largest compression, max(rho / rho0) - 1
+  /// The largest rho / rho0 - 1 (compression) and 1 - rho / rho0
+  /// (expansion) of any particle after any step since construction (walls
+  /// and free surface only; 0 in a periodic box). Compression is what the
+  /// pressure answers; expansion happens only where p = 0 (spray and the
+  /// free surface, whose particles' supports empty), so it has no force.
+  double max_compression = 0.0, max_expansion = 0.0;
 };
 
 template <int D>
@@ -125,7 +143,32 @@ class FluidSolver {
   /// Replaces the state (a resume from a point cache): positions and
   /// velocities at `time`; the rest is recomputed. Two solvers restored
   /// from the same state and advanced to the same time agree bit for bit.
+  /// The density is set from the positions (the SPH summation, raised to
+  /// rho0 where it is short of it): right for a state at rest or a fresh
+  /// start, but not for one in motion, whose density the continuity
+  /// equation carries (docs/fluids.md sec. 4: a disordered pool restored
+  /// this way erupts). A resume of a run in motion takes the overload below.
   void restore(double time, const std::vector<VecD<D>>& positions, const std::vector<VecD<D>>& velocities);
+  /// The same with each particle's density (> 0, finite; a pbls::Error
+  /// names the first particle that is not), which the run continues from
+  /// unchanged: restoring the state a step left behind changes nothing but
+  /// the rounding of what was stored.
+  void restore(double time, const std::vector<VecD<D>>& positions, const std::vector<VecD<D>>& velocities,
+               const std::vector<double>& densities);
+
+  /// The sound speed c0 in use (FluidParams.sound_speed, or the automatic
+  /// choice when that is 0), fixed at construction. A solver built without
+  /// particles to be restored later should be given the c0 of the run it
+  /// continues (the scene's caches store it), or it chooses from the
+  /// domain's height.
+  double sound_speed() const;
+  /// 10 u, u the largest of: 2 sqrt(|g| Hc) for the tallest unbroken
+  /// vertical column Hc of the fluid (the shallow-water front), sqrt(2 |g|
+  /// (z_max - z_lo)) for a fall from the highest fluid to the domain's
+  /// lowest point, and sqrt(|v|^2 + 2 |g| (top - z_lo)) for each inflow.
+  /// Without fluid and inflows, 20 sqrt(|g| Z), Z the domain's height along
+  /// g. docs/fluids.md sec. 2.
+  static double automatic_sound_speed(const FluidParams<D>& params, const std::vector<VecD<D>>& fluid_positions);
 
   /// The largest cfl value the method is stable with.
   static double cfl_limit();
