@@ -193,6 +193,16 @@ struct FluidSolver<D>::Impl {
       for (int k = 0; k < D; ++k)
         if (p.domain_hi[k] - p.domain_lo[k] < 6.0 * p.spacing)
           bad("domain_hi", "a periodic domain needs at least 6 spacings per side (axis " + std::to_string(k) + ")");
+      // The remesh (sec. 5) puts the particles on the lattice of cell
+      // centres, which tiles the periodic box only if each side is a whole
+      // number of spacings.
+      for (int k = 0; k < D; ++k) {
+        const double cells = (p.domain_hi[k] - p.domain_lo[k]) / p.spacing;
+        if (std::abs(cells - std::round(cells)) > 1e-6 * cells)
+          bad("spacing", "must divide a periodic domain's side (axis " + std::to_string(k) + ": " +
+                             format_number(p.domain_hi[k] - p.domain_lo[k]) + " / " + format_number(p.spacing) + " = " +
+                             format_number(cells) + " spacings)");
+      }
     }
     for (size_t o = 0; o < p.obstacles.size(); ++o)
       if (!p.obstacles[o].distance)
@@ -658,48 +668,134 @@ struct FluidSolver<D>::Impl {
     return dt;
   }
 
-  /// The periodic box's step (sec. 5): the pressure projection (ISPH) this
-  /// solver used before, kept for the periodic case only, where it is
-  /// stable and measured (the Taylor-Green vortex within 2%), while the
-  /// weakly compressible step, with no initial pressure field, lost 80% of
-  /// the vortex's energy by t = 0.2 (docs/fluids.md sec. 4). Fills acc with
-  /// the viscous and pressure accelerations; returns the CG iterations.
+  // ------------------------------------------------------------ periodic box
+
+  /// M4' (Monaghan 1985): the interpolating B-spline kernel of remeshed
+  /// particle methods, exact for quadratics (third-order interpolation) with
+  /// a support of 2 spacings; sum_i M4'(s - i) = 1 for every s, so a remesh
+  /// conserves momentum exactly.
+  static double m4prime(double s) {
+    s = std::abs(s);
+    if (s < 1.0) return 1.0 - 2.5 * s * s + 1.5 * s * s * s;
+    if (s < 2.0) return 0.5 * (2.0 - s) * (2.0 - s) * (1.0 - s);
+    return 0.0;
+  }
+
+  /// Remeshing (Koumoutsakos 1997; Chaniotis, Poulikakos and Koumoutsakos
+  /// 2002 for SPH): the particles' velocity and pressure are interpolated
+  /// with M4' onto the lattice of `spacing` (cell centres of the box) and the
+  /// lattice nodes become the particles. Each node gathers from the 3^D
+  /// cells around it (cells are at least H = 2 spacings wide, the M4'
+  /// support per axis), so the result does not depend on the thread count.
+  /// Why (docs/fluids.md sec. 5): left Lagrangian, the particles of the
+  /// Taylor-Green vortex are stretched by the flow's hyperbolic points into
+  /// an anisotropic arrangement (the SPH density sum off by 20% at t = 0.18
+  /// at 32^2 and 64^2, the velocity off by 21%), a disorder in units of h
+  /// that no refinement removes; on the lattice every operator is the
+  /// calibrated, symmetric one, exact for quadratics.
+  void periodic_remesh() {
+    const size_t n = x.size();
+    std::vector<uint32_t> start;
+    const std::vector<uint32_t> perm = sort_by_cell(x, start);
+    std::vector<VecD<D>> xs(n), vs(n);
+    std::vector<double> ps(n);
+    for (size_t i = 0; i < n; ++i) xs[i] = x[perm[i]], vs[i] = v[perm[i]], ps[i] = pres[perm[i]];
+    std::array<int, D> cells;
+    size_t m = 1;
+    for (int k = 0; k < D; ++k) {
+      cells[k] = int(std::llround((p.domain_hi[k] - p.domain_lo[k]) / h));
+      m *= size_t(cells[k]);
+    }
+    std::vector<VecD<D>> xn(m), vn(m);
+    std::vector<double> pn(m);
+    parallel(m, [&](size_t node) {
+      VecD<D> q;
+      size_t rest = node;
+      for (int k = 0; k < D; ++k) {
+        q[k] = p.domain_lo[k] + (double(rest % size_t(cells[k])) + 0.5) * h;
+        rest /= size_t(cells[k]);
+      }
+      const std::array<int, D> c = cell_of(q);
+      std::array<int, D> o;
+      o.fill(-1);
+      VecD<D> u = VecD<D>::Zero();
+      double pr = 0.0;
+      while (true) {
+        std::array<int, D> nc;
+        for (int k = 0; k < D; ++k) nc[k] = (c[k] + o[k] + dims[k]) % dims[k];
+        const size_t id = cell_id(nc);
+        for (uint32_t j = start[id]; j < start[id + 1]; ++j) {
+          const VecD<D> r = displacement(q, xs[j]);
+          double w = 1.0;
+          for (int k = 0; k < D && w != 0.0; ++k) w *= m4prime(r[k] / h);
+          if (w != 0.0) u += w * vs[j], pr += w * ps[j];
+        }
+        int k = 0;
+        while (k < D && ++o[k] > 1) o[k++] = -1;
+        if (k == D) break;
+      }
+      xn[node] = q;
+      vn[node] = u;
+      pn[node] = pr;
+    });
+    x.swap(xn);
+    v.swap(vn);
+    pres.swap(pn);
+    rho.assign(m, p.density);
+    lists_valid = false;
+  }
+
+  /// The periodic box's step (docs/fluids.md sec. 5): an incremental
+  /// pressure projection (ISPH, Cummins and Rudman 1999; the incremental form
+  /// of Goda 1979) on the lattice the remesh put the particles on. Fills acc
+  /// with the viscous and pressure accelerations; returns the CG iterations.
+  ///   v* = v^n + dt (nu lap v^n - grad p^n / rho0)
+  ///   lap phi = rho0 div v* / dt,  v^n+1 = v* - dt grad phi / rho0,
+  ///   p^n+1 = p^n + phi.
+  /// Projecting the increment phi = O(dt) instead of the whole pressure
+  /// loses dt^2 |grad phi|^2 of kinetic energy per step instead of dt^2
+  /// |grad p|^2 (measured: 1.25% -> 1.15% at 32^2, dt = 4e-3). The step is
+  /// still first order in dt: the divergence each projection removes is the
+  /// one the previous step's motion made, so the pressure lags by one step
+  /// (measured order 1.2 to 1.7, sec. 5).
   int periodic_projection(double dt, double& mean_err) {
     const size_t n = x.size();
-    const double rho0 = p.density, dt2 = dt * dt;
+    const double rho0 = p.density;
     const double eta2 = 0.01 * h * h;
-    // Non-pressure forces and the predicted velocity v* (sec. 3).
+    // The symmetric SPH pressure gradient, divided by its lattice moment
+    // (grad_scale: exact for linear p on the lattice, init()):
+    //   grad p_i / rho0 = grad_scale sum_j m (p_i + p_j) / rho0^2 grad_i W_ij;
+    // it is minus the adjoint of the divergence below, so the projection
+    // never adds kinetic energy (the test "projection is idempotent").
+    auto pressure_gradient = [&](const std::vector<double>& q, size_t i) {
+      VecD<D> g = VecD<D>::Zero();
+      for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) g += (q[i] + q[nidx[e]]) * ngrad[e];
+      return VecD<D>((grad_scale * mass / (rho0 * rho0)) * g);
+    };
     std::vector<VecD<D>> vstar(n);
-    std::vector<double> rho_adv(n), aii(n), lapc, ap_rhs;
+    std::vector<double> aii(n), lapc(nidx.size()), src(n);
     in_inflow.assign(n, 0);
     parallel(n, [&](size_t i) {
-      VecD<D> a = p.gravity;
-      if (p.viscosity > 0.0) {
-        // Morris et al. 1997: nu lap(u)_i = sum_j 2 nu V_j (r_ij . grad W_ij)
-        // / (r_ij^2 + eta^2) (u_i - u_j), scaled as in init().
-        VecD<D> lap = VecD<D>::Zero();
-        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
-          const uint32_t j = nidx[e];
-          const VecD<D> r = displacement(x[i], x[j]);
-          lap += (2.0 * mass / rsum[j]) * r.dot(ngrad[e]) / (r.squaredNorm() + eta2) * (v[i] - v[j]);
-        }
-        a += p.viscosity * visc_scale * lap;
+      // Morris et al. 1997: nu lap(u)_i = sum_j 2 nu V_j (r_ij . grad W_ij)
+      // / (r_ij^2 + eta^2) (u_i - u_j), scaled by visc_scale (exact for
+      // quadratics on the lattice, init(): without it the viscosity is off
+      // by a fixed ratio that no refinement removes).
+      VecD<D> lap = VecD<D>::Zero();
+      for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
+        const uint32_t j = nidx[e];
+        const VecD<D> r = displacement(x[i], x[j]);
+        lap += (2.0 * mass / rsum[j]) * r.dot(ngrad[e]) / (r.squaredNorm() + eta2) * (v[i] - v[j]);
       }
-      vstar[i] = v[i] + dt * a;
-      VecD<D> vin;
-      if (!p.inflows.empty() && inside_active_inflow(x[i], vin)) {
-        vstar[i] = vin;
-        in_inflow[i] = 1;
-      }
+      vstar[i] = v[i] + dt * (p.gravity + p.viscosity * visc_scale * lap - pressure_gradient(pres, i));
     });
-    // The pressure Poisson equation lap p = (rho0 - rho_adv) / dt^2 (sec. 3)
-    // with the SPH Laplacian of Cummins and Rudman / Morris:
-    //   lap p_i = -sum_j c_ij (p_i - p_j),
-    //   c_ij = 2 V_j (-(r_ij . grad W_ij)) / (r_ij^2 + eta^2) >= 0,
-    // an M-matrix (no checkerboard mode: the composed div(grad) of IISPH,
-    // tried first, has one; docs/fluids.md sec. 4).
-    lapc.resize(nidx.size());
-    ap_rhs.resize(n);
+    // The pressure Poisson equation lap phi_i = rho0 div v*_i / dt with the
+    // Laplacian of Cummins and Rudman / Morris:
+    //   lap phi_i = -sum_j c_ij (phi_i - phi_j),
+    //   c_ij = visc_scale 2 V_j (-(r_ij . grad W_ij)) / (r_ij^2 + eta^2) >= 0,
+    // V_j = m / rho0: symmetric, an M-matrix (no checkerboard mode: the
+    // composed div(grad) of IISPH, tried first, has one; sec. 4), rows
+    // summing to 0. The divergence is the SPH difference form divided by its
+    // lattice moment: div u_i = -grad_scale sum_j V_j (u_i - u_j) . grad_i W_ij.
     parallel(n, [&](size_t i) {
       double diag = 0.0, div = 0.0;
       for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) {
@@ -708,65 +804,31 @@ struct FluidSolver<D>::Impl {
         const double c = visc_scale * 2.0 * mass / rho0 * -r.dot(ngrad[e]) / (r.squaredNorm() + eta2);
         lapc[e] = c;
         diag += c;
-        div += grad_scale * mass * (vstar[i] - vstar[j]).dot(ngrad[e]);
+        div -= (vstar[i] - vstar[j]).dot(ngrad[e]);
       }
-      // Continuity over the step with v*: rho_adv = rho + dt sum m (v*_i -
-      // v*_j) . grad W_ij.
-      rho_adv[i] = rsum[i] + dt * div;
       aii[i] = diag;
-      ap_rhs[i] = 0.0;
-      pres[i] = p.periodic ? pres[i] : std::max(0.0, pres[i]);  // warm start: the last step's pressure
+      src[i] = rho0 * (grad_scale * mass / rho0) * div / dt;
     });
-
-    acc.resize(n);
-    p_rho2.resize(n);
-    int it = 0;
-    auto pressure_acc = [&]() {
-      parallel(n, [&](size_t i) { p_rho2[i] = pres[i] / (rsum[i] * rsum[i]); });
-      parallel(n, [&](size_t i) {
-        // a_i = -sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij, with the
-        // boundary particles' extrapolated p_b (>= 0) and rho_i.
-        VecD<D> a = VecD<D>::Zero();
-        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) a -= mass * (p_rho2[i] + p_rho2[nidx[e]]) * ngrad[e];
-        acc[i] = grad_scale * a;
-      });
-    };
-    std::vector<double> src(n);
-    for (size_t i = 0; i < n; ++i) src[i] = (rho0 - rho_adv[i]) / dt2;
-    if (p.periodic && n > 0) {
-      // A periodic box cannot change its volume: the mean of the source is
-      // outside the range of the Laplacian (whose rows sum to zero).
-      double mean = 0.0;
-      for (size_t i = 0; i < n; ++i) mean += src[i];
-      mean /= double(n);
-      for (size_t i = 0; i < n; ++i) src[i] -= mean;
-    }
-    // Free-surface particles (SPH density below 0.95 rho0: the support is
-    // cut by the surface) hold p = 0, a Dirichlet row (sec. 3). The rest
-    // is solved by conjugate gradients with a Jacobi preconditioner: with
-    // V_j = m / rho0 the matrix sum_j c_ij (p_i - p_j) is symmetric and, with
-    // Dirichlet rows, positive definite (an M-matrix). Dot products are
-    // summed serially, so the result is the same for any thread count.
-    std::vector<char> surface(n, 0);
-    // A particle with (almost) no fluid neighbours has an empty row: it is
-    // a Dirichlet row too. A closed tank has no Dirichlet row at all; the
-    // diagonal is raised by 1e-6 of itself so the matrix stays definite.
-    double max_diag = 0.0;
-    for (size_t i = 0; i < n; ++i) max_diag = std::max(max_diag, aii[i]);
-    for (size_t i = 0; i < n; ++i) {
-      surface[i] = !p.periodic && (rsum[i] < 0.95 * rho0 || in_inflow[i] || aii[i] < 0.05 * max_diag);
-      if (!p.periodic) aii[i] *= 1.0 + 1e-6;
-    }
-    std::vector<double> rvec(n), z(n), dir(n), Ad(n);
+    // A periodic box cannot change its volume: the mean of the source is
+    // outside the range of the Laplacian (whose rows sum to zero); phi is
+    // fixed up to a constant, its mean set to 0 below.
+    double mean = 0.0;
+    for (size_t i = 0; i < n; ++i) mean += src[i];
+    mean /= double(std::max<size_t>(n, 1));
+    for (size_t i = 0; i < n; ++i) src[i] -= mean;
+    // Conjugate gradients with a Jacobi preconditioner on A phi = -src,
+    // A u_i = sum_j c_ij (u_i - u_j) (symmetric positive semi-definite, the
+    // source in its range), from phi = 0. Dot products are summed serially,
+    // so the result is the same for any thread count. It stops at a
+    // relative residual of 0.1 density_tolerance: an absolute test in
+    // density units (residual dt^2 / rho0, as the walls' solver had) loosens
+    // as dt shrinks and stopped after one iteration at dt = 1e-3, 64^2,
+    // which spoiled the dt study.
+    std::vector<double> phi(n, 0.0), rvec(n), z(n), dir(n), Ad(n);
     auto apply = [&](const std::vector<double>& u, std::vector<double>& out_) {
       parallel(n, [&](size_t i) {
-        if (surface[i]) {
-          out_[i] = u[i];
-          return;
-        }
         double sum = aii[i] * u[i];
-        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e)
-          if (!surface[nidx[e]]) sum -= lapc[e] * u[nidx[e]];
+        for (uint32_t e = nstart[i]; e < nstart[i + 1]; ++e) sum -= lapc[e] * u[nidx[e]];
         out_[i] = sum;
       });
     };
@@ -775,28 +837,31 @@ struct FluidSolver<D>::Impl {
       for (size_t i = 0; i < n; ++i) sum += u[i] * w[i];
       return sum;
     };
-    for (size_t i = 0; i < n; ++i)
-      if (surface[i]) pres[i] = 0.0;
-    apply(pres, Ad);
     for (size_t i = 0; i < n; ++i) {
-      const double rhs = surface[i] ? 0.0 : -src[i] + ap_rhs[i];
-      rvec[i] = rhs - Ad[i];
-      z[i] = aii[i] > 0.0 && !surface[i] ? rvec[i] / aii[i] : rvec[i];
+      rvec[i] = -src[i];
+      z[i] = aii[i] > 0.0 ? rvec[i] / aii[i] : rvec[i];
     }
     dir = z;
     double rz = dot(rvec, z);
-    const double scale = dt2 / rho0;  // residual in relative density units
-    for (it = 0; it < p.max_iterations; ++it) {
-      mean_err = n ? std::sqrt(dot(rvec, rvec) / double(n)) * scale : 0.0;
-      if (mean_err < 0.1 * p.density_tolerance) break;  // RMS, so a tenth of the mean bound
+    const double b2 = dot(rvec, rvec), tol = 0.1 * p.density_tolerance;
+    int it = 0;
+    bool converged = false;
+    for (it = 0; it <= p.max_iterations; ++it) {
+      const double r2 = dot(rvec, rvec);
+      mean_err = b2 > 0.0 ? std::sqrt(r2 / b2) : 0.0;  // FluidStats: the relative residual
+      if (r2 <= tol * tol * b2) {
+        converged = true;
+        break;
+      }
+      if (it == p.max_iterations) break;
       apply(dir, Ad);
       const double dAd = dot(dir, Ad);
       if (!(dAd > 0.0)) break;
       const double alpha = rz / dAd;
       for (size_t i = 0; i < n; ++i) {
-        pres[i] += alpha * dir[i];
+        phi[i] += alpha * dir[i];
         rvec[i] -= alpha * Ad[i];
-        z[i] = aii[i] > 0.0 && !surface[i] ? rvec[i] / aii[i] : rvec[i];
+        z[i] = aii[i] > 0.0 ? rvec[i] / aii[i] : rvec[i];
       }
       const double rz2 = dot(rvec, z);
       if (!(rz > 0.0) || !std::isfinite(rz2)) break;
@@ -804,19 +869,31 @@ struct FluidSolver<D>::Impl {
       rz = rz2;
       for (size_t i = 0; i < n; ++i) dir[i] = z[i] + beta * dir[i];
     }
-    // Negative pressure would pull particles together (the tensile
-    // instability of SPH); off the periodic case it is clipped to 0.
-    if (!p.periodic)
-      for (size_t i = 0; i < n; ++i) pres[i] = std::max(0.0, pres[i]);
-    const int iterations = std::min(it, p.max_iterations);
-    pressure_acc();
-    parallel(n, [&](size_t i) { acc[i] += (vstar[i] - v[i]) / dt; });
-    return iterations;
+    // A solve that does not converge is an error, not a silently wrong
+    // step: before the remesh the 64^2 vortex's particles clumped (SPH
+    // density up to 1.6 rho0), CG ran out of iterations, the speed grew
+    // fourfold per step, and the CFL step shrank towards 0 (the benchmark
+    // that never printed).
+    if (!converged)
+      throw Error("fluid: the periodic pressure solve did not converge at t = " + format_number(t) + " s (step " +
+                  std::to_string(stats.steps + 1) + "): relative residual " + format_number(mean_err) + " after " +
+                  std::to_string(it) + " iterations (FluidParams.max_iterations " +
+                  std::to_string(p.max_iterations) + ", density_tolerance " + format_number(p.density_tolerance) +
+                  ")");
+    double pmean = 0.0;
+    for (size_t i = 0; i < n; ++i) pmean += phi[i];
+    pmean /= double(std::max<size_t>(n, 1));
+    for (size_t i = 0; i < n; ++i) phi[i] -= pmean;
+    acc.resize(n);
+    parallel(n, [&](size_t i) { acc[i] = (vstar[i] - v[i]) / dt - pressure_gradient(phi, i); });
+    for (size_t i = 0; i < n; ++i) pres[i] += phi[i];
+    return it;
   }
 
   void step(double dt) {
     const Clock::time_point t0 = Clock::now();
     emit_inflows();
+    if (p.periodic) periodic_remesh();  // sec. 5: every step starts on the lattice
     sort_and_search();
     const Clock::time_point t1 = Clock::now();
     const size_t n = x.size();

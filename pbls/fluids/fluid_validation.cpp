@@ -107,6 +107,7 @@ TaylorGreenResult run_taylor_green(int cells, double reynolds, double end_time, 
   p.domain_hi = VecD<2>::Constant(L);
   p.viscosity = U * L / reynolds;
   p.density_tolerance = 1e-4;  // the periodic box runs the projection (docs/fluids.md sec. 5)
+  p.max_iterations = 1000;
   if (max_dt > 0.0) {
     p.max_dt = max_dt;
     p.cfl = FluidSolver<2>::cfl_limit();

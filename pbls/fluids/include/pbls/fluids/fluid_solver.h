@@ -67,12 +67,14 @@ struct FluidParams {
   /// A periodic box: every face wraps to the opposite one (positions are
   /// wrapped, neighbours found across the faces), `walls` is ignored and
   /// there is no free surface, so pressure may be negative. Obstacles and
-  /// inflows are not allowed with it. Each side must be at least 6 spacings
-  /// (3 kernel supports). Used by the Taylor-Green vortex.
+  /// inflows are not allowed with it. Each side must be a whole number of
+  /// spacings, at least 6 (3 kernel supports): every step remeshes the
+  /// particles onto that lattice (docs/fluids.md sec. 5), so the particle
+  /// count becomes the lattice's. Used by the Taylor-Green vortex.
   bool periodic = false;
-  /// The periodic box's pressure projection (docs/fluids.md sec. 3) stops
-  /// when the RMS predicted density error is below 0.1 density_tolerance *
-  /// density, or after max_iterations (> 0). With walls the weakly
+  /// The periodic box's pressure projection (docs/fluids.md sec. 5) stops
+  /// at a relative residual of 0.1 density_tolerance, and throws if
+  /// max_iterations (> 0) do not reach it. With walls the weakly
   /// compressible method has no pressure iterations (both still validated);
   /// its density error is set by sound_speed (docs/fluids.md sec. 2).
   double density_tolerance = 1e-3;
