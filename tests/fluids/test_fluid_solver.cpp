@@ -102,14 +102,50 @@ TEST_CASE("fluid solver: a NaN during the run names the particle and the time") 
   CHECK(msg.find("is not finite at t = ") != std::string::npos);
 }
 
-TEST_CASE("fluid solver: Taylor-Green vortex energy decay, periodic") {
-  // Re = 100, nu = 0.01, k = 2 pi: E/E0 = exp(-4 nu k^2 t), 0.73 at t = 0.2.
-  // Tolerance 3%: measured at 32^2 in docs/fluids.md sec. 5 (the INFO
-  // line prints it). A viscosity 20% too large fails it (seen).
-  const TaylorGreenResult r = run_taylor_green(32, 100.0, 0.2);
-  INFO("max relative error " << r.max_rel_error);
-  CHECK(r.max_rel_error < 0.03);
-  CHECK(r.energy_ratio.back() < 0.8);  // it decays at all
+// The Taylor-Green vortex (Re = 100, nu = 0.01, k = 2 pi, t = 0.2, E/E0 =
+// exp(-4 nu k^2 t) = 0.729). The step is first order in dt and second order
+// in h, and the two errors have opposite signs (docs/fluids.md sec. 5), so
+// each order is measured with the other error taken out.
+TEST_CASE("fluid solver: Taylor-Green vortex, order in h (16, 32, 64 per side)") {
+  // The spatial error with the time error removed by Richardson in dt
+  // (2 E(dt/2) - E(dt), dt = 1e-3). Theory 2: on the remeshed lattice the
+  // Morris Laplacian and the SPH gradient are calibrated exact for
+  // quadratics and symmetric, so their error is O((kh)^2), and M4' remeshing
+  // is exact for quadratics. Bound 1.5: measured 1.98 and 2.0, and a
+  // regression to first order (remeshing dropped, a calibration lost) gives
+  // at most 1.0.
+  double e[3];
+  const int cells[3] = {16, 32, 64};
+  for (int k = 0; k < 3; ++k) e[k] = taylor_green_spatial_error(cells[k], 100.0, 0.2, 1e-3);
+  INFO("spatial errors " << e[0] << " " << e[1] << " " << e[2]);
+  const double o1 = std::log2(std::abs(e[0] / e[1])), o2 = std::log2(std::abs(e[1] / e[2]));
+  INFO("orders " << o1 << " " << o2);
+  CHECK(o1 > 1.5);
+  CHECK(o2 > 1.5);
+  // And small: below 1% at 16^2 (measured 0.79%), 0.1% at 64^2 (0.05%).
+  CHECK(std::abs(e[0]) < 0.01);
+  CHECK(std::abs(e[2]) < 0.001);
+}
+
+TEST_CASE("fluid solver: Taylor-Green vortex, order in dt (32 per side)") {
+  // Self-convergence: log2 |E(4d) - E(2d)| / |E(2d) - E(d)|, d = 5e-4, free
+  // of the spatial error. Theory 1 (the pressure lags one step, symplectic
+  // Euler); bound 0.8, measured 0.98. Then the whole error at dt = 5e-4
+  // against the analytic decay: below 0.5% (measured 0.02%, where the two
+  // errors nearly cancel; 0.13% at 64^2).
+  double E[3];
+  const double dts[3] = {2e-3, 1e-3, 5e-4};
+  TaylorGreenResult last;
+  for (int k = 0; k < 3; ++k) {
+    last = run_taylor_green(32, 100.0, 0.2, dts[k]);
+    E[k] = last.energy_ratio.back();
+  }
+  const double order = std::log2(std::abs(E[0] - E[1]) / std::abs(E[1] - E[2]));
+  INFO("E/E0 " << E[0] << " " << E[1] << " " << E[2] << ", exact " << last.exact_ratio.back() << ", order " << order);
+  CHECK(order > 0.8);
+  CHECK(order < 2.5);  // not a cancellation of nearly equal runs
+  CHECK(last.max_rel_error < 0.005);
+  CHECK(E[2] < 0.8);  // it decays at all
 }
 
 TEST_CASE("fluid solver: bit-identical for 1 and 2 threads, and after a restore") {

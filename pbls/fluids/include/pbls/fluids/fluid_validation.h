@@ -41,11 +41,24 @@ struct TaylorGreenResult {
   std::vector<double> times, energy_ratio, exact_ratio;
   /// max over the sample times of |E/E0 - exact| / exact.
   double max_rel_error = 0.0;
+  /// (E/E0 - exact) / exact at end_time, signed: the spatial error makes it
+  /// positive (too little dissipation), the time error negative, so the
+  /// orders are taken from signed values (docs/fluids.md sec. 5).
+  double rel_error_end = 0.0;
+  double seconds = 0.0;  ///< wall time of the run
   FluidStats stats;
 };
 /// `cells` particles per side; `max_dt` > 0 fixes the step (else the CFL
 /// and viscous bounds choose it).
 TaylorGreenResult run_taylor_green(int cells, double reynolds, double end_time, double max_dt = 0.0);
+
+/// The spatial error of the Taylor-Green energy at `cells` per side with
+/// the time error taken out: the step is first order in dt, so E(dt) =
+/// E_h + c dt + O(dt^2) and 2 E(dt / 2) - E(dt) = E_h + O(dt^2) (Richardson).
+/// Returns the signed relative error of that extrapolated energy at
+/// end_time, and the two runs in `coarse` and `fine` when given.
+double taylor_green_spatial_error(int cells, double reynolds, double end_time, double dt,
+                                  TaylorGreenResult* coarse = nullptr, TaylorGreenResult* fine = nullptr);
 
 /// Martin and Moyce (1952): a column of width a and height 2a released at
 /// t = 0 against the left wall of a tank 6a long and 3a high (3D: 0.5a deep
