@@ -45,61 +45,71 @@ double order(double e_coarse, double e_fine) { return std::log2(e_coarse / e_fin
 
 int bench_fluid_taylor_green(int argc, char** argv) {
   Args args("pbls bench fluid-taylor-green",
-            "2D Taylor-Green vortex, periodic unit square, Re = 100, t = 0.2: E/E0 against exp(-4 nu k^2 t), "
-            "observed order in h (16, 32, 64 per side) and in dt (fixed dt 4e-3, 2e-3, 1e-3 at 32 per side; the dt "
-            "order is also given from the differences between successive runs, since the error in h dominates).");
+            "2D Taylor-Green vortex, periodic unit square, Re = 100, t = 0.2: E/E0 against exp(-4 nu k^2 t). "
+            "Order in h: 16, 32, 64, 128 per side (--finest), each at dt and dt/2 (dt = 1e-3), the time error "
+            "removed by Richardson (2 E(dt/2) - E(dt)). Order in dt: 64 per side at dt = 4e-3 ... 5e-4, by "
+            "self-convergence (successive differences, free of the spatial error).");
   args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
+  args.add_option("--finest", "N", "finest resolution of the h study (16, 32, ... up to N)").integer(32, 256).default_value(128);
+  args.add_option("--dt-cells", "N", "resolution of the dt study").integer(16, 256).default_value(64);
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
                          size_t(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency())));
-  Json out = {{"benchmark", "fluid-taylor-green"}, {"reynolds", 100}, {"end_time", 0.2}};
-  // A run the solver aborts is reported ("failed") and left out of the
-  // orders, which need two successive runs.
-  auto orders = [](const std::vector<double>& e) {
-    Json o = Json::array();
-    for (size_t k = 0; k + 1 < e.size(); ++k)
-      o.push_back(std::isfinite(e[k]) && std::isfinite(e[k + 1]) ? Json(order(e[k], e[k + 1])) : Json(nullptr));
-    return o;
+  const double end_time = 0.2, dt_h = 1e-3;
+  Json out = {{"benchmark", "fluid-taylor-green"}, {"reynolds", 100}, {"end_time", end_time}};
+  auto run_json = [](const TaylorGreenResult& r) {
+    return Json{{"dt", r.dt}, {"steps", r.stats.steps}, {"energy_ratio_end", r.energy_ratio.back()},
+                {"exact_ratio_end", r.exact_ratio.back()}, {"rel_error_end", r.rel_error_end},
+                {"max_rel_error", r.max_rel_error}, {"seconds", r.seconds},
+                {"mean_cg_iterations", double(r.stats.iterations) / double(std::max<size_t>(r.stats.steps, 1))}};
   };
-  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // A run the solver aborts is reported with its message ("failed") and
+  // left out of the orders (null).
   Json h_runs = Json::array();
   std::vector<double> eh;
-  for (int cells : {16, 32, 64}) {
+  for (int cells = 16; cells <= int(args.integer("finest")); cells *= 2) {
     try {
-      const TaylorGreenResult r = run_taylor_green(cells, 100.0, 0.2);
-      eh.push_back(r.max_rel_error);
-      h_runs.push_back({{"cells", cells}, {"failed", false}, {"particles", r.particles}, {"dt", r.dt},
-                        {"max_rel_error", r.max_rel_error}, {"energy_ratio_end", r.energy_ratio.back()},
-                        {"exact_ratio_end", r.exact_ratio.back()}, {"stats", stats_json(r.stats)}});
-    } catch (const Error& e) {
-      eh.push_back(nan);
-      h_runs.push_back({{"cells", cells}, {"failed", true}, {"error", e.what()}});
+      TaylorGreenResult a, b;
+      const double e = taylor_green_spatial_error(cells, 100.0, end_time, dt_h, &a, &b);
+      eh.push_back(e);
+      h_runs.push_back({{"cells", cells}, {"failed", false}, {"particles", a.particles},
+                        {"spatial_rel_error", e}, {"runs", Json::array({run_json(a), run_json(b)})}});
+    } catch (const Error& err) {
+      eh.push_back(std::numeric_limits<double>::quiet_NaN());
+      h_runs.push_back({{"cells", cells}, {"failed", true}, {"error", err.what()}});
     }
   }
+  Json h_orders = Json::array();
+  for (size_t k = 0; k + 1 < eh.size(); ++k)
+    h_orders.push_back(std::isfinite(eh[k] + eh[k + 1]) ? Json(order(std::abs(eh[k]), std::abs(eh[k + 1])))
+                                                         : Json(nullptr));
   out["h_runs"] = h_runs;
-  out["h_orders"] = orders(eh);
+  out["h_orders"] = h_orders;
+  const int dt_cells = int(args.integer("dt-cells"));
   Json dt_runs = Json::array();
-  std::vector<double> et, eend;
-  for (double dt : {4e-3, 2e-3, 1e-3}) {
+  std::vector<double> E;
+  for (double dt : {4e-3, 2e-3, 1e-3, 5e-4}) {
     try {
-      const TaylorGreenResult r = run_taylor_green(32, 100.0, 0.2, dt);
-      et.push_back(r.max_rel_error);
-      eend.push_back(r.energy_ratio.back());
-      dt_runs.push_back({{"cells", 32}, {"dt", dt}, {"failed", false}, {"steps", r.stats.steps},
-                         {"max_rel_error", r.max_rel_error}, {"energy_ratio_end", r.energy_ratio.back()}});
-    } catch (const Error& e) {
-      et.push_back(nan);
-      eend.push_back(nan);
-      dt_runs.push_back({{"cells", 32}, {"dt", dt}, {"failed", true}, {"error", e.what()}});
+      const TaylorGreenResult r = run_taylor_green(dt_cells, 100.0, end_time, dt);
+      E.push_back(r.energy_ratio.back());
+      Json j = run_json(r);
+      j["cells"] = dt_cells;
+      j["failed"] = false;
+      dt_runs.push_back(j);
+    } catch (const Error& err) {
+      E.push_back(std::numeric_limits<double>::quiet_NaN());
+      dt_runs.push_back({{"cells", dt_cells}, {"dt", dt}, {"failed", true}, {"error", err.what()}});
     }
   }
+  // log2 |E(4d) - E(2d)| / |E(2d) - E(d)| for successive triples.
+  Json dt_orders = Json::array();
+  for (size_t k = 0; k + 2 < E.size(); ++k)
+    dt_orders.push_back(std::isfinite(E[k] + E[k + 1] + E[k + 2])
+                            ? Json(order(std::abs(E[k] - E[k + 1]), std::abs(E[k + 1] - E[k + 2])))
+                            : Json(nullptr));
   out["dt_runs"] = dt_runs;
-  out["dt_orders"] = orders(et);
-  // Self-convergence in dt: log2 |E(dt) - E(dt/2)| / |E(dt/2) - E(dt/4)|
-  // at t = 0.2, free of the (larger) error in h.
-  if (eend.size() == 3 && std::isfinite(eend[0] + eend[1] + eend[2]))
-    out["dt_order_self_convergence"] = order(std::abs(eend[0] - eend[1]), std::abs(eend[1] - eend[2]));
+  out["dt_orders_self_convergence"] = dt_orders;
   std::cout << out.dump(2) << "\n";
   return 0;
 }

@@ -148,6 +148,78 @@ TEST_CASE("fluid solver: Taylor-Green vortex, order in dt (32 per side)") {
   CHECK(E[2] < 0.8);  // it decays at all
 }
 
+TEST_CASE("fluid solver: the periodic projection is idempotent and never adds kinetic energy") {
+  // One step of 1e-9 s with nu = 0 from a restore (pressure 0) is the
+  // projection P alone: the motion (1e-9 of a spacing) and the remesh back
+  // onto the lattice change v by about 1e-9. Field: the Taylor-Green vortex
+  // plus a gradient grad psi, psi = 0.05 sin(2 pi x) sin(4 pi y), and a
+  // lattice-scale checkerboard of 0.05.
+  // - Energy: E(P v) <= E(v) and E(P P v) <= E(P v): the pressure gradient
+  //   is minus the adjoint of the divergence and the Morris Laplacian
+  //   dominates their composition on the lattice, so no mode gains energy.
+  // - Idempotence: the approximate projection (the Laplacian is not div
+  //   grad) is not exactly idempotent; |P P v - P v| / |v - P v| is below
+  //   5% at 32^2 (measured 1.5%; 4.8% at 16^2) and falls with h at order
+  //   > 1 (measured 1.7; the gap between the compact Laplacian and div grad
+  //   is O(h^2) on the smooth part). Seen failing: the pressure gradient
+  //   taken 2.5 times (E rises 321.7 -> 379.3 -> 489.4).
+  auto defect = [](int cells, double& e0, double& e1, double& e2) {
+    FluidParams<2> p;
+    p.spacing = 1.0 / cells;
+    p.periodic = true;
+    p.viscosity = 0.0;
+    p.density_tolerance = 1e-6;
+    p.max_iterations = 2000;
+    const auto pos = sample_fluid_region<2>(p, [](const VecD<2>&) { return true; });
+    const double k = 2.0 * std::acos(-1.0);
+    std::vector<VecD<2>> v(pos.size());
+    for (size_t i = 0; i < pos.size(); ++i) {
+      const double x = pos[i][0], y = pos[i][1];
+      const int parity = (int(std::floor(x * cells)) + int(std::floor(y * cells))) % 2;
+      v[i] = VecD<2>(std::sin(k * x) * std::cos(k * y), -std::cos(k * x) * std::sin(k * y)) +
+             0.05 * k * VecD<2>(std::cos(k * x) * std::sin(2 * k * y), 2.0 * std::sin(k * x) * std::cos(2 * k * y)) +
+             VecD<2>::Constant(parity ? 0.05 : -0.05);
+    }
+    auto project = [&](const std::vector<VecD<2>>& x0, const std::vector<VecD<2>>& u, std::vector<VecD<2>>& x1) {
+      FluidSolver<2> s(p, x0);
+      s.restore(0.0, x0, u);
+      s.advance_to(1e-9);
+      const FluidParticles<2>& f = s.particles();
+      std::vector<VecD<2>> out(f.size());
+      for (size_t i = 0; i < f.size(); ++i) out[i] = f.velocity_of(i);
+      x1 = f.position;
+      return out;
+    };
+    auto energy = [](const std::vector<VecD<2>>& u) {
+      double e = 0.0;
+      for (const auto& w : u) e += 0.5 * w.squaredNorm();
+      return e;
+    };
+    std::vector<VecD<2>> x1, x2;
+    const auto v1 = project(pos, v, x1);
+    const auto v2 = project(x1, v1, x2);
+    REQUIRE(v1.size() == v.size());
+    REQUIRE(v2.size() == v.size());
+    double d21 = 0.0, d10 = 0.0;
+    for (size_t i = 0; i < v.size(); ++i) {
+      d21 += (v2[i] - v1[i]).squaredNorm();
+      d10 += (v1[i] - v[i]).squaredNorm();
+    }
+    e0 = energy(v), e1 = energy(v1), e2 = energy(v2);
+    return std::sqrt(d21 / d10);
+  };
+  double e0, e1, e2, f0, f1, f2;
+  const double d16 = defect(16, f0, f1, f2);
+  const double d32 = defect(32, e0, e1, e2);
+  INFO("idempotence defect " << d16 << " (16^2), " << d32 << " (32^2); E " << e0 << " -> " << e1 << " -> " << e2);
+  CHECK(e1 < e0);
+  CHECK(e2 <= e1 * (1.0 + 1e-9));
+  CHECK(f1 < f0);
+  CHECK(f2 <= f1 * (1.0 + 1e-9));
+  CHECK(d32 < 0.05);
+  CHECK(std::log2(d16 / d32) > 1.0);
+}
+
 TEST_CASE("fluid solver: bit-identical for 1 and 2 threads, and after a restore") {
   auto run = [](int threads) {
     tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
