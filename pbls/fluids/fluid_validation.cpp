@@ -1,6 +1,8 @@
 // The validation cases of the incompressible solver (fluid_validation.h).
 #include "pbls/fluids/fluid_validation.h"
 
+#include "pbls/base/error.h"
+#include "pbls/base/format.h"
 #include "pbls/base/timing.h"
 
 #include <algorithm>
@@ -145,6 +147,12 @@ TaylorGreenResult run_taylor_green(int cells, double reynolds, double end_time, 
     r.max_rel_error = std::max(r.max_rel_error, std::abs(ratio - exact) / exact);
   }
   r.rel_error_end = (r.energy_ratio.back() - r.exact_ratio.back()) / r.exact_ratio.back();
+  // A fixed step the solver had to cut (the explicit viscosity's bound
+  // 0.125 h^2 / nu: 5.9e-4 at 128^2) would silently spoil a dt study.
+  if (max_dt > 0.0 && double(s.stats().steps) > std::ceil(end_time / max_dt * (1.0 + 1e-9)) + 1.0)
+    throw Error("Taylor-Green: dt = " + format_number(max_dt) + " exceeds the solver's step bound at " +
+                std::to_string(cells) + " per side (it took " + std::to_string(s.stats().steps) + " steps for " +
+                format_number(end_time) + " s)");
   r.stats = s.stats();
   r.dt = r.stats.last_dt;
   r.seconds = seconds_since(t0);

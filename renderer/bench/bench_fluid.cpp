@@ -46,17 +46,19 @@ double order(double e_coarse, double e_fine) { return std::log2(e_coarse / e_fin
 int bench_fluid_taylor_green(int argc, char** argv) {
   Args args("pbls bench fluid-taylor-green",
             "2D Taylor-Green vortex, periodic unit square, Re = 100, t = 0.2: E/E0 against exp(-4 nu k^2 t). "
-            "Order in h: 16, 32, 64, 128 per side (--finest), each at dt and dt/2 (dt = 1e-3), the time error "
-            "removed by Richardson (2 E(dt/2) - E(dt)). Order in dt: 64 per side at dt = 4e-3 ... 5e-4, by "
-            "self-convergence (successive differences, free of the spatial error).");
+            "Order in h: 16, 32, 64 per side (--finest 128 adds 128^2, some minutes more), each at dt and dt/2 "
+            "(dt = 5e-4), the time error removed by Richardson (2 E(dt/2) - E(dt)). Order in dt: 64 per side at "
+            "dt = 2e-3 ... 2.5e-4, by self-convergence (successive differences, free of the spatial error).");
   args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
-  args.add_option("--finest", "N", "finest resolution of the h study (16, 32, ... up to N)").integer(32, 256).default_value(128);
+  args.add_option("--finest", "N", "finest resolution of the h study (16, 32, ... up to N)").integer(32, 256).default_value(64);
   args.add_option("--dt-cells", "N", "resolution of the dt study").integer(16, 256).default_value(64);
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
                          size_t(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency())));
-  const double end_time = 0.2, dt_h = 1e-3;
+  // dt_h = 5e-4 stays below the explicit viscosity's bound (0.125 h^2 /
+  // nu / visc_scale) up to 128^2 (5.9e-4); run_taylor_green throws if not.
+  const double end_time = 0.2, dt_h = 5e-4;
   Json out = {{"benchmark", "fluid-taylor-green"}, {"reynolds", 100}, {"end_time", end_time}};
   auto run_json = [](const TaylorGreenResult& r) {
     return Json{{"dt", r.dt}, {"steps", r.stats.steps}, {"energy_ratio_end", r.energy_ratio.back()},
@@ -89,7 +91,7 @@ int bench_fluid_taylor_green(int argc, char** argv) {
   const int dt_cells = int(args.integer("dt-cells"));
   Json dt_runs = Json::array();
   std::vector<double> E;
-  for (double dt : {4e-3, 2e-3, 1e-3, 5e-4}) {
+  for (double dt : {2e-3, 1e-3, 5e-4, 2.5e-4}) {
     try {
       const TaylorGreenResult r = run_taylor_green(dt_cells, 100.0, end_time, dt);
       E.push_back(r.energy_ratio.back());
