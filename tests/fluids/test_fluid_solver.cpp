@@ -146,6 +146,10 @@ TEST_CASE("fluid solver: Taylor-Green vortex, order in dt (32 per side)") {
   CHECK(order < 2.5);  // not a cancellation of nearly equal runs
   CHECK(last.max_rel_error < 0.005);
   CHECK(E[2] < 0.8);  // it decays at all
+  // A fixed dt the solver must cut (here the CFL bound, 0.031 at 16^2)
+  // would spoil the study: the harness refuses it.
+  CHECK_THROWS_WITH_AS(run_taylor_green(16, 100.0, 0.2, 0.05), doctest::Contains("exceeds the solver's step bound"),
+                       Error);
 }
 
 TEST_CASE("fluid solver: the periodic projection is idempotent and never adds kinetic energy") {
