@@ -757,7 +757,7 @@ struct FluidSolver<D>::Impl {
   /// |grad p|^2 (measured: 1.25% -> 1.15% at 32^2, dt = 4e-3). The step is
   /// still first order in dt: the divergence each projection removes is the
   /// one the previous step's motion made, so the pressure lags by one step
-  /// (measured order 1.2 to 1.7, sec. 5).
+  /// (measured self-convergence order 0.98 to 0.99, sec. 5).
   int periodic_projection(double dt, double& mean_err) {
     const size_t n = x.size();
     const double rho0 = p.density;
