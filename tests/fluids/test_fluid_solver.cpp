@@ -103,14 +103,126 @@ TEST_CASE("fluid solver: a NaN during the run names the particle and the time") 
   CHECK(msg.find("is not finite at t = ") != std::string::npos);
 }
 
-TEST_CASE("fluid solver: Taylor-Green vortex energy decay, periodic") {
-  // Re = 100, nu = 0.01, k = 2 pi: E/E0 = exp(-4 nu k^2 t), 0.73 at t = 0.2.
-  // Tolerance 3%: measured at 32^2 in docs/fluids.md sec. 5 (the INFO
-  // line prints it). A viscosity 20% too large fails it (seen).
-  const TaylorGreenResult r = run_taylor_green(32, 100.0, 0.2);
-  INFO("max relative error " << r.max_rel_error);
-  CHECK(r.max_rel_error < 0.03);
-  CHECK(r.energy_ratio.back() < 0.8);  // it decays at all
+// The Taylor-Green vortex (Re = 100, nu = 0.01, k = 2 pi, t = 0.2, E/E0 =
+// exp(-4 nu k^2 t) = 0.729). The step is first order in dt and second order
+// in h, and the two errors have opposite signs (docs/fluids.md sec. 5), so
+// each order is measured with the other error taken out.
+TEST_CASE("fluid solver: Taylor-Green vortex, order in h (16, 32, 64 per side)") {
+  // The spatial error with the time error removed by Richardson in dt
+  // (2 E(dt/2) - E(dt), dt = 1e-3). Theory 2: on the remeshed lattice the
+  // Morris Laplacian and the SPH gradient are calibrated exact for
+  // quadratics and symmetric, so their error is O((kh)^2), and M4' remeshing
+  // is exact for quadratics. Bound 1.5: measured 1.98 and 2.0, and a
+  // regression to first order (remeshing dropped, a calibration lost) gives
+  // at most 1.0.
+  double e[3];
+  const int cells[3] = {16, 32, 64};
+  for (int k = 0; k < 3; ++k) e[k] = taylor_green_spatial_error(cells[k], 100.0, 0.2, 1e-3);
+  INFO("spatial errors " << e[0] << " " << e[1] << " " << e[2]);
+  const double o1 = std::log2(std::abs(e[0] / e[1])), o2 = std::log2(std::abs(e[1] / e[2]));
+  INFO("orders " << o1 << " " << o2);
+  CHECK(o1 > 1.5);
+  CHECK(o2 > 1.5);
+  // And small: below 1% at 16^2 (measured 0.79%), 0.1% at 64^2 (0.05%).
+  CHECK(std::abs(e[0]) < 0.01);
+  CHECK(std::abs(e[2]) < 0.001);
+}
+
+TEST_CASE("fluid solver: Taylor-Green vortex, order in dt (32 per side)") {
+  // Self-convergence: log2 |E(4d) - E(2d)| / |E(2d) - E(d)|, d = 5e-4, free
+  // of the spatial error. Theory 1 (the pressure lags one step, symplectic
+  // Euler); bound 0.8, measured 0.98. Then the whole error at dt = 5e-4
+  // against the analytic decay: below 0.5% (measured 0.02%, where the two
+  // errors nearly cancel; 0.13% at 64^2).
+  double E[3];
+  const double dts[3] = {2e-3, 1e-3, 5e-4};
+  TaylorGreenResult last;
+  for (int k = 0; k < 3; ++k) {
+    last = run_taylor_green(32, 100.0, 0.2, dts[k]);
+    E[k] = last.energy_ratio.back();
+  }
+  const double order = std::log2(std::abs(E[0] - E[1]) / std::abs(E[1] - E[2]));
+  INFO("E/E0 " << E[0] << " " << E[1] << " " << E[2] << ", exact " << last.exact_ratio.back() << ", order " << order);
+  CHECK(order > 0.8);
+  CHECK(order < 2.5);  // not a cancellation of nearly equal runs
+  CHECK(last.max_rel_error < 0.005);
+  CHECK(E[2] < 0.8);  // it decays at all
+  // A fixed dt the solver must cut (here the CFL bound, 0.031 at 16^2)
+  // would spoil the study: the harness refuses it.
+  CHECK_THROWS_WITH_AS(run_taylor_green(16, 100.0, 0.2, 0.05), doctest::Contains("exceeds the solver's step bound"),
+                       Error);
+}
+
+TEST_CASE("fluid solver: the periodic projection is idempotent and never adds kinetic energy") {
+  // One step of 1e-9 s with nu = 0 from a restore (pressure 0) is the
+  // projection P alone: the motion (1e-9 of a spacing) and the remesh back
+  // onto the lattice change v by about 1e-9. Field: the Taylor-Green vortex
+  // plus a gradient grad psi, psi = 0.05 sin(2 pi x) sin(4 pi y), and a
+  // lattice-scale checkerboard of 0.05.
+  // - Energy: E(P v) <= E(v) and E(P P v) <= E(P v): the pressure gradient
+  //   is minus the adjoint of the divergence and the Morris Laplacian
+  //   dominates their composition on the lattice, so no mode gains energy.
+  // - Idempotence: the approximate projection (the Laplacian is not div
+  //   grad) is not exactly idempotent; |P P v - P v| / |v - P v| is below
+  //   5% at 32^2 (measured 1.5%; 4.8% at 16^2) and falls with h at order
+  //   > 1 (measured 1.7; the gap between the compact Laplacian and div grad
+  //   is O(h^2) on the smooth part). Seen failing: the pressure gradient
+  //   taken 2.5 times (E rises 321.7 -> 379.3 -> 489.4).
+  auto defect = [](int cells, double& e0, double& e1, double& e2) {
+    FluidParams<2> p;
+    p.spacing = 1.0 / cells;
+    p.periodic = true;
+    p.viscosity = 0.0;
+    p.density_tolerance = 1e-6;
+    p.max_iterations = 2000;
+    const auto pos = sample_fluid_region<2>(p, [](const VecD<2>&) { return true; });
+    const double k = 2.0 * std::acos(-1.0);
+    std::vector<VecD<2>> v(pos.size());
+    for (size_t i = 0; i < pos.size(); ++i) {
+      const double x = pos[i][0], y = pos[i][1];
+      const int parity = (int(std::floor(x * cells)) + int(std::floor(y * cells))) % 2;
+      v[i] = VecD<2>(std::sin(k * x) * std::cos(k * y), -std::cos(k * x) * std::sin(k * y)) +
+             0.05 * k * VecD<2>(std::cos(k * x) * std::sin(2 * k * y), 2.0 * std::sin(k * x) * std::cos(2 * k * y)) +
+             VecD<2>::Constant(parity ? 0.05 : -0.05);
+    }
+    auto project = [&](const std::vector<VecD<2>>& x0, const std::vector<VecD<2>>& u, std::vector<VecD<2>>& x1) {
+      FluidSolver<2> s(p, x0);
+      s.restore(0.0, x0, u);
+      s.advance_to(1e-9);
+      const FluidParticles<2>& f = s.particles();
+      std::vector<VecD<2>> out(f.size());
+      for (size_t i = 0; i < f.size(); ++i) out[i] = f.velocity_of(i);
+      x1 = f.position;
+      return out;
+    };
+    auto energy = [](const std::vector<VecD<2>>& u) {
+      double e = 0.0;
+      for (const auto& w : u) e += 0.5 * w.squaredNorm();
+      return e;
+    };
+    std::vector<VecD<2>> x1, x2;
+    const auto v1 = project(pos, v, x1);
+    const auto v2 = project(x1, v1, x2);
+    REQUIRE(v1.size() == v.size());
+    REQUIRE(v2.size() == v.size());
+    double d21 = 0.0, d10 = 0.0;
+    for (size_t i = 0; i < v.size(); ++i) {
+      d21 += (v2[i] - v1[i]).squaredNorm();
+      d10 += (v1[i] - v[i]).squaredNorm();
+    }
+    e0 = energy(v), e1 = energy(v1), e2 = energy(v2);
+    return std::sqrt(d21 / d10);
+  };
+  double e0, e1, e2, f0, f1, f2;
+  const double d16 = defect(16, f0, f1, f2);
+  const double d32 = defect(32, e0, e1, e2);
+  INFO("idempotence defect " << d16 << " (16^2), " << d32 << " (32^2); E " << e0 << " -> " << e1 << " -> " << e2);
+  CHECK(e1 < e0);
+  CHECK(e2 <= e1 * (1.0 + 1e-9));
+  CHECK(f1 < f0);
+  CHECK(f2 <= f1 * (1.0 + 1e-9));
+  CHECK(d32 < 0.05);
+  CHECK(std::log2(d16 / d32) > 1.0);
 }
 
 TEST_CASE("fluid solver: bit-identical for 1 and 2 threads, and after a restore") {
