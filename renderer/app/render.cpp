@@ -298,6 +298,7 @@ int render_scene(int argc, char** argv) {
         {"level_set_block_builds", stats.trace.march.block_builds},
         {"level_set_build_seconds", job.build.level_set_build_seconds},
         {"level_set_evaluations", stats.trace.march.evaluations},
+        {"level_set_core_samples", stats.trace.march.core_samples},
         {"triangles", ss.triangles},
         {"meshes_converted", job.build.meshes_converted},
         {"mesh_cache_hits", job.build.mesh_cache_hits},

@@ -54,7 +54,9 @@ struct Frame {
 };
 
 // One ray per pixel through its centre; returns seconds.
-double trace(const render::Scene& scene, const render::Camera& cam, int threads, Frame& out) {
+// Camera rays, so coherent queries (Scene::intersect) unless `incoherent`.
+double trace(const render::Scene& scene, const render::Camera& cam, int threads, Frame& out,
+             bool incoherent = false) {
   const int w = cam.width(), h = cam.height();
   out.depth.assign(size_t(w) * size_t(h), render::kInf);
   out.normal.assign(size_t(w) * size_t(h), Vec3f::Zero());
@@ -69,7 +71,7 @@ double trace(const render::Scene& scene, const render::Camera& cam, int threads,
         for (int x = 0; x < w; ++x) {
           const render::Ray ray = cam.generate_ray(render::Vec2f(float(x) + 0.5f, float(y) + 0.5f), render::Vec2f::Zero());
           render::SurfaceHit hit;
-          if (scene.intersect(ray, &hit, &c)) {
+          if (scene.intersect(ray, &hit, &c, !incoherent)) {
             out.depth[size_t(y) * size_t(w) + size_t(x)] = hit.t;
             out.normal[size_t(y) * size_t(w) + size_t(x)] = hit.ns;
             out.point[size_t(y) * size_t(w) + size_t(x)] = hit.p;
@@ -241,6 +243,9 @@ int bench_render(int argc, char** argv) {
   args.add_flag("--compare-grid-gather",
                 "also trace the level set gathering from the grid's rows instead of the per-thread brick cache "
                 "(contender level_set_grid_gather)");
+  args.add_flag("--compare-incoherent",
+                "also trace the level set's rays as incoherent queries, as a path tracer's bounces are (contender "
+                "level_set_incoherent: block_after applies, level_set_geometry.h)");
   args.add_flag("--json", "print the whole result as JSON (else a summary)");
   args.parse(argc, argv);
   const double h = args.number("spacing");
@@ -301,6 +306,7 @@ int bench_render(int argc, char** argv) {
     grid_scene.add_level_set(grid_geom, render::Transform{}, 0);
     grid_scene.commit();
   }
+  const bool compare_incoherent = args.flag("compare-incoherent");
   render::Scene ls_scene(max_threads), conv_scene(max_threads), prod_scene(max_threads);
   ls_scene.add_level_set(geom, render::Transform{}, 0);
   ls_scene.commit();
@@ -388,6 +394,9 @@ int bench_render(int argc, char** argv) {
     add_vdb("openvdb_secant", grid, secant);
     add_vdb("openvdb_equal_error", eq_grid, secant);
     if (compare_grid) add_scene("level_set_grid_gather", grid_scene);
+    if (compare_incoherent)
+      cs.push_back({"level_set_incoherent", [&cam, &ls_scene](int th, Frame& f) { return trace(ls_scene, cam, th, f, true); },
+                    {}, {}, {}});
     // Interleaved, so that a change in the machine's load hits all alike.
     for (int r = 0; r < reps; ++r)
       for (Contender& c : cs) {
@@ -426,6 +435,8 @@ int bench_render(int argc, char** argv) {
         {"points_gathered_per_run", m.gathers ? double(m.gathered) / double(m.gathers) : 0.0},
         {"runs_per_hit", hits > 0 ? double(m.gathers) / hits : 0.0},
         {"brick_blocks_built_per_run", m.gathers ? double(m.block_builds) / double(m.gathers) : 0.0},
+        {"brick_blocks_built_per_ray", double(m.block_builds) / rays},
+        {"core_samples_per_ray", double(m.core_samples) / rays},
         {"bricks_marched_per_ray", double(m.bricks) / rays}};
     scenes[v.name] = js;
     char line[512];
@@ -452,6 +463,7 @@ int bench_render(int argc, char** argv) {
         {"brick_cells", brick_cells},
         {"packed_gather", gp.packed_gather},
         {"brick_cache", gp.brick_cache},
+        {"block_after", geom->params().block_after},
         {"brick_cache_blocks_per_thread", render::LevelSetGeometry::kBrickCacheSlots},
         {"brick_cache_bytes_all_threads", render::LevelSetGeometry::brick_cache_bytes()},
         {"marched_subcell_fraction", geom->marched_fraction()},

@@ -12,6 +12,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 namespace pbls::render {
@@ -40,6 +41,18 @@ LevelSetGeometry::LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set,
       !std::isfinite(params_.tolerance))
     throw Error("level-set geometry: min_step and tolerance must be finite and non-negative");
   if (params_.max_steps < 1) throw Error("level-set geometry: max_steps must be positive");
+  if (params_.block_after < -1) throw Error("level-set geometry: block_after must be -1 (default) or non-negative");
+  if (params_.block_after < 0) {
+    params_.block_after = kDefaultBlockAfter;
+    if (const char* env = std::getenv("PBLS_BLOCK_AFTER"); env && *env) {
+      char* end = nullptr;
+      const long v = std::strtol(env, &end, 10);
+      if (*end != '\0' || v < 0 || v > 1000000)
+        throw Error(std::string("level-set geometry: PBLS_BLOCK_AFTER must be an integer in [0, 1000000], got '") +
+                    env + "'");
+      params_.block_after = int(v);
+    }
+  }
   const float R = ls_->radius();
   // 0.05 R: a step that small misses only slivers thinner than about
   // min_step^2 / (8 curvature radius), far below the point spacing; smaller
@@ -611,7 +624,8 @@ Vec3f LevelSetGeometry::normal_in_brick(uint32_t brick, const Vec3f& x, const Ve
 }
 
 bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar,
-                                       float* t_hit, MarchCounters* counters, MarchCache* cache) const {
+                                       float* t_hit, MarchCounters* counters, MarchCache* cache,
+                                       bool incoherent) const {
   const Box<3> box = brick_box(brick);
   float t0 = tnear, t1 = tfar;
   if (!clip_to_box(box, o, d, t0, t1)) return false;
@@ -660,6 +674,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
     return true;
   };
   float t_enter = t0;
+  int core_left = incoherent ? params_.block_after : 0;
   for (;;) {
     if (!marked()) {
       const float te = exit_t();
@@ -698,6 +713,14 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
       auto phi = [&](float tt) {
         if (params_.brick_cache) {
           if ((tt == t0 || tt == t1) && !params_.block_faces) return value(o + tt * d);
+          // The first block_after samples inside the brick: the core's sums
+          // (see LevelSetGeometryParams::block_after). Counted per brick
+          // and ray, across runs, so the choice is the ray's own.
+          if (!blk && core_left > 0 && tt != t0 && tt != t1) {
+            --core_left;
+            ++cnt.core_samples;
+            return value(o + tt * d);
+          }
           if (!blk) blk = &brick_block(brick, cnt);
           if (tt == t0 || tt == t1) return SegmentDolbow::face_value(*blk, o + tt * d);
           if (!gathered) {

@@ -142,7 +142,7 @@ class PathTracer final : public Integrator {
     for (int depth = 0;; ++depth) {
       SurfaceHit hit;
       ++counters.rays;
-      const bool found = scene_.intersect(ray, &hit, &counters.march);
+      const bool found = scene_.intersect(ray, &hit, &counters.march, depth == 0);
       // Every bounce draws the same four sampler dimensions, used or not,
       // so that dimensions line up across paths; the light choice and the
       // lobe choice share one 2D point.
@@ -260,7 +260,7 @@ class PrimaryIntegrator final : public Integrator {
   Spectrum li(const Ray& ray, Sampler&, TraceCounters& counters, FirstHit* first) const override {
     SurfaceHit hit;
     ++counters.rays;
-    if (!scene_.intersect(ray, &hit, &counters.march)) return Spectrum::Zero();
+    if (!scene_.intersect(ray, &hit, &counters.march, true)) return Spectrum::Zero();
     if (first) {
       first->normal = hit.ns;
       first->depth = hit.t;

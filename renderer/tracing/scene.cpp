@@ -231,7 +231,9 @@ void level_set_query(const Args* args) {
     // Dolbow interpolant, marched as ever; other instants march phi(x, tau).
     const float tau = user->moving ? user->shutter.at(RTCRayN_time(ray, N, i)) : 0.0f;
     if (tau == 0.0f) {
-      if (!g->intersect_brick(args->primID, o, d, tnear, tfar, &t, counters, N == 1 ? &ctx->cache : nullptr))
+      const bool incoherent = (ctx->rtc.flags & RTC_INTERSECT_CONTEXT_FLAG_COHERENT) == 0;
+      if (!g->intersect_brick(args->primID, o, d, tnear, tfar, &t, counters, N == 1 ? &ctx->cache : nullptr,
+                              incoherent))
         continue;
     } else if (!g->intersect_brick_at(args->primID, tau, o, d, tnear, tfar, &t, counters)) {
       continue;
@@ -600,9 +602,11 @@ Box<3> Scene::bounds() const {
   return b;
 }
 
-bool Scene::intersect(const Ray& ray, SurfaceHit* hit, MarchCounters* counters) const {
+bool Scene::intersect(const Ray& ray, SurfaceHit* hit, MarchCounters* counters, bool coherent) const {
   QueryContext ctx;
   rtcInitIntersectContext(&ctx.rtc);
+  // Embree's hint, which the level-set callback reads too (LevelSetGeometry::intersect_brick).
+  if (coherent) ctx.rtc.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   ctx.counters = counters;
   RTCRayHit rh;
   fill_ray(ray, rh.ray);

@@ -5,7 +5,9 @@
 // Dolbow interpolant of the level set (thesis eq. 2.9).
 #include "segment_dolbow.h"
 #include "render/tracing/level_set_geometry.h"
+#include "render/tracing/scene.h"
 
+#include "pbls/base/error.h"
 #include "pbls/base/rng.h"
 #include "pbls/core/sampling.h"
 #include "pbls/core/shapes.h"
@@ -14,8 +16,10 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <string>
 
 using namespace pbls;
 using namespace pbls::render;
@@ -301,4 +305,187 @@ TEST_CASE("segment dolbow: the normal from a brick's block is the level set's no
     CHECK(compared > 1000);
     CHECK(worst <= 1e-5f);
   }
+}
+
+namespace {
+
+// Rays from a sphere of radius 3 towards points near the origin: most hit
+// the unit sphere, some graze or miss (the rays of the cases above).
+void random_ray(Rng& rng, Vec3f& o, Vec3f& d) {
+  o = Vec3f(rng.uniform(-1.0f, 1.0f), rng.uniform(-1.0f, 1.0f), rng.uniform(-1.0f, 1.0f));
+  o = 3.0f * o.normalized();
+  const Vec3f aim(rng.uniform(-1.1f, 1.1f), rng.uniform(-1.1f, 1.1f), rng.uniform(-1.1f, 1.1f));
+  d = (aim - o).normalized();
+}
+
+}  // namespace
+
+TEST_CASE("segment dolbow: incoherent queries take block_after samples from the core, then the block, same hits") {
+  // LevelSetGeometryParams::block_after: an incoherent query takes its
+  // first block_after samples inside a brick (off its faces) from the
+  // core's LevelSet::dolbow and builds or finds the block only for more.
+  // Both are the Dolbow interpolant up to float summation order (a few
+  // ulps of terms of size R = 0.1), so every hit agrees with the coherent
+  // query's (block from the first sample) to within the marcher's
+  // tolerance (1e-4 R), as the grid gather's does above.
+  auto ls = sphere_level_set(false);
+  for (const int after : {0, 3, 1 << 20}) {
+    LevelSetGeometryParams gp;
+    gp.block_after = after;
+    const LevelSetGeometry geom(ls, gp);
+    CHECK(geom.params().block_after == after);
+    Rng rng(23);
+    int hits = 0, calls_with_build = 0;
+    float worst = 0.0f;
+    MarchCounters total;
+    for (int i = 0; i < 300; ++i) {
+      Vec3f o, d;
+      random_ray(rng, o, d);
+      float tc = 10.0f, ti = 10.0f;
+      bool hc = false, hi = false;
+      for (uint32_t b = 0; b < geom.num_bricks(); ++b) {
+        float t;
+        MarchCounters ccnt;
+        if (geom.intersect_brick(b, o, d, 0.0f, tc, &t, &ccnt, nullptr, false)) {
+          tc = t;
+          hc = true;
+        }
+        CHECK(ccnt.core_samples == 0);  // coherent: the block from the first sample
+        // Per call: at most block_after core samples, and a block only
+        // once they are used up.
+        MarchCounters cnt;
+        const bool h = geom.intersect_brick(b, o, d, 0.0f, ti, &t, &cnt, nullptr, true);
+        if (h) {
+          ti = t;
+          hi = true;
+        }
+        CHECK(cnt.core_samples <= uint64_t(after));
+        if (cnt.gathers > 0) {
+          CHECK(cnt.core_samples == uint64_t(after));
+          ++calls_with_build;
+        }
+        total += cnt;
+      }
+      REQUIRE(hc == hi);
+      if (hc) {
+        worst = std::max(worst, std::abs(tc - ti));
+        ++hits;
+      }
+    }
+    CHECK(hits > 100);
+    CHECK(worst <= geom.tolerance());
+    if (after == 0) {
+      CHECK(total.core_samples == 0);
+      CHECK(total.gathers > 0);
+    } else if (after == 3) {
+      // Both paths taken: rays that cross a brick in a few samples, and
+      // rays that need more (near the surface, the refinement).
+      CHECK(total.core_samples > 0);
+      CHECK(calls_with_build > 0);
+    } else {
+      CHECK(total.block_builds == 0);
+      CHECK(total.gathers == 0);
+      CHECK(total.core_samples > 1000);
+    }
+  }
+}
+
+TEST_CASE("segment dolbow: an incoherent query's hit does not depend on what the brick cache holds") {
+  // Renders are the same for any thread count only if a ray's samples
+  // depend on the ray and the brick, never on which blocks this thread's
+  // cache happens to hold (which depends on the rays it traced before).
+  // Each ray is traced with a cold cache (a fresh geometry: its blocks are
+  // keyed by a new id), then again after coherent queries have filled the
+  // cache with every block it reaches; the hits must be the same bits.
+  auto ls = sphere_level_set(false);
+  LevelSetGeometryParams gp;
+  gp.block_after = 3;
+  Rng rng(29);
+  int hits = 0, compared = 0;
+  for (int i = 0; i < 30; ++i) {
+    Vec3f o, d;
+    random_ray(rng, o, d);
+    const LevelSetGeometry geom(ls, gp);
+    auto trace = [&](bool incoherent, float* th) {
+      float tb = 10.0f;
+      bool hit = false;
+      for (uint32_t b = 0; b < geom.num_bricks(); ++b) {
+        float t;
+        if (geom.intersect_brick(b, o, d, 0.0f, tb, &t, nullptr, nullptr, incoherent)) {
+          tb = t;
+          hit = true;
+        }
+      }
+      *th = tb;
+      return hit;
+    };
+    float cold = 0.0f, warm = 0.0f, coherent = 0.0f;
+    const bool hc = trace(true, &cold);
+    trace(false, &coherent);  // builds the block of every brick the ray samples inside
+    const bool hw = trace(true, &warm);
+    REQUIRE(hc == hw);
+    ++compared;
+    if (hc) {
+      ++hits;
+      CHECK(same_bits(cold, warm));
+    }
+  }
+  CHECK(compared == 30);
+  CHECK(hits > 10);
+}
+
+TEST_CASE("segment dolbow: PBLS_BLOCK_AFTER sets the default block_after, and a bad value is an error") {
+  auto ls = sphere_level_set(false);
+  const char* old = std::getenv("PBLS_BLOCK_AFTER");
+  const std::string saved = old ? old : "";
+  ::unsetenv("PBLS_BLOCK_AFTER");
+  CHECK(LevelSetGeometry(ls).params().block_after == LevelSetGeometry::kDefaultBlockAfter);
+  ::setenv("PBLS_BLOCK_AFTER", "7", 1);
+  CHECK(LevelSetGeometry(ls).params().block_after == 7);
+  LevelSetGeometryParams explicit_p;
+  explicit_p.block_after = 2;  // an explicit value wins over the environment
+  CHECK(LevelSetGeometry(ls, explicit_p).params().block_after == 2);
+  for (const char* bad : {"x", "-1", "3.5", "99999999999"}) {
+    ::setenv("PBLS_BLOCK_AFTER", bad, 1);
+    CAPTURE(bad);
+    CHECK_THROWS_WITH_AS(LevelSetGeometry(ls, LevelSetGeometryParams{}), doctest::Contains("PBLS_BLOCK_AFTER must be an integer"), Error);
+  }
+  LevelSetGeometryParams neg;
+  neg.block_after = -2;
+  CHECK_THROWS_WITH_AS(LevelSetGeometry(ls, neg), doctest::Contains("block_after"), Error);
+  if (old) {
+    ::setenv("PBLS_BLOCK_AFTER", saved.c_str(), 1);
+  } else {
+    ::unsetenv("PBLS_BLOCK_AFTER");
+  }
+}
+
+TEST_CASE("segment dolbow: Scene passes a query's coherence to the level set") {
+  // Scene::intersect's `coherent` (camera rays) reaches intersect_brick
+  // through Embree's context flags: coherent queries never sample the
+  // core inside a brick, incoherent ones do (block_after), and both find
+  // the same hits to within the marcher's tolerance.
+  auto ls = sphere_level_set(false);
+  auto geom = std::make_shared<const LevelSetGeometry>(ls);
+  Scene scene(1);
+  scene.add_level_set(geom, Transform{}, 0);
+  scene.commit();
+  Rng rng(31);
+  MarchCounters coh, inc;
+  int hits = 0;
+  for (int i = 0; i < 200; ++i) {
+    Ray ray;
+    random_ray(rng, ray.o, ray.d);
+    SurfaceHit a, b;
+    const bool ha = scene.intersect(ray, &a, &coh, true), hb = scene.intersect(ray, &b, &inc, false);
+    REQUIRE(ha == hb);
+    if (!ha) continue;
+    ++hits;
+    CHECK(std::abs(a.t - b.t) <= geom->tolerance());
+  }
+  CHECK(hits > 50);
+  CHECK(coh.core_samples == 0);
+  CHECK(coh.gathers > 0);
+  CHECK(inc.core_samples > 0);
+  CHECK(inc.core_samples <= inc.evaluations);
 }

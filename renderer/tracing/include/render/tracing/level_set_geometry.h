@@ -112,6 +112,21 @@ struct LevelSetGeometryParams {
   /// about 20% on a path-traced frame (bench frame), whose incoherent rays
   /// then build a block for bricks they only cross (docs/tracing.md sec. 8).
   bool block_faces = false;
+  /// With the brick cache, for incoherent queries (intersect_brick's
+  /// `incoherent`: every ray but camera rays): the first `block_after`
+  /// samples a ray takes inside one brick (off its faces) use the core's
+  /// LevelSet::dolbow; only a ray that needs more builds (or finds) the
+  /// brick's block. A block build gathers the brick's points from the
+  /// level set's thirteen columns, cache misses that cost about 30 single
+  /// evaluations on a path-traced frame (docs/tracing.md sec. 8), which a
+  /// ray that only crosses the brick, as most secondary rays do, never
+  /// earns back; coherent camera rays find their neighbours' blocks in the
+  /// cache and always use them. The choice depends only on the ray and the
+  /// brick, so renders stay the same for any thread count. -1: the
+  /// default, kDefaultBlockAfter, or the environment variable
+  /// PBLS_BLOCK_AFTER when set (a switch for measuring in one binary); 0:
+  /// every sample from the block (the marcher before the switch).
+  int block_after = -1;
 };
 
 /// Work done by intersection queries; accumulate per thread and sum.
@@ -123,7 +138,9 @@ struct MarchCounters {
   uint64_t gathered = 0;     ///< points gathered (with the brick cache: 8 per selected group), summed over the runs
   uint64_t hits = 0;
   uint64_t block_builds = 0; ///< brick blocks built (misses of the per-thread brick cache)
+  uint64_t core_samples = 0; ///< of the evaluations, those inside a brick taken by the core (block_after)
   MarchCounters& operator+=(const MarchCounters& o) {
+    core_samples += o.core_samples;
     block_builds += o.block_builds;
     bricks += o.bricks;
     evaluations += o.evaluations;
@@ -154,6 +171,11 @@ class LevelSetGeometry {
   /// 64: at brick_cells = 1 a block holds about 160 points, 10 kB, so the
   /// cache is about 0.6 MB a thread, the size of a core's L2.
   static constexpr int kBrickCacheSlots = 256;
+  /// LevelSetGeometryParams::block_after's default (measured in
+  /// docs/tracing.md sec. 8: 16 is as fast as never building a block for
+  /// incoherent rays on a frame, and bounds the cost of a grazing ray
+  /// that samples one brick many times).
+  static constexpr int kDefaultBlockAfter = 16;
 
   /// Builds the bricks (in parallel). Throws pbls::Error for an empty level
   /// set or parameters out of range.
@@ -232,8 +254,12 @@ class LevelSetGeometry {
   /// units. Rays starting inside (phi < 0 at their start) find the way out:
   /// any sign change between valid samples counts. Samples where phi is
   /// undefined never bracket a crossing.
+  /// `incoherent`: the query is not a camera ray (Scene's queries say
+  /// which), so the brick's block is used only after block_after samples
+  /// (LevelSetGeometryParams::block_after); otherwise from the first.
   bool intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit,
-                       MarchCounters* counters = nullptr, MarchCache* cache = nullptr) const;
+                       MarchCounters* counters = nullptr, MarchCache* cache = nullptr,
+                       bool incoherent = false) const;
   /// The same for phi(., tau) inside brick_box_at(brick, tau): sphere
   /// tracing and regula falsi on value_at_time, every sample through the
   /// level set's own evaluation. tau = 0 is intersect_brick.

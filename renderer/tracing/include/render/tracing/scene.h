@@ -106,8 +106,11 @@ class Scene {
   void commit();
 
   /// Closest hit with tmin < t < tmax. Counters (optional) receive the work
-  /// of level-set marching.
-  bool intersect(const Ray& ray, SurfaceHit* hit, MarchCounters* counters = nullptr) const;
+  /// of level-set marching. `coherent`: a camera ray, whose neighbours
+  /// trace nearby (level sets then use their per-thread brick cache from
+  /// the first sample, LevelSetGeometryParams::block_after); the same hit
+  /// either way up to float summation order.
+  bool intersect(const Ray& ray, SurfaceHit* hit, MarchCounters* counters = nullptr, bool coherent = false) const;
   /// Any hit with tmin < t < tmax.
   bool occluded(const Ray& ray, MarchCounters* counters = nullptr) const;
 
