@@ -396,22 +396,25 @@ TEST_CASE("segment dolbow: an incoherent query's hit does not depend on what the
   // cache happens to hold (which depends on the rays it traced before).
   // Each ray is traced with a cold cache (a fresh geometry: its blocks are
   // keyed by a new id), then again after coherent queries have filled the
-  // cache with every block it reaches; the hits must be the same bits.
+  // cache with every block it reaches; the hits must be the same bits, and
+  // the same samples must come from the core and from blocks (the hits
+  // alone would not show a choice that depends on the cache: the core's
+  // and a block's sums mostly round to the same hit).
   auto ls = sphere_level_set(false);
   LevelSetGeometryParams gp;
   gp.block_after = 3;
   Rng rng(29);
-  int hits = 0, compared = 0;
+  int hits = 0, compared = 0, used_blocks = 0;
   for (int i = 0; i < 30; ++i) {
     Vec3f o, d;
     random_ray(rng, o, d);
     const LevelSetGeometry geom(ls, gp);
-    auto trace = [&](bool incoherent, float* th) {
+    auto trace = [&](bool incoherent, float* th, MarchCounters* cnt) {
       float tb = 10.0f;
       bool hit = false;
       for (uint32_t b = 0; b < geom.num_bricks(); ++b) {
         float t;
-        if (geom.intersect_brick(b, o, d, 0.0f, tb, &t, nullptr, nullptr, incoherent)) {
+        if (geom.intersect_brick(b, o, d, 0.0f, tb, &t, cnt, nullptr, incoherent)) {
           tb = t;
           hit = true;
         }
@@ -420,10 +423,16 @@ TEST_CASE("segment dolbow: an incoherent query's hit does not depend on what the
       return hit;
     };
     float cold = 0.0f, warm = 0.0f, coherent = 0.0f;
-    const bool hc = trace(true, &cold);
-    trace(false, &coherent);  // builds the block of every brick the ray samples inside
-    const bool hw = trace(true, &warm);
+    MarchCounters cc, cw, ch;
+    const bool hc = trace(true, &cold, &cc);
+    trace(false, &coherent, &ch);  // builds the block of every brick the ray samples inside
+    const bool hw = trace(true, &warm, &cw);
     REQUIRE(hc == hw);
+    CHECK(cc.evaluations == cw.evaluations);
+    CHECK(cc.core_samples == cw.core_samples);
+    CHECK(cc.gathers == cw.gathers);
+    CHECK(cw.block_builds == 0);  // the warm trace found every block it used
+    used_blocks += cc.gathers > 0;
     ++compared;
     if (hc) {
       ++hits;
@@ -432,6 +441,7 @@ TEST_CASE("segment dolbow: an incoherent query's hit does not depend on what the
   }
   CHECK(compared == 30);
   CHECK(hits > 10);
+  CHECK(used_blocks > 5);  // rays that sampled a brick more than block_after times
 }
 
 TEST_CASE("segment dolbow: PBLS_BLOCK_AFTER sets the default block_after, and a bad value is an error") {
