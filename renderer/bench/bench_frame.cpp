@@ -172,6 +172,12 @@ int bench_frame(int argc, char** argv) {
       "renderer/bench/cycles_frame.py of the source tree");
   args.add_option("--dir", "DIR", "working folder (kept)").default_text("a temporary folder, removed");
   args.add_flag("--no-cycles", "skip Cycles even when Blender is installed");
+  args.add_option("--compare-block-after", "N",
+                  "also render the level-set scene with PBLS_BLOCK_AFTER=N in its environment, interleaved "
+                  "(level_set_geometry.h: incoherent rays take N samples in a brick from the core before its "
+                  "block; 0 is the marcher before that switch)")
+      .integer(0, 1 << 20)
+      .default_text("not compared");
   args.add_flag("--json", "print the whole result as JSON (else a summary)");
   args.parse(argc, argv);
   const Resolution res = args.resolution("resolution");
@@ -234,7 +240,15 @@ int bench_frame(int argc, char** argv) {
   else if (blender.empty()) cycles_skip = "Blender not found (" + args.value("blender") + ")";
   else if (script.empty() || !fs::exists(script)) cycles_skip = "the Cycles script is missing: " + script;
 
-  std::vector<double> t_tri, t_ls, t_cyc, t_cyc_wall;
+  const auto cmp_after = args.get_int("compare-block-after");
+  if (cmp_after) fs::create_directories(dir / "compare");
+  std::vector<double> t_tri, t_ls, t_cmp, t_cyc, t_cyc_wall;
+  // The render loop's own seconds of each run (its --stats), build and start-up excluded.
+  std::vector<double> r_tri, r_ls, r_cmp;
+  auto render_seconds = [](const fs::path& stats) {
+    std::ifstream in(stats);
+    return nlohmann::json::parse(in).value("seconds", 0.0);
+  };
   nlohmann::json cycles_info;
   for (int r = 0; r < reps; ++r) {
     for (const bool ls : {false, true}) {
@@ -248,6 +262,23 @@ int bench_frame(int argc, char** argv) {
       const double s = seconds_since(t0);
       if (rc != 0) throw Error("bench frame: pbls render of " + name + " failed (exit " + std::to_string(rc) + "):\n" + tail_of(log));
       (ls ? t_ls : t_tri).push_back(s);
+      (ls ? r_ls : r_tri).push_back(render_seconds(dir / (name + ".stats.json")));
+    }
+    if (cmp_after) {
+      // The same level-set scene, the child's level sets reading
+      // PBLS_BLOCK_AFTER (LevelSetGeometryParams::block_after).
+      const fs::path log = dir / "compare" / "level_set.log";
+      ::setenv("PBLS_BLOCK_AFTER", std::to_string(*cmp_after).c_str(), 1);
+      const auto t0 = Clock::now();
+      const int rc = run({self, "render", (dir / "level_set.json").string(), "--out", (dir / "compare").string(),
+                          "--threads", std::to_string(threads), "--no-cache", "--quiet", "--stats",
+                          (dir / "compare" / "level_set.stats.json").string()},
+                         log);
+      const double s = seconds_since(t0);
+      ::unsetenv("PBLS_BLOCK_AFTER");
+      if (rc != 0) throw Error("bench frame: pbls render of the compared level set failed (exit " + std::to_string(rc) + "):\n" + tail_of(log));
+      t_cmp.push_back(s);
+      r_cmp.push_back(render_seconds(dir / "compare" / "level_set.stats.json"));
     }
     if (cycles_skip.empty()) {
       const fs::path log = dir / "cycles.log";
@@ -300,8 +331,8 @@ int bench_frame(int argc, char** argv) {
       {"triangles",
        {{"wall_seconds", tri},
         {"sphere_triangles", triangles},
-        {"render_seconds", st_tri.value("seconds", 0.0)},
-        {"rays_per_second", st_tri.value("rays_per_second", 0.0)},
+        {"render_seconds", median(r_tri)},
+        {"rays_per_second", st_tri.value("rays", 0.0) / median(r_tri)},
         {"mean_color", mean_json(dir / "triangles.exr")}}},
       {"level_set",
        {{"wall_seconds", lsm},
@@ -309,13 +340,28 @@ int bench_frame(int argc, char** argv) {
         {"points", st_ls.value("level_set_points", size_t(0))},
         {"bytes_per_point", st_ls.value("level_set_bytes_per_point", 0.0)},
         {"build_seconds", st_ls.value("build_seconds", 0.0)},
-        {"render_seconds", st_ls.value("seconds", 0.0)},
-        {"rays_per_second", st_ls.value("rays_per_second", 0.0)},
+        {"render_seconds", median(r_ls)},
+        {"rays_per_second", st_ls.value("rays", 0.0) / median(r_ls)},
+        {"block_builds", st_ls.value("level_set_block_builds", uint64_t(0))},
         {"mean_color", mean_json(dir / "level_set.exr")}}},
       {"level_set_over_triangles", lsm / tri},
-      {"timing", "pbls: wall time of the `pbls render` process; Cycles: its render call (render_seconds) and the "
-                 "blender process (wall_seconds)"},
+      {"timing", "pbls: wall time of the `pbls render` process (wall_seconds) and its render loop (render_seconds, "
+                 "build and start-up excluded); Cycles: its render call (render_seconds) and the blender process "
+                 "(wall_seconds); medians over the repetitions"},
   };
+  if (cmp_after) {
+    std::ifstream in(dir / "compare" / "level_set.stats.json");
+    const nlohmann::json st = nlohmann::json::parse(in);
+    const double c = median(t_cmp);
+    j["level_set_block_after_" + std::to_string(*cmp_after)] = {
+        {"wall_seconds", c},
+        {"render_seconds", median(r_cmp)},
+        {"rays_per_second", st.value("rays", 0.0) / median(r_cmp)},
+        {"block_builds", st.value("level_set_block_builds", uint64_t(0))},
+        {"mean_color", mean_json(dir / "compare" / "level_set.exr")}};
+    j["level_set_over_block_after_" + std::to_string(*cmp_after)] = lsm / c;
+    j["level_set_render_over_block_after_" + std::to_string(*cmp_after)] = median(r_ls) / median(r_cmp);
+  }
   if (cycles_skip.empty()) {
     const double cyc = median(t_cyc);
     j["cycles"] = {{"render_seconds", cyc},
