@@ -77,3 +77,28 @@ TEST_CASE("bench frame: triangles and level set render the same frame, Cycles sk
   CHECK(fs::exists(d / "work" / "sphere.obj"));
   fs::remove_all(d);
 }
+
+TEST_CASE("bench frame: --compare-block-after renders the level set again with PBLS_BLOCK_AFTER in its environment") {
+  const fs::path d = fs::path(PBLS_BINARY_DIR) / "test_tmp" / ("bench-frame-cmp-" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const Run r = run_pbls("bench frame --json --spp 2 --resolution 48x36 --segments 32 --spacing 0.02 --threads 2 "
+                         "--no-cycles --compare-block-after 0 --dir '" + (d / "work").string() + "'",
+                         d);
+  REQUIRE_MESSAGE(r.code == 0, r.err);
+  const auto j = nlohmann::json::parse(r.out);
+  REQUIRE(j.contains("level_set_block_after_0"));
+  const auto& c = j["level_set_block_after_0"];
+  CHECK(c["wall_seconds"].get<double>() > 0.0);
+  CHECK(c["render_seconds"].get<double>() > 0.0);
+  CHECK(j["level_set_over_block_after_0"].get<double>() > 0.0);
+  // The variable reached the child: with block_after = 0 every bounce ray
+  // builds the blocks of the bricks it samples, by default (16) few do.
+  CHECK(c["block_builds"].get<double>() > 2.0 * j["level_set"]["block_builds"].get<double>());
+  // The same interpolant summed in another order: the same picture up to
+  // float rounding of a few paths (the means agreed to 1e-13 at 8 spp).
+  for (int k = 0; k < 3; ++k)
+    CHECK(std::abs(c["mean_color"][size_t(k)].get<double>() - j["level_set"]["mean_color"][size_t(k)].get<double>()) <
+          1e-4);
+  fs::remove_all(d);
+}

@@ -45,7 +45,11 @@
 /// point in index order, SegmentDolbow::face_value), either of which gives
 /// both sides the same bits; the normal at a hit is the core's gradient
 /// (with block_faces, the gradient summed over the hit brick's block,
-/// normal_in_brick).
+/// normal_in_brick). Queries other than camera rays (a path tracer's
+/// bounces and shadow rays, which seldom reuse a cached block) take their
+/// first block_after samples inside a brick from the core's
+/// LevelSet::dolbow and use the block only for more
+/// (LevelSetGeometryParams::block_after).
 ///
 /// Motion (docs/tracing.md sec. 4). When the points carry velocities v_j
 /// (PointCloud::velocity, e.g. from a PLY point cache's vx, vy, vz), the
