@@ -92,9 +92,12 @@ TEST_CASE("bench frame: --compare-block-after renders the level set again with P
   CHECK(c["wall_seconds"].get<double>() > 0.0);
   CHECK(c["render_seconds"].get<double>() > 0.0);
   CHECK(j["level_set_over_block_after_0"].get<double>() > 0.0);
-  // The variable reached the child: with block_after = 0 every bounce ray
-  // builds the blocks of the bricks it samples, by default (16) few do.
-  CHECK(c["block_builds"].get<double>() > 2.0 * j["level_set"]["block_builds"].get<double>());
+  // The variable reached the child: with block_after = 0 no sample inside a
+  // brick comes from the core, by default (16) the bounce rays' do. (Not
+  // the block builds: they depend on which thread traced what, and on a
+  // frame this small every brick fits in the cache either way.)
+  CHECK(c["core_samples"].get<double>() == 0.0);
+  CHECK(j["level_set"]["core_samples"].get<double>() > 1000.0);
   // The same interpolant summed in another order: the same picture up to
   // float rounding of a few paths (the means agreed to 1e-13 at 8 spp).
   for (int k = 0; k < 3; ++k)
