@@ -343,6 +343,7 @@ int bench_frame(int argc, char** argv) {
         {"render_seconds", median(r_ls)},
         {"rays_per_second", st_ls.value("rays", 0.0) / median(r_ls)},
         {"block_builds", st_ls.value("level_set_block_builds", uint64_t(0))},
+        {"core_samples", st_ls.value("level_set_core_samples", uint64_t(0))},
         {"mean_color", mean_json(dir / "level_set.exr")}}},
       {"level_set_over_triangles", lsm / tri},
       {"timing", "pbls: wall time of the `pbls render` process (wall_seconds) and its render loop (render_seconds, "
@@ -358,6 +359,7 @@ int bench_frame(int argc, char** argv) {
         {"render_seconds", median(r_cmp)},
         {"rays_per_second", st.value("rays", 0.0) / median(r_cmp)},
         {"block_builds", st.value("level_set_block_builds", uint64_t(0))},
+        {"core_samples", st.value("level_set_core_samples", uint64_t(0))},
         {"mean_color", mean_json(dir / "compare" / "level_set.exr")}};
     j["level_set_over_block_after_" + std::to_string(*cmp_after)] = lsm / c;
     j["level_set_render_over_block_after_" + std::to_string(*cmp_after)] = median(r_ls) / median(r_cmp);
