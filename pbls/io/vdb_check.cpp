@@ -111,7 +111,15 @@ void check_vdb_layout(const std::string& path) {
   if (grids < 0 || uint64_t(grids) * 36 > w.size() - w.pos())
     w.fail(count_at, "the file declares " + std::to_string(grids) + " grids, which " +
                          (grids < 0 ? "is negative" : "do not fit in the bytes left"));
-  if (!offsets) return;  // a stream without descriptors: grids follow one another, OpenVDB reads them in turn
+  // A stream (io::Stream's output) has no offsets, so nothing past the first
+  // grid's header can be checked before OpenVDB reads the trees; fuzz_vdb
+  // found damaged streams of a few hundred bytes on which OpenVDB took over
+  // a minute or allocated 4 to 21 GB (regressions/vdb/stream-*). Files
+  // written through io::File, as vdb_tool, Houdini and Blender write them,
+  // always have offsets.
+  if (!offsets)
+    w.fail(20, "a .vdb stream without grid offsets (io::Stream's format) is not supported; save it with OpenVDB's "
+               "io::File (vdb_tool, Houdini and Blender write that format)");
   for (int32_t g = 0; g < grids; ++g) {
     const std::string grid = "grid " + std::to_string(g);
     w.string(grid + "'s name");

@@ -27,7 +27,9 @@
 namespace pbls::vdb_detail {
 
 /// Throws pbls::Error "PATH: cannot read as an OpenVDB file: byte N: ..."
-/// when the layout above does not fit in the file.
+/// when the layout above does not fit in the file, and for a stream written
+/// without grid offsets, whose trees cannot be checked before OpenVDB reads
+/// them.
 void check_vdb_layout(const std::string& path);
 
 /// An exception's text from OpenVDB shortened to `limit` characters (it may

@@ -262,6 +262,8 @@ TEST_CASE("bad OpenVDB input: damaged lengths and offsets are refused with the b
       {put32(good, 8, 300), "byte 8: file format version 300; this build reads 211 to 224"},
       {put32(good, 57, 0x7fffffff), "byte 57: the file declares 2147483647 metadata entries, which do not fit in the " +
                                         std::to_string(good.size() - 61) + " bytes left"},
+      {good.substr(0, 20) + '\0' + good.substr(21), "byte 20: a .vdb stream without grid offsets (io::Stream's format) is not "
+                                                      "supported"},
       {put32(good, 61, 0xffffffff), "byte 61: the file declares -1 grids, which is negative"},
       {put32(good, 65, 0x44000009), "byte 65: grid 0's name declares 1140850697 bytes, but only " +
                                         std::to_string(left_after_name) + " are left in the file"},
