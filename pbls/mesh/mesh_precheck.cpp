@@ -57,9 +57,10 @@ bool parse_number(std::string_view token, double& value) {
   if (token.empty() || token.size() > 64) return false;
   size_t i = 0;
   if (token[i] == '+' || token[i] == '-') ++i;
-  std::string lower;
-  for (size_t k = i; k < token.size(); ++k) lower += char(std::tolower(static_cast<unsigned char>(token[k])));
-  if (lower == "nan" || lower == "inf" || lower == "infinity") {
+  if (i < token.size() && std::isalpha(static_cast<unsigned char>(token[i]))) {
+    std::string lower;  // only for a word: a mesh has millions of numeric tokens
+    for (size_t k = i; k < token.size(); ++k) lower += char(std::tolower(static_cast<unsigned char>(token[k])));
+    if (lower != "nan" && lower != "inf" && lower != "infinity") return false;
     value = lower == "nan" ? std::numeric_limits<double>::quiet_NaN() : std::numeric_limits<double>::infinity();
     return true;
   }
