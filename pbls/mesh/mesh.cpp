@@ -12,6 +12,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -93,27 +94,25 @@ struct MemoryFile {
 /// the limit only bounds what is read to look for end_header).
 constexpr size_t kPlyHeaderBytes = size_t(1) << 20;
 
-/// Unreadable files are left to assimp, whose message names the reason.
-std::string read_file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot read mesh: Unable to open file \"" + path + "\".");
-  std::ostringstream os;
-  os << in.rdbuf();
-  if (in.bad()) throw Error(path + ": cannot read mesh: a read error");
-  return os.str();
-}
-
 /// The first `limit` bytes of a file (fewer when it is shorter) and its size.
 std::string read_file_head(const std::string& path, size_t limit, size_t* size) {
   std::ifstream in(path, std::ios::binary);
+  // The message assimp gives for a file it cannot open, which tests match.
   if (!in) throw Error(path + ": cannot read mesh: Unable to open file \"" + path + "\".");
   in.seekg(0, std::ios::end);
-  *size = size_t(in.tellg());
+  const std::streamoff end = in.tellg();
+  if (end < 0) throw Error(path + ": cannot read mesh: not a seekable file");
+  *size = size_t(end);
   in.seekg(0);
   std::string head(std::min(limit, *size), '\0');
   in.read(head.data(), std::streamsize(head.size()));
   if (!in) throw Error(path + ": cannot read mesh: a read error");
   return head;
+}
+
+std::string read_file_bytes(const std::string& path) {
+  size_t size;
+  return read_file_head(path, SIZE_MAX, &size);
 }
 
 /// read_mesh() of the file at `path`, or of `memory` read as that file.
