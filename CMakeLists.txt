@@ -77,5 +77,6 @@ if(PBLS_BUILD_TESTS)
   find_package(doctest REQUIRED)
   add_subdirectory(tests)
 endif()
-# Unity-build settings (the debug-asan preset): files that must stay alone.
+# Unity-build settings (the test suites, and everything in the debug-asan
+# preset): files that must stay alone.
 include(cmake/unity_build.cmake)

@@ -1,17 +1,17 @@
-# Unity builds (CMAKE_UNITY_BUILD, on in the debug-asan preset; see
-# tests/README.md, "Sanitizers"): CMake compiles a target's sources in
-# batches of CMAKE_UNITY_BUILD_BATCH_SIZE, each batch one translation unit,
-# so the heavy headers (Eigen, OpenVDB, OpenImageIO, doctest) are parsed
-# once a batch instead of once a file. Files whose file-local helpers
-# (anonymous namespaces, statics) share a name with another file of their
-# target cannot share a translation unit with it: those listed here are
-# compiled on their own, and the targets where most files clash are not
-# batched at all. A new clash is a compile error in the unity build (CI's
-# sanitizer leg), fixed by a line here or a rename.
-if(NOT CMAKE_UNITY_BUILD)
-  return()
-endif()
-
+# Unity builds: CMake compiles a target's sources in batches of
+# CMAKE_UNITY_BUILD_BATCH_SIZE (8 when unset), each batch one translation
+# unit, so the heavy headers (Eigen, OpenVDB, OpenImageIO, doctest) are
+# parsed once a batch instead of once a file. Every target is batched in the
+# debug-asan preset (CMAKE_UNITY_BUILD); the test suites are batched in
+# every build (tests/CMakeLists.txt, pbls_add_test_suite), the libraries and
+# the program only there. Files whose file-local helpers (anonymous
+# namespaces, statics) share a name with another file of their target
+# cannot share a translation unit with it: those listed here are compiled
+# on their own, and the targets where most files clash are not batched at
+# all. The lists apply whether or not a build batches (the properties are
+# inert on a target that does not). A new clash is a compile error, in the
+# release build for a test suite and in CI's sanitizer leg for a library,
+# fixed by a line here or a rename.
 # target, the file compiled on its own; the clashing name (and the file it
 # clashes with)
 set(pbls_unity_alone

@@ -18,6 +18,18 @@ function(pbls_add_test_suite name)
   target_link_libraries(${name} PRIVATE pbls_test_main pbls_options)
   target_compile_definitions(${name} PRIVATE PBLS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              PBLS_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  # Compile time, which is most of CI's (tests/README.md, "Time"): a suite's
+  # own code is batched into unity translation units (cmake/unity_build.cmake
+  # lists the files that must stay alone) and optimised at -O1 in the
+  # optimised builds. The code under test, the libraries and the program,
+  # keeps the build type's flags (-O3 in Release), so what the suites
+  # measure is what ships; only the test cases' own loops and the library
+  # templates they instantiate themselves run at -O1. Measured (one file a
+  # unit at -O3 against batches at -O1, same idle machine): test_evolution
+  # 59.6 against 23.4 s of compile CPU, test_render 65.6 against 29.9 s; the
+  # suites' run time unchanged (tests/README.md, "Time").
+  set_target_properties(${name} PROPERTIES UNITY_BUILD ON)
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:-O1>)
   # Mesh conversions a test triggers through the default cache stay in the
   # build tree, never in the user's ~/.cache.
   doctest_discover_tests(${name} TEST_PREFIX "${name}: "
