@@ -21,6 +21,7 @@ add_library(pbls_bench STATIC
   bench_core.cpp
   bench_evolution.cpp
   bench_fluid.cpp
+  bench_fluid_volume.cpp
   bench_poisson.cpp
   bench_chapter7_wcsph.cpp
   bench_chapter7_filter.cpp

@@ -22,6 +22,7 @@ int bench_fluid_taylor_green(int argc, char** argv);
 int bench_fluid_tank(int argc, char** argv);
 int bench_fluid_dam_break(int argc, char** argv);
 int bench_fluid_speed(int argc, char** argv);
+int bench_fluid_volume(int argc, char** argv);
 
 namespace {
 
@@ -53,6 +54,8 @@ const Benchmark kBenchmarks[] = {
      bench_fluid_dam_break},
     {"fluid-speed", "incompressible fluid: particle-steps/s per thread, stage shares, 1e4 to 1e5 particles (3D)",
      bench_fluid_speed},
+    {"fluid-volume", "fluid scenes: volume of the free surface's level set per frame against frame 0, components",
+     bench_fluid_volume},
     {"vs-openvdb", "against OpenVDB at matched resolution: rays, silhouettes, Enright, bytes (--markdown FILE)",
      bench_vs_openvdb},
     {"claims", "frame claims (pbls render, pbls farm): claim + release time per frame on a folder", bench_claims},

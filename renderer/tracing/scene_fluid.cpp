@@ -113,6 +113,12 @@ std::shared_ptr<const SimulationPlan> read_fluid(const JsonValue& v, SceneBuilde
 
   p.spacing = positive(v, "spacing", std::nullopt, "the particle spacing");
   p.density = positive(v, "density", 1000.0, "the density");
+  // The point caches store the density as a 32-bit float and the run
+  // continues from those floats (sequence.h): a rest density that rounds to
+  // 0 or infinity there would fail at the first frame, far from its key.
+  if (p.density < 1e-30 || p.density > 1e30)
+    v.fail_member("density", "the density " + format_number(p.density) +
+                                 " is outside 1e-30 to 1e30, the range the point caches (32-bit floats) hold");
   if (const auto nu = v.find("viscosity")) {
     p.viscosity = nu->number();
     if (!(p.viscosity >= 0.0) || !std::isfinite(p.viscosity))

@@ -26,6 +26,8 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <cstdlib>
+#include <limits>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -235,6 +237,25 @@ void SequenceSimulation::apply_events(double t) {
   }
 }
 
+void SequenceSimulation::fail_at_fluid(const std::string& message) const {
+  const auto& doc = seq_->simulation->doc;
+  if (doc) doc->fail("/sequence/fluid", message, /*at_key=*/true);
+  throw Error(message);
+}
+
+int SequenceSimulation::test_hook_nan_frame() {
+  // TEST HOOK, for tests/render/test_fluid_scene.cpp only: with
+  // PBLS_TEST_HOOK_FLUID_NAN_FRAME=K the fluid's state at the end of frame
+  // K is checked with one particle's velocity set to NaN, as if the solver
+  // had blown up there. No scene input makes this solver go NaN (its time
+  // step obeys the acoustic, body-force and viscous bounds, and the scene
+  // reader refuses the inputs that would break them: docs/fluids.md sec. 7),
+  // so the test of the run-time error path (the message naming the frame
+  // and the particle, nothing of that frame left on disk) needs this.
+  const char* env = std::getenv("PBLS_TEST_HOOK_FLUID_NAN_FRAME");
+  return env && *env ? std::atoi(env) : -1;
+}
+
 void SequenceSimulation::advance() {
   if (frame_ + 1 >= seq_->frames) throw Error("sequence: no frame after the last");
   const double t0 = seq_->time_of(frame_), t1 = seq_->time_of(frame_ + 1);
@@ -245,18 +266,32 @@ void SequenceSimulation::advance() {
       const double next = j == n ? t1 : t0 + (t1 - t0) * double(j) / double(n);
       try {
         fluid_->advance_to(next);
+        if (j == n && test_hook_nan_frame() == frame_ + 1) {
+          // TEST HOOK (see test_hook_nan_frame): the state the solver would
+          // hand back if a step had gone NaN, checked by the same validate.
+          FluidParticles<3> bad = fluid_->particles();
+          if (bad.size() > 0) bad.velocity[1][bad.size() / 2] = std::numeric_limits<double>::quiet_NaN();
+          validate(bad, "fluid");
+        }
         validate(fluid_->particles(), "fluid");
       } catch (const Error& e) {
-        // Nothing of frame k + 1 is written: its cache comes after this.
-        throw Error("frame " + std::to_string(frame_ + 1) + " (t = " + format_number(next) + " s): " + e.what());
+        // Nothing of frame k + 1 is written: its cache comes after this, and
+        // the frame loop renders frame k + 1 only after its cache. Located
+        // at the fluid's key (file:line:col: /sequence/fluid: ...).
+        fail_at_fluid("frame " + std::to_string(frame_ + 1) + " (t = " + format_number(next) + " s): " + e.what());
       }
     }
     if (fluid_->particles().size() == 0)
-      throw Error("frame " + std::to_string(frame_ + 1) + ": every fluid particle has left the domain");
+      fail_at_fluid("frame " + std::to_string(frame_ + 1) + ": every fluid particle has left the domain");
     ++frame_;
     // The new frame's surface: snap_fluid reads the particles back from it.
     current_.reset();
-    snap_fluid();
+    try {
+      snap_fluid();
+    } catch (const Error& e) {
+      if (std::string(e.what()).find("/sequence/fluid") != std::string::npos) throw;  // level_set() located it
+      fail_at_fluid("frame " + std::to_string(frame_) + ": " + e.what());
+    }
     return;
   }
   double t = t0;
@@ -284,7 +319,7 @@ std::shared_ptr<const LevelSet<3>> SequenceSimulation::level_set() {
         current_ = std::make_shared<const LevelSet<3>>(
             build_fluid_surface(P.position, v, seq_->simulation->fluid->surface).level_set);
       } catch (const Error& e) {
-        throw Error("frame " + std::to_string(frame_) + ": " + e.what());
+        fail_at_fluid("frame " + std::to_string(frame_) + ": " + e.what());
       }
     } else {
       current_ = std::make_shared<const LevelSet<3>>(sim_->level_set());

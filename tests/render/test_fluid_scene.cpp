@@ -15,6 +15,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -294,4 +295,45 @@ TEST_CASE("fluid scene: a bad point cache and a NaN during the run name the fram
   FluidParticles<3> p = make_fluid_particles<3>({Vec3d(0, 0, 0), Vec3d(0.1, 0, 0)}, 1000.0, 0.1);
   p.velocity[1][1] = std::nan("");
   CHECK(error_of([&] { validate(p, "fluid"); }).find("particle 1") != std::string::npos);
+}
+
+TEST_CASE("fluid scene: a NaN during the run names the file, /sequence/fluid, the frame and the particle, and nothing "
+          "of that frame is left") {
+  // No scene input makes the solver go NaN (docs/fluids.md sec. 7), so the
+  // test hook PBLS_TEST_HOOK_FLUID_NAN_FRAME (sequence.cpp) hands the run's
+  // own check a state with one NaN velocity at the end of frame 2, the
+  // place a blown-up step would show. Frames 0 and 1 are complete: their
+  // caches and images stay (a later run resumes from frame 1's cache).
+  const fs::path dir = scratch_dir("fluid_nan");
+  write_text(dir / "tank.json", fluid_scene(R"(, "max_dt": 0.005)"));
+  for (const bool simulate_only : {false, true}) {
+    SequenceOptions opt;
+    opt.out = dir / (simulate_only ? "sim" : "render");
+    opt.simulate_only = simulate_only;
+    opt.claim = false;
+    ::setenv("PBLS_TEST_HOOK_FLUID_NAN_FRAME", "2", 1);
+    const std::string e = error_of([&] { render_sequence((dir / "tank.json").string(), opt); });
+    ::unsetenv("PBLS_TEST_HOOK_FLUID_NAN_FRAME");
+    INFO(e);
+    // file:line:col of the fluid's key, its JSON path, the frame and its
+    // time, the particle (64 particles: the hook poisons particle 32).
+    CHECK(e.find("tank.json:6:") != std::string::npos);
+    CHECK(e.find("/sequence/fluid: frame 2 (t = 0.1 s): fluid: velocity of particle 32 is not finite") !=
+          std::string::npos);
+    for (int k = 0; k < 2; ++k) {
+      CHECK(fs::exists(frame_file(opt.out, "tank", k, "ply")));
+      CHECK(fs::exists(frame_file(opt.out, "tank", k, "png")) == !simulate_only);
+      CHECK(fs::exists(frame_file(opt.out, "tank", k, "exr")) == !simulate_only);
+    }
+    // Nothing of frame 2 or later: no cache, no image, no temporary.
+    for (const auto& f : fs::directory_iterator(opt.out)) {
+      const std::string name = f.path().filename().string();
+      CHECK_MESSAGE((name.rfind("tank.0000.", 0) == 0 || name.rfind("tank.0001.", 0) == 0 || name == ".pbls-farm"),
+                    name);
+    }
+    // Without the hook the run resumes from frame 1's cache and completes.
+    const SequenceReport r = render_sequence((dir / "tank.json").string(), opt);
+    CHECK(r.resumed_from == 1);
+    CHECK(fs::exists(frame_file(opt.out, "tank", 3, "ply")));
+  }
 }

@@ -162,6 +162,11 @@ class SequenceSimulation {
   /// solver from them, so that a run resumed from a cache and the
   /// uninterrupted run continue from the same state bit for bit.
   void snap_fluid();
+  /// Throws the fluid's run-time error located at /sequence/fluid of the
+  /// scene file (file:line:col), or plain when the plan has no document.
+  [[noreturn]] void fail_at_fluid(const std::string& message) const;
+  /// PBLS_TEST_HOOK_FLUID_NAN_FRAME (a test hook, sequence.cpp); -1 unset.
+  static int test_hook_nan_frame();
   void restart(LevelSet<3> ls, double t);
   /// Applies the pending events with at <= t (+ a rounding allowance).
   void apply_events(double t);

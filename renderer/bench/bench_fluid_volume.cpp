@@ -1,0 +1,206 @@
+// pbls bench fluid-volume: the volume enclosed by a fluid scene's free
+// surface, frame by frame (issue 13 item 2, docs/fluids.md sec. 7).
+//
+// The scene runs through the real plumbing (render_sequence with
+// --simulate-only: the solver, the per-frame surface build of
+// pbls/evolution/fluid_surface.h, the point caches). Each frame's cache is
+// read back and its level set measured:
+//   - volume: measure_volume (pbls/evolution/volume.h), the region phi < 0
+//     by a smoothed-Heaviside quadrature at cells of R / 4 = h / 2 (R the
+//     level set's kernel radius, 2 h by default);
+//   - components: count_components (topology.h) at cells of R / 2 = h;
+//   - the particles' own volume, h^3 sum_i rho0 / rho_i (each particle has
+//     the mass rho0 h^3 of its lattice cell): the fluid's compression,
+//     reported apart from the surface's offset from the particles.
+// The particle count times h^3 is constant by construction (no inflow, no
+// particle leaving) and proves nothing about the surface; it is printed
+// only to show what the level set is compared with.
+//
+// Before the scenes, the measure itself on an analytic sphere at two cells.
+#include "render/bench/benchmarks.h"
+#include "render/cli/args.h"
+#include "render/tracing/sequence.h"
+
+#include "pbls/base/error.h"
+#include "pbls/base/timing.h"
+#include "pbls/core/sampling.h"
+#include "pbls/core/shapes.h"
+#include "pbls/evolution/topology.h"
+#include "pbls/evolution/volume.h"
+
+#include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+namespace pbls::app {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+using namespace pbls::render;
+
+namespace {
+
+// The measure on a sphere of radius r (the splash's drop, 5 spacings):
+// the quadrature alone on the exact sdf, and on a level set sampled with
+// the fluid surface's kernel radius 2 h, at cells h / 2 (what the scenes
+// use) and h / 4.
+Json measure_check(double h) {
+  const double r = 5.0 * h;
+  const Sphere<3> s(Vec3d(0.0123 * h, -0.0311 * h, 0.0207 * h), r);  // off the lattice's symmetry
+  SampleParams<3> sp;
+  sp.spacing = float(h);
+  sp.fill = SampleFill::Inside;
+  LevelSetParams lp;
+  lp.radius = float(2.0 * h);
+  const LevelSet<3> ls(sample_shape<3>(s, sp), lp);
+  Json cells = Json::array();
+  double prev_exact = 0.0, prev_sampled = 0.0;
+  for (const double c : {0.5 * h, 0.25 * h}) {
+    VolumeParams vp;
+    vp.cell = float(c);
+    vp.coarse = false;
+    const double e_exact = measure_volume<3>(s, vp).volume / s.volume() - 1.0;
+    const double e_sampled = measure_volume(ls, vp).volume / s.volume() - 1.0;
+    Json j = {{"cell", c}, {"cell_in_h", c / h}, {"exact_sdf_rel_error", e_exact}, {"sampled_rel_error", e_sampled}};
+    if (prev_exact != 0.0) {
+      j["exact_sdf_order"] = std::log2(std::abs(prev_exact) / std::abs(e_exact));
+      j["sampled_order"] = std::log2(std::abs(prev_sampled) / std::abs(e_sampled));
+    }
+    prev_exact = e_exact;
+    prev_sampled = e_sampled;
+    cells.push_back(j);
+  }
+  return {{"shape", "sphere"}, {"radius", r}, {"spacing", h}, {"kernel_radius", 2.0 * h}, {"cells", cells}};
+}
+
+// /sequence/fluid/spacing and density (default 1000) of a scene file.
+void fluid_keys(const fs::path& scene, double& h, double& rho0) {
+  std::ifstream f(scene);
+  if (!f) throw Error("bench fluid-volume: cannot open " + scene.string());
+  const Json j = Json::parse(f, nullptr, /*allow_exceptions=*/false, /*ignore_comments=*/true);
+  if (j.is_discarded() || !j.contains("sequence") || !j["sequence"].contains("fluid"))
+    throw Error("bench fluid-volume: " + scene.string() + " has no /sequence/fluid");
+  const Json& fl = j["sequence"]["fluid"];
+  h = fl.at("spacing").get<double>();
+  rho0 = fl.value("density", 1000.0);
+}
+
+Json run_scene(const fs::path& scene, const fs::path& out, const std::optional<std::string>& frames) {
+  double h = 0.0, rho0 = 0.0;
+  fluid_keys(scene, h, rho0);
+  SequenceOptions opt;
+  opt.out = out;
+  opt.simulate_only = true;
+  opt.claim = false;
+  opt.frames = frames;
+  const auto t0 = Clock::now();
+  const SequenceReport rep = render_sequence(scene.string(), opt);
+  const double sim_seconds = seconds_since(t0);
+  const std::string name = scene.stem().string();
+  Json list = Json::array();
+  double v0 = 0.0, p0 = 0.0, worst = 0.0, worst_p = 0.0, worst_offset = 0.0;
+  int worst_frame = -1;
+  size_t bodies_min = SIZE_MAX, bodies_max = 0, merges = 0, splits = 0, last_bodies = 0;
+  const auto t1 = Clock::now();
+  for (int k = rep.range.first; k <= rep.range.last; ++k) {
+    const PointCache c = read_point_cache(frame_file(out, name, k, "ply").string());
+    const VolumeEstimate ve = measure_volume(c.level_set);
+    const ComponentCount cc = count_components(c.level_set);
+    double inv = 0.0;
+    for (const double d : c.density) inv += rho0 / d;
+    const double pv = h * h * h * inv, nv = double(c.particles) * h * h * h;
+    if (k == rep.range.first) v0 = ve.volume, p0 = pv;
+    const double ratio = ve.volume / v0, pratio = pv / p0;
+    if (std::abs(ratio - 1.0) > worst) worst = std::abs(ratio - 1.0), worst_frame = k;
+    worst_p = std::max(worst_p, std::abs(pratio - 1.0));
+    worst_offset = std::max(worst_offset, std::abs(ve.volume / pv - 1.0));
+    // Bodies of more than 8 nodes (h^3 each): a speck of a node or two is
+    // counted apart, so that a merge or split is one of real water.
+    size_t bodies = 0, specks = 0;
+    for (const size_t b : cc.bodies) (b > 8 ? bodies : specks) += 1;
+    if (k > rep.range.first) {
+      if (bodies < last_bodies) merges += last_bodies - bodies;
+      if (bodies > last_bodies) splits += bodies - last_bodies;
+    }
+    last_bodies = bodies;
+    bodies_min = std::min(bodies_min, bodies);
+    bodies_max = std::max(bodies_max, bodies);
+    list.push_back({{"frame", k},
+                    {"time", c.time},
+                    {"particles", c.particles},
+                    {"volume", ve.volume},
+                    {"volume_ratio", ratio},
+                    {"quadrature_indicator", ve.indicator() / ve.volume},
+                    {"particle_volume_ratio", pratio},
+                    {"surface_over_particle_volume", ve.volume / pv},
+                    {"surface_over_n_h3", ve.volume / nv},
+                    {"bodies", bodies},
+                    {"specks", specks},
+                    {"cavities", cc.cavities.size()}});
+  }
+  return {{"scene", scene.string()},
+          {"spacing", h},
+          {"density", rho0},
+          {"frames", list},
+          {"simulate_seconds", sim_seconds},
+          {"measure_seconds", seconds_since(t1)},
+          {"solver_steps", rep.fluid_steps},
+          {"max_abs_volume_dev", worst},
+          {"max_abs_volume_dev_frame", worst_frame},
+          {"max_abs_particle_volume_dev", worst_p},
+          {"max_abs_surface_vs_particle_volume", worst_offset},
+          {"bodies_min", bodies_min},
+          {"bodies_max", bodies_max},
+          {"merges", merges},
+          {"splits", splits}};
+}
+
+}  // namespace
+
+int bench_fluid_volume(int argc, char** argv) {
+  Args args("pbls bench fluid-volume",
+            "The volume enclosed by a fluid scene's free surface (phi < 0 of the level set each point cache holds), "
+            "frame by frame against frame 0, with its connected components and, apart, the particles' own volume "
+            "h^3 sum rho0 / rho (the fluid's compression). Runs the scenes with --simulate-only (several minutes "
+            "for the two shipped ones); first checks the measure on a sampled sphere at two cells.");
+  args.add_option("--scene", "FILE", "one fluid scene file").default_text("scenes/dam_break.json and scenes/splash.json");
+  args.add_option("--frames", "A-B", "frames to simulate and measure (from frame 0)").default_text("every frame");
+  args.add_option("--dir", "DIR", "where the point caches go (kept; a second run resumes from them)")
+      .default_text("a temporary folder, removed");
+  args.add_option("--threads", "N", "threads").integer(1, 1024).default_text("all cores");
+  args.add_flag("--json", "print JSON (always JSON)");
+  args.parse(argc, argv);
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
+                         size_t(args.get_int("threads").value_or(tbb::this_task_arena::max_concurrency())));
+  const std::vector<std::string> scenes =
+      args.get("scene") ? std::vector<std::string>{*args.get("scene")}
+                        : std::vector<std::string>{"scenes/dam_break.json", "scenes/splash.json"};
+  const bool keep = args.get("dir").has_value();
+  const fs::path dir = keep ? fs::path(*args.get("dir"))
+                            : fs::temp_directory_path() / ("pbls-bench-fluid-volume-" + std::to_string(getpid()));
+  Json out = {{"benchmark", "fluid-volume"}, {"measure_check", measure_check(0.01)}};
+  Json runs = Json::array();
+  for (const std::string& s : scenes) {
+    try {
+      runs.push_back(run_scene(s, dir / fs::path(s).stem(), args.get("frames")));
+    } catch (const Error& e) {
+      runs.push_back({{"scene", s}, {"failed", true}, {"error", e.what()}});
+    }
+  }
+  out["scenes"] = runs;
+  if (!keep) {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+  std::cout << out.dump(2) << std::endl;
+  return 0;
+}
+
+}  // namespace pbls::app
