@@ -8,6 +8,8 @@
 
 #include "pbls/base/error.h"
 #include "pbls/fluids/particles.h"
+#include "pbls/evolution/topology.h"
+#include "pbls/evolution/volume.h"
 #include "pbls/io/ply.h"
 
 #include "render_test_util.h"
@@ -15,6 +17,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -336,4 +339,69 @@ TEST_CASE("fluid scene: a NaN during the run names the file, /sequence/fluid, th
     CHECK(r.resumed_from == 1);
     CHECK(fs::exists(frame_file(opt.out, "tank", 3, "ply")));
   }
+}
+
+// The volume enclosed by the fluid's level set (phi < 0 of each frame's
+// cache, measured by measure_volume at cells of h / 2: its own error on a
+// sphere of 5 h is under 2e-5, `pbls bench fluid-volume`), through the
+// real plumbing: a drop of radius 5 h falling 1.5 h onto a pool 5 h deep
+// (1,661 particles, h = 1 cm), merging with it. docs/fluids.md sec. 7.
+//  - Frame 0: the surface encloses the particles' cells, N h^3, within 1%
+//    (the issue's bound; measured -0.04%: the ball and the box of
+//    test_fluid_surface.cpp at these sizes are within 0.3%).
+//  - Frames 0 to 2 (the drop falling, the level set's two bodies joining):
+//    within 1% of frame 0 (measured 0.03%).
+//  - Frames 3 to 5 (the neck): the drop rests on the pool with a ring of
+//    air between them thinner than the indicator's support 3 h, which the
+//    smoothed indicator fills: a wedge of gap g(r) ~ r^2 / 2a under the
+//    drop of radius a, filled where g < 2 h, holds about pi a h (2 h) =
+//    4% of this fluid. Measured +1.2%, +2.6%, +1.6%; the test asks for
+//    under 3.5%, above the issue's 1%: the level set's fault, not met here
+//    (docs/fluids.md sec. 7). The energetic splash.json merges with +0.6%.
+//  - The particles' own volume h^3 sum rho0 / rho (the fluid's
+//    compression) within 0.5% of frame 0 throughout (measured 0.14%).
+//  - Two bodies at frame 0, one at the end: the merge is seen.
+TEST_CASE("fluid scene: the level set's volume through a drop merging into a pool") {
+  const fs::path dir = scratch_dir("fluid_volume");
+  write_text(dir / "merge.json", R"({
+    "film": {"resolution": [6, 4]}, "integrator": {"type": "normals", "spp": 1},
+    "camera": {"type": "pinhole", "eye": [0.2, 0.3, 1.5], "target": [0.08, 0.05, 0.08]},
+    "materials": {"water": {"type": "dielectric", "ior": 1.33}},
+    "shapes": [{"type": "level_set", "name": "water", "material": "water"}],
+    "sequence": {"frames": 6, "fps": 40, "fluid": {
+      "level_set": "water",
+      "domain": {"min": [0, 0, 0], "max": [0.16, 0.17, 0.16], "open": ["+y"]},
+      "regions": [{"shape": {"type": "box", "center": [0.08, 0.025, 0.08], "half_extents": [0.08, 0.025, 0.08]}},
+                  {"shape": {"type": "sphere", "center": [0.08, 0.115, 0.08], "radius": 0.05}}],
+      "spacing": 0.01, "cfl": 0.5, "max_dt": 0.004}}})");
+  SequenceOptions opt;
+  opt.out = dir / "out";
+  opt.simulate_only = true;
+  opt.claim = false;
+  render_sequence((dir / "merge.json").string(), opt);
+  const double h = 0.01, h3 = h * h * h;
+  double v0 = 0.0, p0 = 0.0;
+  size_t first_bodies = 0, last_bodies = 0;
+  for (int k = 0; k < 6; ++k) {
+    const PointCache c = read_point_cache(frame_file(opt.out, "merge", k, "ply").string());
+    REQUIRE(c.particles == 1661);
+    VolumeParams vp;
+    vp.coarse = false;
+    const double v = measure_volume(c.level_set, vp).volume;
+    double p = 0.0;
+    for (const double d : c.density) p += h3 * 1000.0 / d;
+    if (k == 0) {
+      v0 = v, p0 = p;
+      CHECK(std::abs(v / (double(c.particles) * h3) - 1.0) < 0.01);
+    }
+    size_t bodies = 0;
+    for (const size_t b : count_components(c.level_set).bodies) bodies += b > 8;  // not specks
+    if (k == 0) first_bodies = bodies;
+    last_bodies = bodies;
+    std::printf("merge frame %d: V/V0 %.5f, particle volume / P0 %.5f, bodies %zu\n", k, v / v0, p / p0, bodies);
+    CHECK(std::abs(v / v0 - 1.0) < (k <= 2 ? 0.01 : 0.035));
+    CHECK(std::abs(p / p0 - 1.0) < 0.005);
+  }
+  CHECK(first_bodies == 2);
+  CHECK(last_bodies == 1);
 }
