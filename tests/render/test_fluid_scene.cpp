@@ -405,3 +405,47 @@ TEST_CASE("fluid scene: the level set's volume through a drop merging into a poo
   CHECK(first_bodies == 2);
   CHECK(last_bodies == 1);
 }
+
+// A split: a drop of radius 5 h falls onto a horizontal capsule (radius 4
+// h) spanning the tank and runs off both sides as two sheets, which break
+// into separate bodies (552 particles, h = 1 cm). Asserted: one body at the
+// start, at least two later (the split is seen by count_components), no
+// particle lost. The issue's 1% volume bound is NOT met here and is not
+// asserted: the sheets thin to one or two particles, where the smoothed
+// indicator falls below 1/2 (one isolated particle has F = 21 / (54 pi) =
+// 0.12) and the particles drop out of their own surface (measured 8%, 18%
+// of them at frames 4 and 6; V/V0 0.954, 0.892), while the particles
+// themselves spread (h^3 sum rho0 / rho +1%, +5%). docs/fluids.md sec. 7.
+TEST_CASE("fluid scene: a drop split by a capsule is seen as separate bodies") {
+  const fs::path dir = scratch_dir("fluid_split");
+  write_text(dir / "wedge.json", R"({
+    "film": {"resolution": [6, 4]}, "integrator": {"type": "normals", "spp": 1},
+    "camera": {"type": "pinhole", "eye": [0.2, 0.3, 1.5], "target": [0.15, 0.1, 0.06]},
+    "materials": {"water": {"type": "dielectric", "ior": 1.33}},
+    "shapes": [{"type": "level_set", "name": "water", "material": "water"}],
+    "sequence": {"frames": 8, "fps": 40, "fluid": {
+      "level_set": "water",
+      "domain": {"min": [0, 0, 0], "max": [0.3, 0.22, 0.12], "open": ["+y"]},
+      "regions": [{"shape": {"type": "sphere", "center": [0.15, 0.15, 0.06], "radius": 0.05}}],
+      "obstacles": [{"shape": {"type": "capsule", "a": [0.15, 0.05, -0.05], "b": [0.15, 0.05, 0.17], "radius": 0.04}}],
+      "spacing": 0.01, "cfl": 0.5, "max_dt": 0.004}}})");
+  SequenceOptions opt;
+  opt.out = dir / "out";
+  opt.simulate_only = true;
+  opt.claim = false;
+  render_sequence((dir / "wedge.json").string(), opt);
+  size_t most = 0, first = 0;
+  for (int k = 0; k < 8; ++k) {
+    const PointCache c = read_point_cache(frame_file(opt.out, "wedge", k, "ply").string());
+    CHECK(c.particles == 552);
+    VolumeParams vp;
+    vp.coarse = false;
+    size_t bodies = 0;
+    for (const size_t b : count_components(c.level_set).bodies) bodies += b > 8;  // not specks
+    if (k == 0) first = bodies;
+    most = std::max(most, bodies);
+    std::printf("split frame %d: volume %.4g m^3, bodies %zu\n", k, measure_volume(c.level_set, vp).volume, bodies);
+  }
+  CHECK(first == 1);
+  CHECK(most >= 2);
+}
