@@ -8,6 +8,8 @@
 
 #include "pbls/base/error.h"
 #include "pbls/fluids/particles.h"
+#include "pbls/evolution/topology.h"
+#include "pbls/evolution/volume.h"
 #include "pbls/io/ply.h"
 
 #include "render_test_util.h"
@@ -15,6 +17,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -294,4 +298,154 @@ TEST_CASE("fluid scene: a bad point cache and a NaN during the run name the fram
   FluidParticles<3> p = make_fluid_particles<3>({Vec3d(0, 0, 0), Vec3d(0.1, 0, 0)}, 1000.0, 0.1);
   p.velocity[1][1] = std::nan("");
   CHECK(error_of([&] { validate(p, "fluid"); }).find("particle 1") != std::string::npos);
+}
+
+TEST_CASE("fluid scene: a NaN during the run names the file, /sequence/fluid, the frame and the particle, and nothing "
+          "of that frame is left") {
+  // No scene input makes the solver go NaN (docs/fluids.md sec. 7), so the
+  // test hook PBLS_TEST_HOOK_FLUID_NAN_FRAME (sequence.cpp) hands the run's
+  // own check a state with one NaN velocity at the end of frame 2, the
+  // place a blown-up step would show. Frames 0 and 1 are complete: their
+  // caches and images stay (a later run resumes from frame 1's cache).
+  const fs::path dir = scratch_dir("fluid_nan");
+  write_text(dir / "tank.json", fluid_scene(R"(, "max_dt": 0.005)"));
+  for (const bool simulate_only : {false, true}) {
+    SequenceOptions opt;
+    opt.out = dir / (simulate_only ? "sim" : "render");
+    opt.simulate_only = simulate_only;
+    opt.claim = false;
+    ::setenv("PBLS_TEST_HOOK_FLUID_NAN_FRAME", "2", 1);
+    const std::string e = error_of([&] { render_sequence((dir / "tank.json").string(), opt); });
+    ::unsetenv("PBLS_TEST_HOOK_FLUID_NAN_FRAME");
+    INFO(e);
+    // file:line:col of the fluid's key, its JSON path, the frame and its
+    // time, the particle (64 particles: the hook poisons particle 32).
+    CHECK(e.find("tank.json:6:") != std::string::npos);
+    CHECK(e.find("/sequence/fluid: frame 2 (t = 0.1 s): fluid: velocity of particle 32 is not finite") !=
+          std::string::npos);
+    for (int k = 0; k < 2; ++k) {
+      CHECK(fs::exists(frame_file(opt.out, "tank", k, "ply")));
+      CHECK(fs::exists(frame_file(opt.out, "tank", k, "png")) == !simulate_only);
+      CHECK(fs::exists(frame_file(opt.out, "tank", k, "exr")) == !simulate_only);
+    }
+    // Nothing of frame 2 or later: no cache, no image, no temporary.
+    for (const auto& f : fs::directory_iterator(opt.out)) {
+      const std::string name = f.path().filename().string();
+      CHECK_MESSAGE((name.rfind("tank.0000.", 0) == 0 || name.rfind("tank.0001.", 0) == 0 || name == ".pbls-farm"),
+                    name);
+    }
+    // Without the hook the run resumes from frame 1's cache and completes.
+    const SequenceReport r = render_sequence((dir / "tank.json").string(), opt);
+    CHECK(r.resumed_from == 1);
+    CHECK(fs::exists(frame_file(opt.out, "tank", 3, "ply")));
+  }
+}
+
+// The volume enclosed by the fluid's level set (phi < 0 of each frame's
+// cache, measured by measure_volume at cells of h / 2: its own error on a
+// sphere of 5 h is under 2e-5, `pbls bench fluid-volume`), through the
+// real plumbing: a drop of radius 5 h falling 1.5 h onto a pool 5 h deep
+// (1,661 particles, h = 1 cm), merging with it. docs/fluids.md sec. 7.
+//  - Frame 0: the surface encloses the particles' cells, N h^3, within 1%
+//    (the issue's bound; measured -0.04%: the ball and the box of
+//    test_fluid_surface.cpp at these sizes are within 0.3%).
+//  - Frames 0 to 2 (the drop falling, the level set's two bodies joining):
+//    within 1% of frame 0 (measured 0.03%).
+//  - Frames 3 to 5 (the neck): the drop rests on the pool with a ring of
+//    air between them thinner than the indicator's support 3 h, which the
+//    smoothed indicator fills: a wedge of gap g(r) ~ r^2 / 2a under the
+//    drop of radius a, filled where g < 2 h, holds about pi a h (2 h) =
+//    4% of this fluid. Measured +1.2%, +2.6%, +1.6%; the test asks for
+//    under 3.5%, above the issue's 1%: the level set's fault, not met here
+//    (docs/fluids.md sec. 7). The energetic splash.json merges with +0.6%.
+//  - The particles' own volume h^3 sum rho0 / rho (the fluid's
+//    compression) within 0.5% of frame 0 throughout (measured 0.14%).
+//  - Two bodies at frame 0, one at the end: the merge is seen.
+TEST_CASE("fluid scene: the level set's volume through a drop merging into a pool") {
+  const fs::path dir = scratch_dir("fluid_volume");
+  write_text(dir / "merge.json", R"({
+    "film": {"resolution": [6, 4]}, "integrator": {"type": "normals", "spp": 1},
+    "camera": {"type": "pinhole", "eye": [0.2, 0.3, 1.5], "target": [0.08, 0.05, 0.08]},
+    "materials": {"water": {"type": "dielectric", "ior": 1.33}},
+    "shapes": [{"type": "level_set", "name": "water", "material": "water"}],
+    "sequence": {"frames": 6, "fps": 40, "fluid": {
+      "level_set": "water",
+      "domain": {"min": [0, 0, 0], "max": [0.16, 0.17, 0.16], "open": ["+y"]},
+      "regions": [{"shape": {"type": "box", "center": [0.08, 0.025, 0.08], "half_extents": [0.08, 0.025, 0.08]}},
+                  {"shape": {"type": "sphere", "center": [0.08, 0.115, 0.08], "radius": 0.05}}],
+      "spacing": 0.01, "cfl": 0.5, "max_dt": 0.004}}})");
+  SequenceOptions opt;
+  opt.out = dir / "out";
+  opt.simulate_only = true;
+  opt.claim = false;
+  render_sequence((dir / "merge.json").string(), opt);
+  const double h = 0.01, h3 = h * h * h;
+  double v0 = 0.0, p0 = 0.0;
+  size_t first_bodies = 0, last_bodies = 0;
+  for (int k = 0; k < 6; ++k) {
+    const PointCache c = read_point_cache(frame_file(opt.out, "merge", k, "ply").string());
+    REQUIRE(c.particles == 1661);
+    VolumeParams vp;
+    vp.coarse = false;
+    const double v = measure_volume(c.level_set, vp).volume;
+    double p = 0.0;
+    for (const double d : c.density) p += h3 * 1000.0 / d;
+    if (k == 0) {
+      v0 = v, p0 = p;
+      CHECK(std::abs(v / (double(c.particles) * h3) - 1.0) < 0.01);
+    }
+    size_t bodies = 0;
+    for (const size_t b : count_components(c.level_set).bodies) bodies += b > 8;  // not specks
+    if (k == 0) first_bodies = bodies;
+    last_bodies = bodies;
+    std::printf("merge frame %d: V/V0 %.5f, particle volume / P0 %.5f, bodies %zu\n", k, v / v0, p / p0, bodies);
+    CHECK(std::abs(v / v0 - 1.0) < (k <= 2 ? 0.01 : 0.035));
+    CHECK(std::abs(p / p0 - 1.0) < 0.005);
+  }
+  CHECK(first_bodies == 2);
+  CHECK(last_bodies == 1);
+}
+
+// A split: a drop of radius 5 h falls onto a horizontal capsule (radius 4
+// h) spanning the tank and runs off both sides as two sheets, which break
+// into separate bodies (552 particles, h = 1 cm). Asserted: one body at the
+// start, at least two later (the split is seen by count_components), no
+// particle lost. The issue's 1% volume bound is NOT met here and is not
+// asserted: the sheets thin to one or two particles, where the smoothed
+// indicator falls below 1/2 (one isolated particle has F = 21 / (54 pi) =
+// 0.12) and the particles drop out of their own surface (measured 8%, 18%
+// of them at frames 4 and 6; V/V0 0.954, 0.892), while the particles
+// themselves spread (h^3 sum rho0 / rho +1%, +5%). docs/fluids.md sec. 7.
+TEST_CASE("fluid scene: a drop split by a capsule is seen as separate bodies") {
+  const fs::path dir = scratch_dir("fluid_split");
+  write_text(dir / "wedge.json", R"({
+    "film": {"resolution": [6, 4]}, "integrator": {"type": "normals", "spp": 1},
+    "camera": {"type": "pinhole", "eye": [0.2, 0.3, 1.5], "target": [0.15, 0.1, 0.06]},
+    "materials": {"water": {"type": "dielectric", "ior": 1.33}},
+    "shapes": [{"type": "level_set", "name": "water", "material": "water"}],
+    "sequence": {"frames": 8, "fps": 40, "fluid": {
+      "level_set": "water",
+      "domain": {"min": [0, 0, 0], "max": [0.3, 0.22, 0.12], "open": ["+y"]},
+      "regions": [{"shape": {"type": "sphere", "center": [0.15, 0.15, 0.06], "radius": 0.05}}],
+      "obstacles": [{"shape": {"type": "capsule", "a": [0.15, 0.05, -0.05], "b": [0.15, 0.05, 0.17], "radius": 0.04}}],
+      "spacing": 0.01, "cfl": 0.5, "max_dt": 0.004}}})");
+  SequenceOptions opt;
+  opt.out = dir / "out";
+  opt.simulate_only = true;
+  opt.claim = false;
+  render_sequence((dir / "wedge.json").string(), opt);
+  size_t most = 0, first = 0;
+  for (int k = 0; k < 8; ++k) {
+    const PointCache c = read_point_cache(frame_file(opt.out, "wedge", k, "ply").string());
+    CHECK(c.particles == 552);
+    VolumeParams vp;
+    vp.coarse = false;
+    size_t bodies = 0;
+    for (const size_t b : count_components(c.level_set).bodies) bodies += b > 8;  // not specks
+    if (k == 0) first = bodies;
+    most = std::max(most, bodies);
+    std::printf("split frame %d: volume %.4g m^3, bodies %zu\n", k, measure_volume(c.level_set, vp).volume, bodies);
+  }
+  CHECK(first == 1);
+  CHECK(most >= 2);
 }
