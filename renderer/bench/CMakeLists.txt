@@ -39,3 +39,7 @@ target_link_libraries(pbls_bench
 # installed; --cycles-script overrides the path.
 set_source_files_properties(bench_frame.cpp PROPERTIES
   COMPILE_DEFINITIONS "PBLS_CYCLES_SCRIPT=\"${CMAKE_CURRENT_SOURCE_DIR}/cycles_frame.py\"")
+# bench fluid-dam-break --blender runs Blender's Mantaflow on this script
+# when Blender is installed; --blender-script overrides the path.
+set_source_files_properties(bench_fluid.cpp PROPERTIES
+  COMPILE_DEFINITIONS "PBLS_MANTA_DAM_BREAK_SCRIPT=\"${PROJECT_SOURCE_DIR}/tests/fluids/blender_dam_break.py\"")

@@ -2,7 +2,9 @@
 // docs/fluids.md sec. 5 and 6). Each prints one JSON object.
 //   fluid-taylor-green  energy decay vs exp(-4 nu k^2 t), orders in h and dt
 //   fluid-tank          hydrostatic tank at rest for 10 s (2D)
-//   fluid-dam-break     Martin and Moyce (1952) surge front, 2D and 3D
+//   fluid-dam-break     Martin and Moyce (1952) surge front, 2D and 3D;
+//                       --blender adds Blender's Mantaflow on the same 3D
+//                       problem (tests/fluids/blender_dam_break.py)
 //   fluid-speed         particle-steps/s per thread and the stage shares,
 //                       3D dam break, 1e4 to 1e5 particles
 // The walls and free surface run the weakly compressible solver, the
@@ -20,9 +22,18 @@
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <limits>
+#include <sstream>
 
 namespace pbls::app {
 
@@ -145,6 +156,87 @@ int bench_fluid_tank(int argc, char** argv) {
   return 0;
 }
 
+namespace fs = std::filesystem;
+
+// `name` if it holds a '/', else the first executable `name` on PATH; ""
+// when there is none.
+std::string executable_on_path(const std::string& name) {
+  if (name.find('/') != std::string::npos) return access(name.c_str(), X_OK) == 0 ? name : "";
+  const char* path = std::getenv("PATH");
+  std::stringstream dirs(path ? path : "");
+  for (std::string d; std::getline(dirs, d, ':');) {
+    const fs::path p = fs::path(d.empty() ? "." : d) / name;
+    if (access(p.c_str(), X_OK) == 0 && !fs::is_directory(p)) return p.string();
+  }
+  return "";
+}
+
+// Runs argv with its stdout and stderr to `log`; the exit code.
+int run_logged(const std::vector<std::string>& argv, const fs::path& log) {
+  const pid_t pid = fork();
+  if (pid < 0) throw Error("bench fluid-dam-break: fork: " + std::string(std::strerror(errno)));
+  if (pid == 0) {
+    if (FILE* f = std::fopen(log.c_str(), "w")) {
+      dup2(fileno(f), 1);
+      dup2(fileno(f), 2);
+    }
+    std::vector<char*> a;
+    for (const std::string& x : argv) a.push_back(const_cast<char*>(x.c_str()));
+    a.push_back(nullptr);
+    execv(a[0], a.data());
+    std::fprintf(stderr, "cannot run %s: %s\n", a[0], std::strerror(errno));
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+// Blender's Mantaflow on the 3D problem (tests/fluids/blender_dam_break.py:
+// the same column, tank and depth 0.5 a, the same T values and front
+// readings), its JSON as the script wrote it; {"skipped": reason} when
+// Blender or the script is missing, {"failed": ...} when the run fails.
+Json mantaflow_dam_break(const std::string& blender_name, const std::string& script, const std::string& cells) {
+  const std::string blender = executable_on_path(blender_name);
+  if (blender.empty()) return Json{{"skipped", "Blender not found (" + blender_name + ")"}};
+  if (!fs::exists(script)) return Json{{"skipped", "the Mantaflow script is missing: " + script}};
+  std::vector<std::string> cmd = {blender, "-b", "--factory-startup", "-noaudio", "--python", script, "--"};
+  std::stringstream list(cells);
+  for (std::string c; std::getline(list, c, ',');) {
+    if (c.empty() || c.find_first_not_of("0123456789") != std::string::npos || std::stoi(c) < 4 || std::stoi(c) % 2)
+      throw Error("bench fluid-dam-break: --blender-cells: '" + c +
+                  "' is not an even whole number >= 4 (cells per a, comma-separated)");
+    cmd.push_back("--cells");
+    cmd.push_back(c);
+  }
+  char tmpl[] = "/tmp/pbls_manta_XXXXXX";
+  if (!mkdtemp(tmpl)) throw Error("bench fluid-dam-break: cannot make a temporary folder");
+  const fs::path dir = tmpl, out = dir / "mantaflow.json", log = dir / "blender.log";
+  cmd.push_back("--out");
+  cmd.push_back(out.string());
+  const Clock::time_point t0 = Clock::now();
+  const int rc = run_logged(cmd, log);
+  Json j;
+  std::ifstream in(out);
+  if (rc != 0 || !in) {
+    std::ifstream l(log);
+    std::stringstream ss;
+    ss << l.rdbuf();
+    const std::string text = ss.str();
+    j = Json{{"failed", true},
+             {"exit_code", rc},
+             {"log_tail", text.size() > 2000 ? text.substr(text.size() - 2000) : text}};
+  } else {
+    j = Json::parse(in, nullptr, false);
+    if (j.is_discarded()) j = Json{{"failed", true}, {"error", "unreadable JSON from the Mantaflow script"}};
+  }
+  j["wall_seconds"] = seconds_since(t0);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  return j;
+}
+
 int bench_fluid_dam_break(int argc, char** argv) {
   Args args("pbls bench fluid-dam-break",
             "Martin and Moyce (1952): a = 0.05715 m column of height 2a, front Z = z / a at the experiment's T; "
@@ -153,6 +245,14 @@ int bench_fluid_dam_break(int argc, char** argv) {
   args.add_option("--finest", "N", "finest 2D resolution (cells per a: 20, 40, ... up to N)").integer(20, 160).default_value(40);
   args.add_option("--cells-3d", "N", "3D resolutions: N and N/2 (cells per a; 0: no 3D run)").integer(0, 64).default_value(10);
   args.add_flag("--unsettled", "also run each from the uncompressed lattice at rho0 (docs/fluids.md sec. 5)");
+  args.add_flag("--blender",
+                "also run Blender's Mantaflow (APIC liquid) on the 3D problem when Blender is installed "
+                "(skipped with the reason otherwise; docs/fluids.md sec. 5)");
+  args.add_option("--blender-exe", "PATH", "the Blender executable").default_value("blender");
+  args.add_option("--blender-cells", "N,N", "Mantaflow resolutions, cells per a").default_value("10,20");
+  args.add_option("--blender-script", "FILE", "the Mantaflow script")
+      .default_text("tests/fluids/blender_dam_break.py of the source tree");
+  args.add_flag("--blender-only", "run Mantaflow only (with --blender), not the pbls solver");
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
@@ -187,18 +287,25 @@ int bench_fluid_dam_break(int argc, char** argv) {
     runs.push_back(j);
   };
   const bool unsettled = args.flag("unsettled");
-  for (int c = 20; c <= int(args.integer("finest")); c *= 2) {
-    one(2, c, true);
-    if (unsettled) one(2, c, false);
+  if (!(args.flag("blender") && args.flag("blender-only"))) {
+    for (int c = 20; c <= int(args.integer("finest")); c *= 2) {
+      one(2, c, true);
+      if (unsettled) one(2, c, false);
+    }
+    if (const int c3 = int(args.integer("cells-3d")); c3 > 0) {
+      for (int c : {c3 / 2, c3})
+        if (c >= 4) {
+          one(3, c, true);
+          if (unsettled) one(3, c, false);
+        }
+    }
   }
-  if (const int c3 = int(args.integer("cells-3d")); c3 > 0) {
-    for (int c : {c3 / 2, c3})
-      if (c >= 4) {
-        one(3, c, true);
-        if (unsettled) one(3, c, false);
-      }
+  Json out = {{"benchmark", "fluid-dam-break"}, {"a", a}, {"runs", runs}};
+  if (args.flag("blender")) {
+    const std::string script = args.get("blender-script").value_or(PBLS_MANTA_DAM_BREAK_SCRIPT);
+    out["mantaflow"] = mantaflow_dam_break(args.value("blender-exe"), script, args.value("blender-cells"));
   }
-  std::cout << Json{{"benchmark", "fluid-dam-break"}, {"a", a}, {"runs", runs}}.dump(2) << "\n";
+  std::cout << out.dump(2) << "\n";
   return 0;
 }
 
