@@ -97,6 +97,8 @@ def parse():
                    help="Mantaflow's particle-grid transfer (APIC: see the header)")
     p.add_argument("--free-fall", action="store_true", help="the time-unit check instead of the dam break")
     p.add_argument("--out", help="write the JSON here (default: stdout)")
+    p.add_argument("--check", action="store_true",
+                   help="check the runs (volume, Z at t = 0, no runaway front) and exit 1 if one fails (ctest)")
     p.add_argument("--keep-cache", help="keep Mantaflow's cache in this directory")
     a = p.parse_args(argv)
     a.cells = a.cells or [10]
@@ -309,6 +311,45 @@ def main():
             fh.write(text + "\n")
     print("[manta] JSON" if args.out else "", flush=True)
     print(text, flush=True)
+    if args.check and not args.free_fall:
+        bad = [m for r in out["runs"] for m in check(r)]
+        for m in bad:
+            print("[manta] CHECK FAILED:", m, flush=True)
+        if bad:
+            sys.exit(1)
+        print("[manta] checks passed", flush=True)
+
+
+def check(r):
+    """The script's own correctness on one run (the ctest in
+    tests/fluids/CMakeLists.txt), with the reason for each bound."""
+    bad = []
+    n = r["cells_per_a"]
+    # Frame 1 holds the column: the particle count times dx^3 / 8 is its
+    # volume. Jitter and the seeding leave it within 0.1% (10 to 28 cells);
+    # a lost or doubled layer of cells is 1/n = 10% at 10 cells.
+    v = r["frame1_volume"] / r["column_volume"]
+    if abs(v - 1.0) > 0.01:
+        bad.append(f"{n} cells: frame 1 holds {v:.4f} of the column's volume (bound 1%)")
+    # The front at t = 0 is the column's face: Z = 1 within the particles'
+    # jitter (0.1 of a quarter cell) plus round-off; the dx/4 offset alone
+    # is 0.025 at 10 cells.
+    if abs(r["Z_at_t0"] - 1.0) > 0.01:
+        bad.append(f"{n} cells: Z(0) = {r['Z_at_t0']:.4f}, not 1 within 0.01")
+    # No runaway: between frames the front moves at most at Ritter's
+    # shallow-water front speed 2 sqrt(g 2a), i.e. dZ/dT = 2, which no
+    # release from rest can beat; and it has not reached the far wall
+    # (Z = 6) by T = 3.33.
+    t, z = r["frame_t"], r["frame_Z"]
+    scale = math.sqrt(A / (2.0 * G))
+    speed = max((z[i] - z[i - 1]) / ((t[i] - t[i - 1]) / scale) for i in range(1, len(t)))
+    if speed > 2.0:
+        bad.append(f"{n} cells: the front moved at dZ/dT = {speed:.2f} between frames, above Ritter's 2")
+    if r["Z"][-1] > 5.9:
+        bad.append(f"{n} cells: the front is at the far wall by T = 3.33 (Z = {r['Z'][-1]:.2f})")
+    if any(not math.isfinite(x) for x in r["Z"] + r["Z_floor"] + r["Z_connected"]):
+        bad.append(f"{n} cells: a non-finite front")
+    return bad
 
 
 main()
