@@ -26,7 +26,7 @@
 #     left wall of a tank [0, 6a] x [0, depth] x [0, 3a] (depth 0.5 a by
 #     default, as the pbls 3D run);
 #   - gravity 9.81 m/s^2 (the scene's default, -z), no viscosity (Mantaflow's
-#     FLIP has none unless its separate viscosity solver is switched on; the
+#     liquid has none unless its separate viscosity solver is switched on; the
 #     pbls run uses water's 1e-6 m^2/s, whose boundary layer is under 1 mm
 #     here, docs/fluids.md);
 #   - walls: Mantaflow's domain border as obstacle cells on all six sides.
@@ -53,16 +53,17 @@
 #     semi-implicit Euler step at 1000 fps (1.04^2 = 1.082), 0.8% at 100.
 #
 # The front: Z = (x_front + dx/4) / a, where x_front is the largest x of the
-# FLIP particles, dx/4 being half the particles' initial spacing (2 per cell
+# liquid's particles (APIC or FLIP), dx/4 being half the particles' initial spacing (2 per cell
 # per axis), the same convention as pbls's "max x + h/2". Also reported: the
 # connected front (the last particle, walking from the wall in x, before a
 # gap wider than 2 dx) and the floor front (the same over the particles
 # within 2 dx of the floor), as pbls reports them.
 #
 # `--free-fall`: a block of liquid released in the middle of the domain;
-# its lowest particle against z0 - g t^2 / 2 before it lands, which checks
-# that Mantaflow's time and length units are seconds and metres as set here
-# (Blender converts gravity from m/s^2 with the scene's frame rate).
+# its lowest and highest particles and the particles' mean height against
+# g t^2 / 2 until it lands, a check that Mantaflow's units are seconds and
+# metres as set here (Blender converts gravity from m/s^2 with the scene's
+# frame rate). It is what showed the clock's overshoot (above).
 import argparse
 import json
 import math
@@ -141,12 +142,13 @@ def build(cells, depth, fps, cfl, substeps_max, cache, free_fall, method="APIC")
     ds.resolution_max = 6 * cells + 2 * PAD
     for side in ("front", "back", "left", "right", "top", "bottom"):
         setattr(ds, "use_collision_border_" + side, True)
-    # The FLIP particles become a particle system we can read. Its RNA
+    # The liquid's particles (FLIP or APIC alike) become a particle system
+    # we can read. Its RNA
     # update (which adds that system) runs only on a change, and the flag may
     # already be set: clear it first.
     ds.use_flip_particles = False
     ds.use_flip_particles = True
-    # Particles in the whole liquid (classic FLIP), not only in Mantaflow's
+    # Particles in the whole liquid, not only in Mantaflow's
     # default narrow band of 3 cells under the surface, so that the particle
     # count measures the volume. The front is read from the surface
     # particles either way.
@@ -301,7 +303,7 @@ def run(cells, args):
 def main():
     args = parse()
     out = {"benchmark": "blender-mantaflow-dam-break", "blender": bpy.app.version_string, "a": A,
-           "front": "max x of the FLIP particles + dx/4 (half their initial spacing); frames interpolated linearly",
+           "front": "max x of the liquid's particles + dx/4 (half their initial spacing); frames interpolated linearly",
            "walls": "Mantaflow domain border obstacles (free-slip)", "viscosity": 0.0, "runs": []}
     for c in args.cells:
         out["runs"].append(run(c, args))
