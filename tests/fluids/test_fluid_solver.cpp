@@ -360,8 +360,10 @@ namespace {
 // 2D curve as h falls). The cause is not the reading of the front (the
 // farthest particle, the connected front and the floor's leading edge
 // agree to 0.01), nor the start (settled or at rho0: within 0.01), nor c0
-// (21 or 26 m/s: within 0.01); the likeliest is the experiment's gate,
-// which took time to lift (sec. 5). Half the gravity fails the bound
+// (21 or 26 m/s: within 0.01); it is the experiment's release, which took
+// time, against the instant one simulated: Blender's Mantaflow, an
+// independent incompressible grid solver, leads the data as much (21.8% at
+// 20 cells per a against pbls's 19.7% at a/20 in 3D; sec. 5). Half the gravity fails the bound
 // (26%). The front must also move at all: Z(3.33) > 3. Run at cfl 0.5,
 // the method's bound (the benchmark runs 0.25: the 2D front agrees within
 // 0.01 at every T), to keep each case near 5 s.
