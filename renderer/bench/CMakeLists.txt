@@ -26,6 +26,7 @@ add_library(pbls_bench STATIC
   bench_chapter7_wcsph.cpp
   bench_chapter7_filter.cpp
   bench_frame.cpp
+  bench_process.cpp
   bench_render.cpp
   bench_vs_openvdb.cpp
   openvdb_reference.cpp

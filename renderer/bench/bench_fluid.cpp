@@ -13,6 +13,7 @@
 // solver's message and "failed": true, never hidden.
 #include "render/bench/benchmarks.h"
 #include "render/cli/args.h"
+#include "bench_process.h"
 
 #include "pbls/base/error.h"
 #include "pbls/base/timing.h"
@@ -158,47 +159,12 @@ int bench_fluid_tank(int argc, char** argv) {
 
 namespace fs = std::filesystem;
 
-// `name` if it holds a '/', else the first executable `name` on PATH; ""
-// when there is none.
-std::string executable_on_path(const std::string& name) {
-  if (name.find('/') != std::string::npos) return access(name.c_str(), X_OK) == 0 ? name : "";
-  const char* path = std::getenv("PATH");
-  std::stringstream dirs(path ? path : "");
-  for (std::string d; std::getline(dirs, d, ':');) {
-    const fs::path p = fs::path(d.empty() ? "." : d) / name;
-    if (access(p.c_str(), X_OK) == 0 && !fs::is_directory(p)) return p.string();
-  }
-  return "";
-}
-
-// Runs argv with its stdout and stderr to `log`; the exit code.
-int run_logged(const std::vector<std::string>& argv, const fs::path& log) {
-  const pid_t pid = fork();
-  if (pid < 0) throw Error("bench fluid-dam-break: fork: " + std::string(std::strerror(errno)));
-  if (pid == 0) {
-    if (FILE* f = std::fopen(log.c_str(), "w")) {
-      dup2(fileno(f), 1);
-      dup2(fileno(f), 2);
-    }
-    std::vector<char*> a;
-    for (const std::string& x : argv) a.push_back(const_cast<char*>(x.c_str()));
-    a.push_back(nullptr);
-    execv(a[0], a.data());
-    std::fprintf(stderr, "cannot run %s: %s\n", a[0], std::strerror(errno));
-    _exit(127);
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
 // Blender's Mantaflow on the 3D problem (tests/fluids/blender_dam_break.py:
 // the same column, tank and depth 0.5 a, the same T values and front
 // readings), its JSON as the script wrote it; {"skipped": reason} when
 // Blender or the script is missing, {"failed": ...} when the run fails.
 Json mantaflow_dam_break(const std::string& blender_name, const std::string& script, const std::string& cells) {
-  const std::string blender = executable_on_path(blender_name);
+  const std::string blender = find_on_path(blender_name);
   if (blender.empty()) return Json{{"skipped", "Blender not found (" + blender_name + ")"}};
   if (!fs::exists(script)) return Json{{"skipped", "the Mantaflow script is missing: " + script}};
   std::vector<std::string> cmd = {blender, "-b", "--factory-startup", "-noaudio", "--python", script, "--"};
@@ -216,7 +182,7 @@ Json mantaflow_dam_break(const std::string& blender_name, const std::string& scr
   cmd.push_back("--out");
   cmd.push_back(out.string());
   const Clock::time_point t0 = Clock::now();
-  const int rc = run_logged(cmd, log);
+  const int rc = run_logged(cmd, log, "bench fluid-dam-break");
   Json j;
   std::ifstream in(out);
   if (rc != 0 || !in) {

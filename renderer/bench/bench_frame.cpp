@@ -23,6 +23,7 @@
 #include "pbls/base/timing.h"
 #include "render/bench/benchmarks.h"
 #include "render/imaging/image.h"
+#include "bench_process.h"
 
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
@@ -53,39 +54,6 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr double kPi = 3.14159265358979323846;
-
-std::string find_on_path(const std::string& name) {
-  if (name.find('/') != std::string::npos) return access(name.c_str(), X_OK) == 0 ? name : "";
-  const char* path = std::getenv("PATH");
-  std::stringstream dirs(path ? path : "");
-  for (std::string d; std::getline(dirs, d, ':');) {
-    const fs::path p = fs::path(d.empty() ? "." : d) / name;
-    if (access(p.c_str(), X_OK) == 0 && !fs::is_directory(p)) return p.string();
-  }
-  return "";
-}
-
-// Runs argv with stdout and stderr to `log`; returns the exit code.
-int run(const std::vector<std::string>& argv, const fs::path& log) {
-  const pid_t pid = fork();
-  if (pid < 0) throw Error("bench frame: fork: " + std::string(std::strerror(errno)));
-  if (pid == 0) {
-    if (FILE* f = std::fopen(log.c_str(), "w")) {
-      dup2(fileno(f), 1);
-      dup2(fileno(f), 2);
-    }
-    std::vector<char*> a;
-    for (const std::string& s : argv) a.push_back(const_cast<char*>(s.c_str()));
-    a.push_back(nullptr);
-    execv(a[0], a.data());
-    std::fprintf(stderr, "bench frame: cannot run %s: %s\n", a[0], std::strerror(errno));
-    _exit(127);
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
 
 std::string tail_of(const fs::path& log) {
   std::ifstream in(log);
@@ -255,10 +223,10 @@ int bench_frame(int argc, char** argv) {
       const std::string name = ls ? "level_set" : "triangles";
       const fs::path log = dir / (name + ".log");
       const auto t0 = Clock::now();
-      const int rc = run({self, "render", (dir / (name + ".json")).string(), "--out", dir.string(), "--threads",
+      const int rc = run_logged({self, "render", (dir / (name + ".json")).string(), "--out", dir.string(), "--threads",
                           std::to_string(threads), "--no-cache", "--quiet", "--stats",
                           (dir / (name + ".stats.json")).string()},
-                         log);
+                                log, "bench frame");
       const double s = seconds_since(t0);
       if (rc != 0) throw Error("bench frame: pbls render of " + name + " failed (exit " + std::to_string(rc) + "):\n" + tail_of(log));
       (ls ? t_ls : t_tri).push_back(s);
@@ -270,10 +238,10 @@ int bench_frame(int argc, char** argv) {
       const fs::path log = dir / "compare" / "level_set.log";
       ::setenv("PBLS_BLOCK_AFTER", std::to_string(*cmp_after).c_str(), 1);
       const auto t0 = Clock::now();
-      const int rc = run({self, "render", (dir / "level_set.json").string(), "--out", (dir / "compare").string(),
+      const int rc = run_logged({self, "render", (dir / "level_set.json").string(), "--out", (dir / "compare").string(),
                           "--threads", std::to_string(threads), "--no-cache", "--quiet", "--stats",
                           (dir / "compare" / "level_set.stats.json").string()},
-                         log);
+                                log, "bench frame");
       const double s = seconds_since(t0);
       ::unsetenv("PBLS_BLOCK_AFTER");
       if (rc != 0) throw Error("bench frame: pbls render of the compared level set failed (exit " + std::to_string(rc) + "):\n" + tail_of(log));
@@ -296,7 +264,7 @@ int bench_frame(int argc, char** argv) {
       cmd.push_back("--target");
       for (const auto& s : v3(target)) cmd.push_back(s);
       fs::remove(dir / "cycles.json");
-      const int rc = run(cmd, log);
+      const int rc = run_logged(cmd, log, "bench frame");
       const double wall = seconds_since(t0);
       if (rc != 0 || !fs::exists(dir / "cycles.json"))
         throw Error("bench frame: Blender failed (exit " + std::to_string(rc) + "):\n" + tail_of(log));
