@@ -3,6 +3,7 @@
 #include "pbls/evolution/fluid_surface.h"
 
 #include "pbls/base/error.h"
+#include "pbls/evolution/volume.h"
 
 #include <algorithm>
 #include <cmath>
@@ -85,6 +86,87 @@ struct ParticleHash {
         }
   }
 };
+
+// The march (marching.h) takes each point's sign from the side of its
+// closest surface sample, which is what an advected level set needs (a
+// sign that was wrong once must not survive). Here the input's sign is the
+// definition: F < 1/2 is outside, and the balls only add inside. Where a
+// sheet thinner than the sampling gives samples whose normals disagree,
+// the side rule flips whole regions: a drop running off a capsule as a
+// film one particle thick made the air above the film and the capsule's
+// inside water, 595 points, twice the fluid's volume (tests/render/
+// test_fluid_scene.cpp, the split). So the march gives the distances and
+// the input the signs: phi = sign(input) |marched|, the magnitude still the
+// distance to the nearest surface sample. Counts the points changed.
+RedistanceReport redistance_keeping_signs(LevelSet<3>& ls, size_t& restored) {
+  const std::vector<float> input = ls.points().value;
+  RedistanceReport rep = redistance(ls);
+  std::vector<float> values = ls.points().value;
+  size_t n = 0;
+  for (size_t i = 0; i < values.size(); ++i)
+    if (input[i] != 0.0f && (input[i] < 0.0f) != (values[i] < 0.0f)) {
+      values[i] = std::copysign(std::abs(values[i]), input[i]);
+      ++n;
+    }
+  if (n > 0) ls.set_values(values);
+  restored += n;
+  return rep;
+}
+
+// The global volume correction (fluid_surface.h, "Volume correction"):
+// phi <- phi + c with V(c) = target, by secant steps on V(c) ~ V(0) - A c.
+// Leaves the best offset tried in the level set.
+void correct_volume(FluidSurface& s, double target, double h, double max_offset) {
+  FluidVolumeCorrection& vc = s.volume;
+  vc.applied = true;
+  vc.target = target;
+  const std::vector<float> base = s.level_set.points().value;
+  VolumeParams vp;
+  vp.coarse = false;  // the error indicator is the caller's to ask for
+  // Particles sample all of the water: what no point reaches is air, or an
+  // obstacle the water wraps (a drop split by a capsule encloses it).
+  vp.unsupported_outside = true;
+  auto shift = [&](double c) {
+    std::vector<float> values = base;
+    for (float& v : values) v = float(double(v) + c);
+    s.level_set.set_values(values);
+  };
+  auto volume = [&] {
+    ++vc.evaluations;
+    return measure_volume(s.level_set, vp).volume;
+  };
+  vc.before = vc.after = volume();
+  // 1e-4 relative: a hundredth of the 1% the water's volume must keep, and
+  // above the quadrature's own error on a resolved body (a sampled sphere
+  // of radius 5 h: 7e-6 at cells h / 2, bench fluid-volume).
+  const double tol = 1e-4 * target;
+  if (!(vc.before > 0.0) || std::abs(vc.before - target) <= tol || !(max_offset > 0.0)) return;
+  // A trial shift of 0.05 h towards the target: small enough that the
+  // curvature term of V(c) is negligible on bodies of a few h, large
+  // enough to dwarf the float rounding of phi.
+  double c0 = 0.0, v0 = vc.before;
+  double c1 = std::copysign(std::min(0.05 * h, max_offset), vc.before - target);
+  shift(c1);
+  double v1 = volume();
+  double best_c = std::abs(v1 - target) < std::abs(v0 - target) ? c1 : c0;
+  double best_v = best_c == c1 ? v1 : v0;
+  for (int step = 0; step < 3 && std::abs(best_v - target) > tol && v0 != v1; ++step) {
+    double c = c1 + (v1 - target) * (c1 - c0) / (v0 - v1);
+    if (!std::isfinite(c)) break;
+    if (std::abs(c) >= max_offset) c = std::copysign(max_offset, c), vc.clamped = true;
+    c0 = c1, v0 = v1;
+    c1 = c;
+    shift(c1);
+    v1 = volume();
+    if (std::abs(v1 - target) < std::abs(best_v - target)) best_c = c1, best_v = v1;
+    if (vc.clamped) break;
+  }
+  // The secant can overshoot only where V jumps (a thin part opening or
+  // closing under the shift); then the smaller error wins.
+  if (best_c != c1) shift(best_c);
+  vc.offset = best_c;
+  vc.after = best_v;
+}
 
 }  // namespace
 
@@ -176,7 +258,7 @@ FluidSurface build_fluid_surface(const std::vector<Vec3d>& x, const std::vector<
   FluidSurface out;
   out.particles = x.size();
   out.level_set = LevelSet<3>(std::move(cloud), lp);
-  out.redistance = redistance(out.level_set);
+  out.redistance = redistance_keeping_signs(out.level_set, out.signs_restored);
   if (params.curvature_correction) {
     // phi - sigma^2 kappa / 2, sigma^2 = RF^2 / 15 (file comment); kappa of
     // the parallel surface through each point, from the fits. Bounded by
@@ -231,9 +313,10 @@ FluidSurface build_fluid_surface(const std::vector<Vec3d>& x, const std::vector<
       // Marching once more from the union's zero set makes phi its signed
       // distance everywhere.
       out.level_set.set_values(values);
-      out.redistance = redistance(out.level_set);
+      out.redistance = redistance_keeping_signs(out.level_set, out.signs_restored);
     }
   }
+  if (params.volume_correction) correct_volume(out, double(x.size()) * h3, h, double(params.max_volume_offset) * h);
   return out;
 }
 

@@ -158,7 +158,7 @@ VolumeEstimate lattice_volume(const Box<D>& dom, double h, double eps, Classify&
 }
 
 template <int D>
-VolumeEstimate level_set_volume(const LevelSet<D>& ls, double h, double eps) {
+VolumeEstimate level_set_volume(const LevelSet<D>& ls, double h, double eps, bool unsupported_outside) {
   const PointCloud<D>& c = ls.points();
   const NeighborGrid<D>& grid = ls.grid();
   const float reach = grid.cell_size();  // the largest kernel radius
@@ -214,12 +214,12 @@ VolumeEstimate level_set_volume(const LevelSet<D>& ls, double h, double eps) {
   auto cell = [&](const VecD<D>& xd) -> double {
     const Vec<D> x = xd.template cast<float>();
     const DolbowSample<D> s = ls.template dolbow<kValue | kGradient>(x);
-    if (!s.valid()) return far_sign_inside(x) ? -1e30 : 1e30;
+    if (!s.valid()) return !unsupported_outside && far_sign_inside(x) ? -1e30 : 1e30;
     const double g = double(s.gradient.norm());
     if (!(g > 1e-6)) return s.value < 0.0f ? -1e30 : 1e30;
     return double(s.value) / g;
   };
-  auto empty_inside = [&](const Box<D>& box) { return far_sign_inside(box.center()); };
+  auto empty_inside = [&](const Box<D>& box) { return !unsupported_outside && far_sign_inside(box.center()); };
   return lattice_volume<D>(dom, h, eps, classify, cell, empty_inside);
 }
 
@@ -255,8 +255,10 @@ VolumeEstimate measure_volume(const LevelSet<D>& ls, const VolumeParams& params)
   check_params(params, false);
   if (ls.empty()) return {};
   const double h = params.cell > 0.0f ? double(params.cell) : 0.25 * double(ls.radius());
-  VolumeEstimate est = level_set_volume(ls, h, double(params.smoothing) * h);
-  if (params.coarse) est.coarse_volume = level_set_volume(ls, 2.0 * h, 2.0 * double(params.smoothing) * h).volume;
+  VolumeEstimate est = level_set_volume(ls, h, double(params.smoothing) * h, params.unsupported_outside);
+  if (params.coarse)
+    est.coarse_volume =
+        level_set_volume(ls, 2.0 * h, 2.0 * double(params.smoothing) * h, params.unsupported_outside).volume;
   return est;
 }
 

@@ -7,7 +7,8 @@
 // read back and its level set measured:
 //   - volume: measure_volume (pbls/evolution/volume.h), the region phi < 0
 //     by a smoothed-Heaviside quadrature at cells of R / 4 = h / 2 (R the
-//     level set's kernel radius, 2 h by default);
+//     level set's kernel radius, 2 h by default), what no point reaches
+//     outside (unsupported_outside: the particles sample all of the water);
 //   - components: count_components (topology.h) at cells of R / 2 = h;
 //   - the particles' own volume, h^3 sum_i rho0 / rho_i (each particle has
 //     the mass rho0 h^3 of its lattice cell): the fluid's compression,
@@ -22,6 +23,11 @@
 // and --kernel-radius:
 // one simulation (--dir) then serves to compare surface designs, since
 // the particles do not depend on the surface.
+// Each frame also reports the builder's volume correction
+// (fluid_surface.h): the volume before the offset (its ratio to frame 0's,
+// "uncorrected_volume_ratio") and the offset in h, from rebuilding the
+// frame's surface; --no-volume-correction rebuilds without it and
+// --measure-only measures existing caches without simulating.
 // The particle count times h^3 is constant by construction (no inflow, no
 // particle leaving) and proves nothing about the surface; it is printed
 // only to show what the level set is compared with.
@@ -142,6 +148,8 @@ struct Rebuild {
   bool on = false;
   double ball_radius = FluidSurfaceParams{}.ball_radius;
   double radius_factor = FluidSurfaceParams{}.radius_factor;
+  bool volume_correction = FluidSurfaceParams{}.volume_correction;
+  bool measure_only = false;  // --measure-only: no simulation, the caches in --dir as they are
 };
 
 Json run_scene(const fs::path& scene, const fs::path& out, const std::optional<std::string>& frames,
@@ -155,11 +163,23 @@ Json run_scene(const fs::path& scene, const fs::path& out, const std::optional<s
   opt.claim = false;
   opt.frames = frames;
   const auto t0 = Clock::now();
-  const SequenceReport rep = render_sequence(scene.string(), opt);
+  SequenceReport rep;
+  if (rebuild.measure_only) {
+    // The caches already in `out`, frames 0, 1, ... while they exist (their
+    // fingerprint unchecked: the particles are what is measured).
+    rep.range.first = 0;
+    rep.range.last = -1;
+    while (fs::exists(frame_file(out, scene.stem().string(), rep.range.last + 1, "ply"))) ++rep.range.last;
+    if (rep.range.last < 0) throw Error("bench fluid-volume: --measure-only: no frame 0 cache in " + out.string());
+  } else {
+    rep = render_sequence(scene.string(), opt);
+  }
   const double sim_seconds = seconds_since(t0);
   const std::string name = scene.stem().string();
   Json list = Json::array();
   double v0 = 0.0, p0 = 0.0, worst = 0.0, worst_p = 0.0, worst_offset = 0.0;
+  double u0 = 0.0, worst_u = 0.0, worst_c = 0.0;  // the uncorrected volume, the offset
+  size_t clamped = 0;
   int worst_frame = -1;
   size_t bodies_min = SIZE_MAX, bodies_max = 0, merges = 0, splits = 0, last_bodies = 0;
   const auto t1 = Clock::now();
@@ -169,14 +189,22 @@ Json run_scene(const fs::path& scene, const fs::path& out, const std::optional<s
     const PointCloud<3> in = input_order_points(c.level_set);
     std::vector<Vec3d> x(size_t(c.particles));
     for (size_t i = 0; i < x.size(); ++i) x[i] = in.position(i).cast<double>();
+    // The builder's own report of its volume correction (the volume before
+    // the offset, the offset): from a rebuild, which with the cached
+    // surface is the same builder on the same particles.
+    FluidSurfaceParams fp;
+    fp.spacing = h;
     if (rebuild.on) {
-      FluidSurfaceParams fp;
-      fp.spacing = h;
       fp.ball_radius = float(rebuild.ball_radius);
       fp.radius_factor = float(rebuild.radius_factor);
-      c.level_set = build_fluid_surface(x, {}, fp).level_set;
+      fp.volume_correction = rebuild.volume_correction;
     }
-    const VolumeEstimate ve = measure_volume(c.level_set);
+    FluidSurface built = build_fluid_surface(x, {}, fp);
+    const FluidVolumeCorrection vc = built.volume;
+    if (rebuild.on) c.level_set = std::move(built.level_set);
+    VolumeParams vp;
+    vp.unsupported_outside = true;  // particles sample all of the water (volume.h)
+    const VolumeEstimate ve = measure_volume(c.level_set, vp);
     const ComponentCount cc = count_components(c.level_set);
     // Particles outside their own surface (phi > 0 at the particle).
     size_t outside = 0;
@@ -196,7 +224,14 @@ Json run_scene(const fs::path& scene, const fs::path& out, const std::optional<s
     double inv = 0.0;
     for (const double d : c.density) inv += rho0 / d;
     const double pv = h * h * h * inv, nv = double(c.particles) * h * h * h;
-    if (k == rep.range.first) v0 = ve.volume, p0 = pv;
+    // Uncorrected: the builder's volume before its offset, or the measured
+    // one when the correction is off (the surface measured is then that).
+    const double before = vc.applied ? vc.before : ve.volume;
+    if (k == rep.range.first) v0 = ve.volume, p0 = pv, u0 = before;
+    const double uratio = before / u0;
+    worst_u = std::max(worst_u, std::abs(uratio - 1.0));
+    worst_c = std::max(worst_c, std::abs(vc.offset) / h);
+    clamped += vc.clamped;
     const double ratio = ve.volume / v0, pratio = pv / p0;
     if (std::abs(ratio - 1.0) > worst) worst = std::abs(ratio - 1.0), worst_frame = k;
     worst_p = std::max(worst_p, std::abs(pratio - 1.0));
@@ -219,6 +254,9 @@ Json run_scene(const fs::path& scene, const fs::path& out, const std::optional<s
                     {"volume", ve.volume},
                     {"volume_ratio", ratio},
                     {"quadrature_indicator", ve.indicator() / ve.volume},
+                    {"uncorrected_volume_ratio", uratio},
+                    {"volume_offset_in_h", vc.offset / h},
+                    {"volume_correction_clamped", vc.clamped},
                     {"particle_volume_ratio", pratio},
                     {"surface_over_particle_volume", ve.volume / pv},
                     {"surface_over_n_h3", ve.volume / nv},
@@ -245,6 +283,10 @@ Json run_scene(const fs::path& scene, const fs::path& out, const std::optional<s
           {"max_abs_volume_dev", worst},
           {"max_abs_volume_dev_frame", worst_frame},
           {"max_abs_particle_volume_dev", worst_p},
+          {"volume_correction", rebuild.on ? Json(rebuild.volume_correction) : Json("as cached")},
+          {"max_abs_uncorrected_volume_dev", worst_u},
+          {"max_abs_volume_offset_in_h", worst_c},
+          {"frames_clamped", clamped},
           {"max_abs_surface_vs_particle_volume", worst_offset},
           {"bodies_min", bodies_min},
           {"bodies_max", bodies_max},
@@ -275,6 +317,10 @@ int bench_fluid_volume(int argc, char** argv) {
   args.add_option("--kernel-radius", "R", "with --rebuild: the level set's kernel radius in h")
       .number(1.0, 4.0)
       .default_text("the builder's default");
+  args.add_flag("--no-volume-correction", "with --rebuild: leave out the builder's volume correction");
+  args.add_flag("--measure-only",
+                "with --rebuild and --dir: simulate nothing, measure the caches already in DIR/<scene name> (from "
+                "frame 0 while they exist, whatever solver wrote them)");
   args.add_flag("--json", "print JSON (always JSON)");
   args.parse(argc, argv);
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism,
@@ -283,6 +329,10 @@ int bench_fluid_volume(int argc, char** argv) {
   rebuild.on = args.flag("rebuild");
   if (args.get("ball-radius")) rebuild.ball_radius = args.number("ball-radius");
   if (args.get("kernel-radius")) rebuild.radius_factor = args.number("kernel-radius");
+  if (args.flag("no-volume-correction")) rebuild.volume_correction = false;
+  rebuild.measure_only = args.flag("measure-only");
+  if (rebuild.measure_only && (!rebuild.on || !args.get("dir")))
+    throw Error("bench fluid-volume: --measure-only needs --rebuild and --dir (it measures existing caches)");
   const std::vector<std::string> scenes =
       args.get("scene") ? std::vector<std::string>{*args.get("scene")}
                         : std::vector<std::string>{"scenes/dam_break.json", "scenes/splash.json"};

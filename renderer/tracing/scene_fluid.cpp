@@ -187,6 +187,7 @@ std::shared_ptr<const SimulationPlan> read_fluid(const JsonValue& v, SceneBuilde
   if (const auto s = v.find("surface")) {
     fluid->surface.band = s->real_or("band", fluid->surface.band, 1.0, 20.0);
     fluid->surface.radius_factor = s->real_or("kernel_radius", fluid->surface.radius_factor, 1.5, 4.0);
+    fluid->surface.volume_correction = s->boolean_or("volume_correction", fluid->surface.volume_correction);
   }
   fluid->surface.spacing = p.spacing;
 
@@ -254,7 +255,8 @@ std::shared_ptr<const SimulationPlan> read_fluid(const JsonValue& v, SceneBuilde
                              // The solver and the surface builder are part of what a cache is.
                              // fluid-2: the caches carry the density (sequence.h).
                              // fluid-3: the surface is the union with the particles' balls.
-                             {"method", "fluid-3"}};
+                             // fluid-4: the surface's volume is corrected to N h^3.
+                             {"method", "fluid-4"}};
   plan->key = fingerprint(identity.dump());
   plan->fluid = fluid;
   return plan;

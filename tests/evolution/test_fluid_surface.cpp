@@ -57,6 +57,7 @@ BallResult ball(double h, bool correction) {
   FluidSurfaceParams fp;
   fp.spacing = h;
   fp.curvature_correction = correction;
+  fp.volume_correction = false;  // the construction's own accuracy (the correction is tested below)
   const FluidSurface s = build_fluid_surface(x, {}, fp);
   const double fluid = double(x.size()) * h * h * h;
   VolumeParams vp;
@@ -99,6 +100,10 @@ TEST_CASE("fluid surface: a ball of particles, volume and surface against exact,
   CHECK(plain.volume_error < b[2].volume_error);
 }
 
+// (The ball, box and ball-design tests measure the surface without its
+// volume correction: what they guard is the construction's own accuracy,
+// which the correction would hide; the correction has its own tests at the
+// end.)
 // A box of side a filled exactly by the lattice: N h^3 = a^3. The faces are
 // flat, where the half-space inversion is exact: the zero set at each face
 // centre within 0.02 h (the lattice sum's aliasing, 0.3% of F at R_F = 3 h,
@@ -120,6 +125,7 @@ TEST_CASE("fluid surface: a box of particles, faces exact and the edge rounding 
     REQUIRE(std::abs(double(x.size()) * h * h * h - a * a * a) < 1e-9);
     FluidSurfaceParams fp;
     fp.spacing = h;
+    fp.volume_correction = false;  // the construction's own accuracy
     const FluidSurface s = build_fluid_surface(x, {}, fp);
     const float m = float(a / 2);
     const Vec<3> faces[6] = {{0, m, m}, {float(a), m, m}, {m, 0, m}, {m, float(a), m}, {m, m, 0}, {m, m, float(a)}};
@@ -181,6 +187,7 @@ Enclosed enclosed(const std::vector<Vec3d>& x, double h, float ball_radius = Flu
   FluidSurfaceParams fp;
   fp.spacing = h;
   fp.ball_radius = ball_radius;
+  fp.volume_correction = false;  // what the balls do (the correction would hide it; tested below)
   const FluidSurface s = build_fluid_surface(x, {}, fp);
   VolumeParams vp;
   vp.coarse = false;
@@ -210,7 +217,7 @@ std::vector<Vec3d> slab(double h, int nx, int ny, int nz, double jitter, unsigne
 // the balls its indicator peaks at 0.12 (no surface at all, and the fits
 // beyond the band made 10 to 24 h^3 of spurious inside). With r0 = 0.5 h
 // it must be inside its surface and enclose h^3 on average within 15%
-// (measured 0.75 to 1.08 h^3, mean 0.90: a ball under h on nodes of spacing
+// (measured 0.75 to 1.08 h^3, mean 0.88: a ball under h on nodes of spacing
 // h with a kernel radius of 2 h depends on where it sits), each offset
 // within [0.5, 1.5] h^3. The radius of the particle's own volume, 0.62 h,
 // encloses 1.48 to 1.76 h^3 (the interpolation fattens it): the mean test
@@ -237,9 +244,9 @@ TEST_CASE("fluid surface: an isolated particle is inside its surface and enclose
 // A sheet one particle thick, disordered (+-h/4 per axis, the state of
 // the dam break's sheets after the impact): the indicator alone loses two
 // thirds of it (measured 0.37 N h^3, 159 of the 256 particles outside);
-// with the balls it encloses N h^3 within 10% (measured +5.9%: the kernel
+// with the balls it encloses N h^3 within 10% (measured +2.5%: the kernel
 // radius of 2 h cannot carry a body thinner than about h, and rounds it
-// up), and at most 2% of the particles lie outside (measured 3 of 256:
+// up), and at most 2% of the particles lie outside (measured 4 of 256:
 // every particle's own sample is inside, but the fits blended from its
 // neighbours' can put the zero set just inside a particle of a sheet this
 // thin; restoring -r_p at those samples after the march did not move
@@ -265,7 +272,7 @@ TEST_CASE("fluid surface: a disordered one-particle sheet and a filament keep th
 // lies h/2 beyond the outermost layer, exactly the cells' faces): within
 // 0.3% of N h^3 (measured -0.03%; balls of 0.5 h on every particle, not
 // tapered: +1.2%, which fails). The same block disordered by +-h/4: within
-// 1% (measured +0.16%).
+// 1% (measured +0.08%).
 TEST_CASE("fluid surface: the balls leave a rest block as the indicator makes it") {
   const double h = 0.01;
   const Enclosed b = enclosed(slab(h, 10, 10, 10, 0.0, 1), h), j = enclosed(slab(h, 10, 10, 10, 0.5, 5), h);
@@ -300,4 +307,84 @@ TEST_CASE("fluid surface: finite and identical for any thread count") {
   }
   CHECK(differ == 0);
   CHECK(nonfinite == 0);
+}
+
+// The volume correction (fluid_surface.h, "Volume correction").
+//
+// On a lattice ball of radius r = 10 h the uncorrected surface encloses
+// +0.36% of N h^3 (the ball test above). The offset must be the one the
+// geometry predicts, c = (V_before - N h^3) / A with A = 4 pi r_N^2 the
+// area of the sphere of volume N h^3 (V(c) = V(0) - A c to first order),
+// within 5% (the second-order term is c / r ~ 1e-4 of it; 5% allows the
+// surface's own wobble of 0.09 h about the sphere, which changes its area
+// by less than 1%); afterwards the volume within 1e-4 relative (the
+// correction's tolerance); every value moved by exactly c (the fits
+// reproduce constants: float rounding of the values, 1e-6 h); no particle
+// outside.
+TEST_CASE("fluid surface: the volume correction offsets a ball by the amount its area predicts") {
+  const double h = 0.03, r = 0.3;
+  const Vec3d ctr(0.0137, -0.0071, 0.0093);
+  const auto x = lattice(h, -0.4, 0.4, [&](const Vec3d& p) { return (p - ctr).norm() < r; });
+  FluidSurfaceParams fp;
+  fp.spacing = h;
+  fp.volume_correction = false;
+  const FluidSurface plain = build_fluid_surface(x, {}, fp);
+  fp.volume_correction = true;
+  const FluidSurface s = build_fluid_surface(x, {}, fp);
+  const FluidVolumeCorrection& vc = s.volume;
+  const double target = double(x.size()) * h * h * h, rN = std::cbrt(3.0 * target / (4.0 * kPi));
+  const double predicted = (vc.before - target) / (4.0 * kPi * rN * rN);
+  std::printf("ball volume correction: before %+.5f, after %+.2e, offset %.5f h (predicted %.5f h), %d measures\n",
+              vc.before / target - 1.0, vc.after / target - 1.0, vc.offset / h, predicted / h, vc.evaluations);
+  REQUIRE(vc.applied);
+  CHECK(!vc.clamped);
+  CHECK(vc.target == doctest::Approx(target).epsilon(1e-12));
+  CHECK(std::abs(vc.before / target - 1.0) > 1e-3);  // there is something to correct
+  CHECK(std::abs(vc.offset - predicted) < 0.05 * std::abs(predicted));
+  CHECK(std::abs(vc.after / target - 1.0) < 1e-4);
+  VolumeParams vp;
+  vp.coarse = false;
+  CHECK(std::abs(measure_volume(s.level_set, vp).volume / target - 1.0) < 1e-4);
+  const std::vector<float> a = input_order_points(plain.level_set).value, b = input_order_points(s.level_set).value;
+  REQUIRE(a.size() == b.size());
+  double worst = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(double(b[i]) - double(a[i]) - vc.offset));
+  CHECK(worst < 1e-6 * h);
+  size_t outside = 0;
+  for (const Vec3d& p : x) outside += s.level_set.value(p.cast<float>()) > 0.0f;
+  CHECK(outside == 0);
+}
+
+// Where the construction is furthest off: the disordered one-particle
+// sheet (+2.5% uncorrected) and a disordered block with a sheet above it
+// and three isolated particles (+0.29%). Corrected: within 1e-4 of N h^3,
+// the offset a small fraction of h (the sheet's excess over its two faces,
+// 2 N h^2: 0.0125 h predicted, 0.0094 h measured), asked under 0.1 h, and
+// the particles left outside at most 2% (measured 4 of 256 and 1 of 323).
+// With a clamp of 0.001 h the correction stops there and says so.
+TEST_CASE("fluid surface: the volume correction on a disordered sheet, spray, and its clamp") {
+  const double h = 0.01;
+  std::vector<Vec3d> mixed = slab(h, 8, 8, 4, 0.5, 21);
+  for (const Vec3d& p : slab(h, 8, 8, 1, 0.5, 22)) mixed.push_back(p + Vec3d(0, 0, 7 * h));
+  for (int i = 0; i < 3; ++i) mixed.push_back(Vec3d((2 + 2.7 * i) * h, 3.3 * h, 12.4 * h));
+  for (const std::vector<Vec3d>& x : {slab(h, 16, 16, 1, 0.5, 11), mixed}) {
+    FluidSurfaceParams fp;
+    fp.spacing = h;
+    const FluidSurface s = build_fluid_surface(x, {}, fp);
+    const FluidVolumeCorrection& vc = s.volume;
+    size_t outside = 0;
+    for (const Vec3d& p : x) outside += s.level_set.value(p.cast<float>()) > 0.0f;
+    std::printf("%zu particles: before %+.5f, after %+.2e, offset %.4f h, %d measures, outside %zu\n", x.size(),
+                vc.before / vc.target - 1.0, vc.after / vc.target - 1.0, vc.offset / h, vc.evaluations, outside);
+    CHECK(std::abs(vc.before / vc.target - 1.0) > 1e-3);
+    CHECK(std::abs(vc.after / vc.target - 1.0) < 1e-4);
+    CHECK(std::abs(vc.offset) < 0.1 * h);
+    CHECK(!vc.clamped);
+    CHECK(double(outside) <= 0.02 * double(x.size()));
+    fp.max_volume_offset = 0.001f;
+    const FluidSurface c = build_fluid_surface(x, {}, fp);
+    CHECK(c.volume.clamped);
+    CHECK(std::abs(c.volume.offset) == doctest::Approx(0.001 * h).epsilon(1e-9));
+    CHECK(std::abs(c.volume.after - vc.target) > std::abs(vc.after - vc.target));
+  }
 }

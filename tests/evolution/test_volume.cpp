@@ -53,6 +53,28 @@ TEST_CASE("volume: a sampled level set measures its shape's volume, hollow or fi
     // core must count as inside (nearest-point extrapolation).
     CHECK(std::abs(e.volume / s.volume() - 1.0) < 5e-5);
     CHECK(e.decided_blocks > 0);
+    // unsupported_outside (what a fluid surface's measure uses): the filled
+    // sample is measured bit for bit as before (every cell inside is
+    // supported). The band's core beyond the deepest points' support, a
+    // ball of radius rc = r - band - R = 0.07 (10% of the sphere), is no
+    // longer inside, except where a block of 8^3 cells touched only by
+    // negative supports is decided inside as a whole (volume.h): the core
+    // can shrink by up to a block's diagonal, 0.069, so the shell measures
+    // between 0.898 (1% slack below) and, asked, under 0.99 (measured 0.973).
+    VolumeParams vp;
+    vp.unsupported_outside = true;
+    const double u = measure_volume(ls, vp).volume;
+    float deepest = 0.0f;
+    for (const float v : ls.points().value) deepest = std::min(deepest, v);
+    const double rc = 0.15 + double(deepest) - 0.02;
+    const double shell = 1.0 - std::pow(rc / 0.15, 3.0);
+    INFO("unsupported outside: ", u / s.volume(), " of the sphere; the shell alone ", shell);
+    if (fill == SampleFill::Inside) {
+      CHECK(u == e.volume);
+    } else {
+      CHECK(u / s.volume() > shell - 0.01);
+      CHECK(u / s.volume() < 0.99);
+    }
   }
   // 2D: a disk's area.
   const Sphere<2> d(VecD<2>(0.5, 0.75), 0.15);

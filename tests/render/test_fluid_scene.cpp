@@ -352,29 +352,20 @@ static size_t particles_outside(const PointCache& c) {
 }
 
 // The volume enclosed by the fluid's level set (phi < 0 of each frame's
-// cache, measured by measure_volume at cells of h / 2: its own error on a
-// sphere of 5 h is under 2e-5, `pbls bench fluid-volume`), through the
-// real plumbing: a drop of radius 5 h falling 1.5 h onto a pool 5 h deep
-// (1,661 particles, h = 1 cm), merging with it. docs/fluids.md sec. 7.
-//  - Frame 0: the surface encloses the particles' cells, N h^3, within 1%
-//    (the issue's bound; measured -0.04%: the ball and the box of
-//    test_fluid_surface.cpp at these sizes are within 0.3%).
-//  - Frames 0 to 2 (the drop falling, the level set's two bodies joining):
-//    within 1% of frame 0 (measured 0.03%).
-//  - Frames 3 to 5 (the neck and the crown): the drop rests on the pool
-//    with a ring of air between them thinner than the indicator's support
-//    3 h, which the smoothed indicator fills: a wedge of gap g(r) ~ r^2 / 2a
-//    under the drop of radius a, filled where g < 2 h, holds about
-//    pi a h (2 h) = 4% of this fluid (+1.2%, +2.6%, +1.6% measured with the
-//    indicator alone). On top of that the particles' balls now keep the
-//    crown's sheet, which the indicator dropped (62 of the 1,661 particles
-//    lay outside it at frame 5), and round it up (a disordered
-//    one-particle sheet encloses +6%, test_fluid_surface.cpp). Measured
-//    +1.6%, +4.2%, +5.4%; the test asks for under 6.5%, far above the
-//    issue's 1%: not met, docs/fluids.md sec. 7. splash.json's faster
-//    impact closes the ring sooner.
+// cache, measured by measure_volume at cells of h / 2, what no point
+// reaches outside: its own error on a sphere of 5 h is under 2e-5, `pbls
+// bench fluid-volume`), through the real plumbing: a drop of radius 5 h
+// falling 1.5 h onto a pool 5 h deep (1,661 particles, h = 1 cm), merging
+// with it. docs/fluids.md sec. 7.
+//  - Every frame within 1% of N h^3 and of frame 0 (the issue's bound):
+//    the builder's volume correction offsets the surface to N h^3 within
+//    1e-4 (fluid_surface.h). Measured within 4e-5. Before the offset the
+//    neck and crown (frames 3 to 5) hold up to +5% (the ring of air under
+//    the drop, thinner than the indicator's support, filled in; `pbls bench
+//    fluid-volume` reports it as uncorrected_volume_ratio).
 //  - Every particle inside its own surface (phi < 0 at it) up to 1% of
-//    them (measured at most 1; without the balls 62 at frame 5).
+//    them (measured at most 6, with the offset; without the balls 62 at
+//    frame 5).
 //  - The particles' own volume h^3 sum rho0 / rho (the fluid's
 //    compression) within 0.5% of frame 0 throughout (measured 0.14%).
 //  - Two bodies at frame 0, one at the end: the merge is seen.
@@ -404,13 +395,12 @@ TEST_CASE("fluid scene: the level set's volume through a drop merging into a poo
     REQUIRE(c.particles == 1661);
     VolumeParams vp;
     vp.coarse = false;
+    vp.unsupported_outside = true;  // the particles sample all of the water (volume.h)
     const double v = measure_volume(c.level_set, vp).volume;
     double p = 0.0;
     for (const double d : c.density) p += h3 * 1000.0 / d;
-    if (k == 0) {
-      v0 = v, p0 = p;
-      CHECK(std::abs(v / (double(c.particles) * h3) - 1.0) < 0.01);
-    }
+    if (k == 0) v0 = v, p0 = p;
+    CHECK(std::abs(v / (double(c.particles) * h3) - 1.0) < 0.01);
     size_t bodies = 0;
     for (const size_t b : count_components(c.level_set).bodies) bodies += b > 8;  // not specks
     if (k == 0) first_bodies = bodies;
@@ -418,7 +408,7 @@ TEST_CASE("fluid scene: the level set's volume through a drop merging into a poo
     const size_t outside = particles_outside(c);
     std::printf("merge frame %d: V/V0 %.5f, particle volume / P0 %.5f, bodies %zu, particles outside %zu\n", k,
                 v / v0, p / p0, bodies, outside);
-    CHECK(std::abs(v / v0 - 1.0) < (k <= 2 ? 0.01 : 0.065));
+    CHECK(std::abs(v / v0 - 1.0) < 0.01);
     CHECK(double(outside) <= 0.01 * double(c.particles));
     CHECK(std::abs(p / p0 - 1.0) < 0.005);
   }
@@ -429,19 +419,17 @@ TEST_CASE("fluid scene: the level set's volume through a drop merging into a poo
 // A split: a drop of radius 5 h falls onto a horizontal capsule (radius 4
 // h) spanning the tank and runs off both sides as two sheets, which break
 // into separate bodies (552 particles, h = 1 cm). Asserted: one body at the
-// start, at least two later (count_components; 3 at frames 8 and 9: the
-// particles' balls keep the sheets joined one frame longer than the
-// indicator alone, which split at frame 7 by losing them), no particle
-// lost, at most 2% of the particles outside their own surface (measured at
-// most 0; the indicator alone: 8%, 18% and 56% at frames 4, 6 and 8), and
-// the volume within 15% of frame 0 (measured +1.7%, +3.3%, +5.7%, +11.8%,
-// +11.6% over frames 3 to 7, +3.6% at frame 9). Not the issue's 1%: the
-// sheets thin to one or two particles, which a kernel radius of 2 h rounds
-// up (a disordered one-particle sheet +6%, test_fluid_surface.cpp); the
-// indicator alone lost 27% by frame 7. Frame 8 is left out: the sheets
-// close under the capsule and the measure gives that empty region, which
-// no point reaches, the inside sign of the nearest point's extrapolation
-// (volume.h; V/V0 3.9 there). docs/fluids.md sec. 7.
+// start, at least two later (count_components; 10 at frame 8, 2 at frame
+// 9), no particle lost, at most 2% of the particles outside their own
+// surface (measured at most 8, 1.4%; the indicator alone: 8%, 18% and 56%
+// at frames 4, 6 and 8), and every frame's volume within 1% of frame 0
+// (the issue's bound, met through the builder's offset; before it +9.3%
+// and +6.6% at frames 6 and 7: sheets one or two particles thick, which a
+// kernel radius of 2 h rounds up). Frame 8 is the case that made the
+// builder keep the indicator's signs through its marches
+// (fluid_surface.cpp, redistance_keeping_signs): with the march's own
+// signs the film left on the capsule made the air above it and the
+// capsule's inside water, twice the fluid's volume. docs/fluids.md sec. 7.
 TEST_CASE("fluid scene: a drop split by a capsule is seen as separate bodies") {
   const fs::path dir = scratch_dir("fluid_split");
   write_text(dir / "wedge.json", R"({
@@ -467,6 +455,7 @@ TEST_CASE("fluid scene: a drop split by a capsule is seen as separate bodies") {
     CHECK(c.particles == 552);
     VolumeParams vp;
     vp.coarse = false;
+    vp.unsupported_outside = true;  // the particles sample all of the water (volume.h)
     size_t bodies = 0;
     for (const size_t b : count_components(c.level_set).bodies) bodies += b > 8;  // not specks
     if (k == 0) first = bodies;
@@ -477,7 +466,7 @@ TEST_CASE("fluid scene: a drop split by a capsule is seen as separate bodies") {
     std::printf("split frame %d: volume %.4g m^3 (V/V0 %.4f), bodies %zu, particles outside %zu\n", k, v, v / v0,
                 bodies, outside);
     CHECK(double(outside) <= 0.02 * double(c.particles));
-    if (k != 8) CHECK(std::abs(v / v0 - 1.0) < 0.15);
+    CHECK(std::abs(v / v0 - 1.0) < 0.01);
   }
   CHECK(first == 1);
   CHECK(most >= 2);

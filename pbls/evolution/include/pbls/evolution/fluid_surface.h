@@ -31,7 +31,10 @@
 /// smoothed indicator of a half-space equals F (exact at a flat face,
 /// +-R_F beyond the kernel's reach); then the signed distance by
 /// marching (thesis sec. 3.2, redistance() in marching.h) from the
-/// projected zero set, and the curvature correction above. Each point gets
+/// projected zero set, keeping each point's input sign (the march's own
+/// side rule flips regions where a film is thinner than the sampling;
+/// fluid_surface.cpp, redistance_keeping_signs), and the curvature
+/// correction above. Each point gets
 /// a velocity: a particle its own; a lattice node the Wendland-weighted
 /// mean of the particles within band + h (for motion blur).
 ///
@@ -43,7 +46,7 @@
 /// union of the indicator's and one ball per particle,
 ///   phi = min(phi_F, min_p |x - x_p| - r_p),
 /// which puts every particle's own sample inside by construction (the
-/// interpolated surface leaves 3 of the 256 particles of a disordered
+/// interpolated surface leaves 4 of the 256 particles of a disordered
 /// one-particle sheet just outside, the fits blended from their
 /// neighbours'; none of a filament or an isolated particle), then
 /// redistanced once more (the min of two distances is not one where the
@@ -62,10 +65,32 @@
 /// which fattens a ball under h (measured with the interpolated level set,
 /// tests/evolution/test_fluid_surface.cpp: an isolated particle with r0 =
 /// 0.62 h encloses 1.48 to 1.76 h^3 depending on its offset from the node
-/// lattice, with r0 = 0.5 h 0.75 to 1.08 h^3, mean 0.90). The radius uses
+/// lattice, with r0 = 0.5 h 0.75 to 1.08 h^3, mean 0.88). The radius uses
 /// the rest volume m / rho0 = h^3, not m / rho_p: water's volume is
 /// conserved, and the weakly compressible solver's spray density (down to
 /// 0.46 rho0, p = 0 there) is its own artefact.
+///
+/// Volume correction (docs/fluids.md sec. 7.3). What the steps above
+/// enclose still differs from the water's volume N h^3 where the particles
+/// are not a lattice: a sheet one or two particles thick is rounded up by
+/// the 2 h kernel, a ring of air thinner than the indicator's support
+/// (a merge neck) is filled in, and a bottom layer the solver packs denser
+/// than the lattice lowers a pool's top face. Measured on the shipped
+/// scenes, those leave the volume up to 3.4% off (docs/fluids.md sec. 7.4). The last step offsets the
+/// whole level set by one constant c, phi <- phi + c, with
+///   V(c) = N h^3,   V(c) the volume measure_volume (volume.h) returns,
+/// which is the global volume correction of level-set fluid solvers. The
+/// fits reproduce constants, so the Dolbow interpolant moves by exactly c
+/// and, phi being a signed distance, the zero set moves by c along its
+/// normal: V(c) = V(0) - A c + O(c^2 A kappa), A the area. c is found by
+/// secant steps from a trial shift of 0.05 h (the first step is exact to
+/// that second-order term; a second is taken when it leaves more than
+/// 1e-4 relative), and clamped to +-max_volume_offset h: a frame that
+/// would need more is left as far off as the clamp leaves it and says so
+/// (FluidVolumeCorrection::clamped). It is global: it cannot put back
+/// volume lost in one place from another, so the particles outside their
+/// surface and the bodies' count stay the local measures (bench
+/// fluid-volume reports both, and the uncorrected volume).
 #pragma once
 
 #include "pbls/core/level_set.h"
@@ -83,12 +108,29 @@ struct FluidSurfaceParams {
   /// r0, the radius of a particle's own ball in h (0: no balls; file
   /// comment, "Balls", for why 0.5 and not 0.62)
   float ball_radius = 0.5f;
+  /// offset the level set so that it encloses N h^3 (file comment, "Volume correction")
+  bool volume_correction = true;
+  float max_volume_offset = 0.5f;  ///< the largest offset |c| the correction may apply, in h
+};
+
+/// What the volume correction did (all volumes from measure_volume at its
+/// default cell, half the spacing with the default kernel radius).
+struct FluidVolumeCorrection {
+  bool applied = false;   ///< false when FluidSurfaceParams::volume_correction is off
+  double target = 0.0;    ///< N h^3
+  double before = 0.0;    ///< the volume the surface enclosed before the offset
+  double after = 0.0;     ///< ... and after it
+  double offset = 0.0;    ///< c, added to every value (positive shrinks), in length units
+  int evaluations = 0;    ///< volume measurements taken
+  bool clamped = false;   ///< |c| hit max_volume_offset h
 };
 
 struct FluidSurface {
   LevelSet<3> level_set;  ///< in cell order; input_index() < particles marks a particle
   size_t particles = 0;   ///< the first `particles` input points are the particles, in their order
   RedistanceReport redistance;
+  size_t signs_restored = 0;  ///< points whose marched sign was set back to the input's (fluid_surface.cpp)
+  FluidVolumeCorrection volume;
 };
 
 /// pbls::Error for no particles, a spacing not positive and finite, a

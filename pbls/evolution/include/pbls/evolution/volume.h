@@ -48,6 +48,12 @@ struct VolumeParams {
   float cell = 0.0f;       ///< quadrature spacing h_v; 0: a quarter of the level set's radius
   float smoothing = 2.0f;  ///< eps / h_v
   bool coarse = true;      ///< also evaluate at 2 h_v (the error indicator)
+  /// Every region no point's support reaches is outside, enclosed or not:
+  /// right for a level set whose points sample all of its inside, such as a
+  /// fluid surface (a particle every h inside the water, kernel radius 2 h),
+  /// where an enclosed unsupported region is air or an obstacle wrapped by
+  /// the water. Off: the rule above (a narrow band's empty core is inside).
+  bool unsupported_outside = false;
 };
 
 struct VolumeEstimate {
