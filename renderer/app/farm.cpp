@@ -7,6 +7,7 @@
 // work as plain commands for other farm managers, and reports progress from
 // the folder's files. <out>/.pbls-farm/farm.json records what was planned.
 #include "render/cli/args.h"
+#include "render/cli/program_path.h"
 #include "commands.h"
 
 #include "pbls/base/atomic_file.h"
@@ -68,17 +69,6 @@ std::string this_program() {
   const fs::path p = fs::read_symlink("/proc/self/exe", ec);
   if (ec) throw Error("pbls farm: cannot find this program's path (/proc/self/exe): " + ec.message());
   return p.string();
-}
-
-// The first executable `name` on $PATH, or "".
-std::string find_on_path(const std::string& name) {
-  const char* path = std::getenv("PATH");
-  std::stringstream dirs(path ? path : "");
-  for (std::string d; std::getline(dirs, d, ':');) {
-    const fs::path p = fs::path(d.empty() ? "." : d) / name;
-    if (access(p.c_str(), X_OK) == 0 && !fs::is_directory(p)) return p.string();
-  }
-  return "";
 }
 
 // Runs argv, returns (exit code, stdout); stderr passes through.

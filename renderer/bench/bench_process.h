@@ -1,16 +1,15 @@
 #pragma once
-// Running other programs from a benchmark (pbls itself, Blender): the PATH
-// lookup and a child whose output goes to a log file. Shared by bench frame
-// (Cycles) and bench fluid-dam-break (Mantaflow).
+// Running other programs from a benchmark (pbls itself, Blender): a child
+// whose output goes to a log file, and the PATH lookup (render/cli/
+// program_path.h, shared with pbls farm). Shared by bench frame (Cycles) and
+// bench fluid-dam-break (Mantaflow).
+#include "render/cli/program_path.h"
+
 #include <filesystem>
 #include <string>
 #include <vector>
 
 namespace pbls::app {
-
-// `name` if it holds a '/' (and is executable), else the first executable
-// `name` on PATH; "" when there is none.
-std::string find_on_path(const std::string& name);
 
 // Runs argv (argv[0] a path) with its stdout and stderr to `log`; the exit
 // code, or 128 + the signal. `who` prefixes the errors ("bench frame").
