@@ -26,8 +26,6 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
-#include <cstdlib>
-#include <limits>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -243,19 +241,6 @@ void SequenceSimulation::fail_at_fluid(const std::string& message) const {
   throw Error(message);
 }
 
-int SequenceSimulation::test_hook_nan_frame() {
-  // TEST HOOK, for tests/render/test_fluid_scene.cpp only: with
-  // PBLS_TEST_HOOK_FLUID_NAN_FRAME=K the fluid's state at the end of frame
-  // K is checked with one particle's velocity set to NaN, as if the solver
-  // had blown up there. No scene input makes this solver go NaN (its time
-  // step obeys the acoustic, body-force and viscous bounds, and the scene
-  // reader refuses the inputs that would break them: docs/fluids.md sec. 7),
-  // so the test of the run-time error path (the message naming the frame
-  // and the particle, nothing of that frame left on disk) needs this.
-  const char* env = std::getenv("PBLS_TEST_HOOK_FLUID_NAN_FRAME");
-  return env && *env ? std::atoi(env) : -1;
-}
-
 void SequenceSimulation::advance() {
   if (frame_ + 1 >= seq_->frames) throw Error("sequence: no frame after the last");
   const double t0 = seq_->time_of(frame_), t1 = seq_->time_of(frame_ + 1);
@@ -266,12 +251,12 @@ void SequenceSimulation::advance() {
       const double next = j == n ? t1 : t0 + (t1 - t0) * double(j) / double(n);
       try {
         fluid_->advance_to(next);
-        if (j == n && test_hook_nan_frame() == frame_ + 1) {
-          // TEST HOOK (see test_hook_nan_frame): the state the solver would
-          // hand back if a step had gone NaN, checked by the same validate.
-          FluidParticles<3> bad = fluid_->particles();
-          if (bad.size() > 0) bad.velocity[1][bad.size() / 2] = std::numeric_limits<double>::quiet_NaN();
-          validate(bad, "fluid");
+        if (j == n && fluid_state_hook_) {
+          // TEST SEAM (SequenceOptions::fluid_state_hook): the copy as the
+          // test left it, checked by the same validate as the real state.
+          FluidParticles<3> state = fluid_->particles();
+          fluid_state_hook_(frame_ + 1, state);
+          validate(state, "fluid");
         }
         validate(fluid_->particles(), "fluid");
       } catch (const Error& e) {
@@ -580,6 +565,7 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
     }
     auto sim_t0 = Clock::now();
     if (!sim) sim = std::make_unique<SequenceSimulation>(seq);
+    sim->set_fluid_state_hook(options.fluid_state_hook);
     // Level sets that are not simulated are built at the first frame rendered
     // and kept for the others.
     report.simulation_seconds += seconds_since(sim_t0);

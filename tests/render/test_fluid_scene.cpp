@@ -24,6 +24,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 using namespace pbls;
 using namespace pbls::render;
@@ -304,10 +305,10 @@ TEST_CASE("fluid scene: a bad point cache and a NaN during the run name the fram
 TEST_CASE("fluid scene: a NaN during the run names the file, /sequence/fluid, the frame and the particle, and nothing "
           "of that frame is left") {
   // No scene input makes the solver go NaN (docs/fluids.md sec. 7), so the
-  // test hook PBLS_TEST_HOOK_FLUID_NAN_FRAME (sequence.cpp) hands the run's
-  // own check a state with one NaN velocity at the end of frame 2, the
-  // place a blown-up step would show. Frames 0 and 1 are complete: their
-  // caches and images stay (a later run resumes from frame 1's cache).
+  // test seam SequenceOptions::fluid_state_hook (sequence.h) hands the
+  // run's own check a state with one NaN velocity at the end of frame 2,
+  // the place a blown-up step would show. Frames 0 and 1 are complete:
+  // their caches and images stay (a later run resumes from frame 1's cache).
   const fs::path dir = scratch_dir("fluid_nan");
   write_text(dir / "tank.json", fluid_scene(R"(, "max_dt": 0.005)"));
   for (const bool simulate_only : {false, true}) {
@@ -315,12 +316,17 @@ TEST_CASE("fluid scene: a NaN during the run names the file, /sequence/fluid, th
     opt.out = dir / (simulate_only ? "sim" : "render");
     opt.simulate_only = simulate_only;
     opt.claim = false;
-    ::setenv("PBLS_TEST_HOOK_FLUID_NAN_FRAME", "2", 1);
+    std::vector<int> hooked;  // the frames the seam was called at
+    opt.fluid_state_hook = [&](int frame, FluidParticles<3>& state) {
+      hooked.push_back(frame);
+      if (frame == 2 && state.size() > 0) state.velocity[1][state.size() / 2] = std::nan("");
+    };
     const std::string e = error_of([&] { render_sequence((dir / "tank.json").string(), opt); });
-    ::unsetenv("PBLS_TEST_HOOK_FLUID_NAN_FRAME");
+    opt.fluid_state_hook = nullptr;
     INFO(e);
+    CHECK(hooked == std::vector<int>{1, 2});
     // file:line:col of the fluid's key, its JSON path, the frame and its
-    // time, the particle (64 particles: the hook poisons particle 32).
+    // time, the particle (64 particles: the seam poisons particle 32).
     CHECK(e.find("tank.json:6:") != std::string::npos);
     CHECK(e.find("/sequence/fluid: frame 2 (t = 0.1 s): fluid: velocity of particle 32 is not finite") !=
           std::string::npos);
@@ -335,7 +341,7 @@ TEST_CASE("fluid scene: a NaN during the run names the file, /sequence/fluid, th
       CHECK_MESSAGE((name.rfind("tank.0000.", 0) == 0 || name.rfind("tank.0001.", 0) == 0 || name == ".pbls-farm"),
                     name);
     }
-    // Without the hook the run resumes from frame 1's cache and completes.
+    // Without the seam the run resumes from frame 1's cache and completes.
     const SequenceReport r = render_sequence((dir / "tank.json").string(), opt);
     CHECK(r.resumed_from == 1);
     CHECK(fs::exists(frame_file(opt.out, "tank", 3, "ply")));

@@ -83,6 +83,8 @@ template <int D>
 class Simulation;
 template <int D>
 class FluidSolver;
+template <int D>
+struct FluidParticles;
 }
 
 namespace pbls::render {
@@ -156,6 +158,10 @@ class SequenceSimulation {
   /// Writes the current frame's point cache (write_point_cache, or
   /// write_fluid_cache for a fluid).
   void write_cache(const std::string& path, const std::string& key);
+  /// The test seam SequenceOptions::fluid_state_hook (null: none).
+  void set_fluid_state_hook(std::function<void(int, FluidParticles<3>&)> hook) {
+    fluid_state_hook_ = std::move(hook);
+  }
 
  private:
   /// A fluid: rounds the state to the floats a cache holds and restores the
@@ -165,8 +171,6 @@ class SequenceSimulation {
   /// Throws the fluid's run-time error located at /sequence/fluid of the
   /// scene file (file:line:col), or plain when the plan has no document.
   [[noreturn]] void fail_at_fluid(const std::string& message) const;
-  /// PBLS_TEST_HOOK_FLUID_NAN_FRAME (a test hook, sequence.cpp); -1 unset.
-  static int test_hook_nan_frame();
   void restart(LevelSet<3> ls, double t);
   /// Applies the pending events with at <= t (+ a rounding allowance).
   void apply_events(double t);
@@ -177,6 +181,7 @@ class SequenceSimulation {
   std::shared_ptr<const LevelSet<3>> current_;  ///< cached level_set() of this frame
   int frame_ = 0;
   size_t next_event_ = 0;
+  std::function<void(int, FluidParticles<3>&)> fluid_state_hook_;
 };
 
 struct SequenceOptions {
@@ -199,6 +204,14 @@ struct SequenceOptions {
   double claim_timeout = 120.0;
   /// This worker's index among `workers`: where in the range it starts.
   int worker = 0, workers = 1;
+  /// TEST SEAM, for tests only (the program leaves it null): called for a
+  /// fluid at the end of each simulated frame k with k and a copy of the
+  /// solver's particles, which then go through the run's own check of the
+  /// solver's state (finite positions and velocities), as the hook left
+  /// them, before the solver's state itself. A test makes the run's error
+  /// path fire by poisoning the copy (tests/render/test_fluid_scene.cpp): no
+  /// scene input makes the solver go NaN (docs/fluids.md sec. 7).
+  std::function<void(int frame, FluidParticles<3>& state)> fluid_state_hook;
 };
 
 /// <out>/.pbls-farm: claims, records, and `pbls farm`'s scripts and logs.
