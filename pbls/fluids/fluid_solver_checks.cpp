@@ -87,8 +87,6 @@ void FluidSolver<D>::Impl::validate_params() {
 }
 
 template <int D>
-/// Where a fluid position may not be: outside the domain, or inside an
-/// obstacle. Empty when allowed.
 std::string FluidSolver<D>::Impl::placement_error(const VecD<D>& q) const {
   for (int k = 0; k < D; ++k)
     if (!std::isfinite(q[k]) || q[k] < p.domain_lo[k] || q[k] > p.domain_hi[k])

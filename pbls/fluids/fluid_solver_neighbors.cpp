@@ -36,8 +36,6 @@ void FluidSolver<D>::Impl::setup_grid() {
 }
 
 template <int D>
-/// Counting sort of `pts` by cell (stable, so the order is a function of
-/// the positions only); returns the permutation and fills `start`.
 std::vector<uint32_t> FluidSolver<D>::Impl::sort_by_cell(const std::vector<VecD<D>>& pts, std::vector<uint32_t>& start) const {
   const size_t n = pts.size();
   std::vector<uint32_t> cid(n);
@@ -118,8 +116,6 @@ void FluidSolver<D>::Impl::sort_and_search() {
 }
 
 template <int D>
-/// The Verlet lists' pairs at the current positions: W and grad W (zero
-/// beyond H), and the summation density.
 void FluidSolver<D>::Impl::refresh_lists() {
   const size_t n = x.size();
   parallel(n, [&](size_t i) {

@@ -15,11 +15,11 @@ namespace pbls {
 
 using namespace fluid_detail;
 
-template <int D>
 /// M4' (Monaghan 1985): the interpolating B-spline kernel of remeshed
 /// particle methods, exact for quadratics (third-order interpolation) with
 /// a support of 2 spacings; sum_i M4'(s - i) = 1 for every s, so a remesh
 /// conserves momentum exactly.
+template <int D>
 double FluidSolver<D>::Impl::m4prime(double s) {
   s = std::abs(s);
   if (s < 1.0) return 1.0 - 2.5 * s * s + 1.5 * s * s * s;
@@ -27,7 +27,6 @@ double FluidSolver<D>::Impl::m4prime(double s) {
   return 0.0;
 }
 
-template <int D>
 /// Remeshing (Koumoutsakos 1997; Chaniotis, Poulikakos and Koumoutsakos
 /// 2002 for SPH): the particles' velocity and pressure are interpolated
 /// with M4' onto the lattice of `spacing` (cell centres of the box) and the
@@ -40,6 +39,7 @@ template <int D>
 /// at 32^2 and 64^2, the velocity off by 21%), a disorder in units of h
 /// that no refinement removes; on the lattice every operator is the
 /// calibrated, symmetric one, exact for quadratics.
+template <int D>
 void FluidSolver<D>::Impl::periodic_remesh() {
   const size_t n = x.size();
   std::vector<uint32_t> start;
@@ -92,7 +92,6 @@ void FluidSolver<D>::Impl::periodic_remesh() {
   lists_valid = false;
 }
 
-template <int D>
 /// The periodic box's step (docs/fluids.md sec. 5): an incremental
 /// pressure projection (ISPH, Cummins and Rudman 1999; the incremental form
 /// of Goda 1979) on the lattice the remesh put the particles on. Fills acc
@@ -106,6 +105,7 @@ template <int D>
 /// still first order in dt: the divergence each projection removes is the
 /// one the previous step's motion made, so the pressure lags by one step
 /// (measured self-convergence order 0.98 to 0.99, sec. 5).
+template <int D>
 int FluidSolver<D>::Impl::periodic_projection(double dt, double& mean_err) {
   const size_t n = x.size();
   const double rho0 = p.density;
