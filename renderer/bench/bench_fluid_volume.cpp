@@ -213,7 +213,7 @@ Json run_scene(const fs::path& scene, const fs::path& out, const std::optional<s
     // two lattice layers that fill that slab (2 area / h^2; meaningful once
     // the water covers the floor, as a settled pool does), and those pinned
     // on the floor plane by the solver's position clamp (1e-3 h from a
-    // wall, fluid_solver.cpp; counted within 2e-3 h).
+    // wall, fluid_solver_walls.cpp; counted within 2e-3 h).
     size_t near_floor = 0, pinned = 0;
     if (floor.on)
       for (const Vec3d& p : x) {

@@ -4,7 +4,7 @@
 /// inflows and a free surface: what a scene file's `fluid` simulation and
 /// the fluid benchmarks drive.
 ///
-/// This header is the contract between the solver (fluid_solver.cpp) and
+/// This header is the contract between the solver (fluid_solver*.cpp) and
 /// its users (the scene's fluid sequence, the point caches, the benchmarks).
 /// The solver's method is documented in docs/fluids.md.
 ///
