@@ -126,7 +126,7 @@ struct FluidSolver<D>::Impl {
   std::vector<char> in_inflow;
 
   // Boundary (dummy) particles: fixed, on the fluid's lattice, each of the
-  // fluid's lattice mass (sec. 4).
+  // fluid's lattice mass (docs/fluids.md sec. 3, item 4).
   std::vector<VecD<D>> bx;
 
   // The cell grid: cell size >= H, so a particle's neighbours lie in the

@@ -91,7 +91,7 @@ void FluidSolver<D>::Impl::step(double dt) {
     // density, not expanded). A column given at rest in its compressed
     // state (fluid_validation.cpp) starts with its hydrostatic pressure.
     // A restore with densities (the scenes' per-frame restore and their
-    // resumes) skips this: the density is state (docs/fluids.md sec. 4).
+    // resumes) skips this: the density is state (docs/fluids.md sec. 3).
     parallel(n, [&](size_t i) { rho[i] = p.periodic ? rsum[i] : std::max(rsum[i], rho0); });
     density_fresh = true;
   }
@@ -143,7 +143,7 @@ void FluidSolver<D>::Impl::step(double dt) {
   t3 = Clock::now();
   }
 
-  // Symplectic Euler, then the walls' and obstacles' safety net (sec. 4).
+  // Symplectic Euler, then the walls' and obstacles' safety net (sec. 3, item 4).
   std::vector<char> keep(n, 1);
   parallel(n, [&](size_t i) { vadv[i] = in_inflow[i] ? vadv[i] : VecD<D>(v[i] + dt * acc[i]); });
   // Continuity with the new velocities (symplectic in (rho, v): with the

@@ -21,7 +21,7 @@ template <int D>
 void FluidSolver<D>::Impl::sample_boundary() {
   if (p.periodic) return;
   // Box walls: layers of the lattice aligned with each wall face, deep
-  // enough to fill a fluid particle's support at the wall (sec. 4).
+  // enough to fill a fluid particle's support at the wall (docs/fluids.md sec. 3, item 4).
   const int layers = int(std::ceil(H / h));
   std::vector<VecD<D>> pts;
   for (int k = 0; k < D; ++k)
