@@ -33,7 +33,30 @@ LevelSet<D>::LevelSet(PointCloud<D> cloud, const LevelSetParams& params) : param
 }
 
 template <int D>
+void LevelSet<D>::require_refittable(const char* what) const {
+  if (!refittable_)
+    throw Error(std::string("level set: ") + what +
+                ": the values were released for rendering (release_refit_data), so the points cannot be refitted");
+}
+
+template <int D>
+std::vector<float>& LevelSet<D>::mutable_values() {
+  require_refittable("mutable_values");
+  return cloud_.value;
+}
+
+template <int D>
+void LevelSet<D>::release_refit_data() {
+  // Swapping with empty vectors frees the memory (clear() keeps capacity).
+  std::vector<float>().swap(cloud_.value);
+  std::vector<FitKind>().swap(kinds_);
+  std::vector<uint32_t>().swap(perm_);
+  refittable_ = false;
+}
+
+template <int D>
 void LevelSet<D>::set_values(const std::vector<float>& values) {
+  require_refittable("set_values");
   if (values.size() != cloud_.size()) throw Error("level set: set_values got the wrong number of values");
   for (size_t i = 0; i < values.size(); ++i)
     if (!std::isfinite(values[i]))
@@ -44,6 +67,7 @@ void LevelSet<D>::set_values(const std::vector<float>& values) {
 
 template <int D>
 void LevelSet<D>::refit() {
+  require_refittable("refit");
   for (size_t i = 0; i < cloud_.size(); ++i)
     if (!std::isfinite(cloud_.value[i]))
       throw Error("level set: point " + std::to_string(i) + ": non-finite value");
@@ -78,15 +102,19 @@ void LevelSet<D>::fit_all() {
 }
 
 template <int D>
-size_t LevelSet<D>::memory_bytes() const {
-  size_t b = 0;
-  for (int k = 0; k < D; ++k)
-    b += cloud_.pos[k].capacity() * sizeof(float) + cloud_.velocity[k].capacity() * sizeof(float);
-  b += cloud_.value.capacity() * sizeof(float) + cloud_.radius.capacity() * sizeof(float);
-  b += fits_.bytes();
-  b += kinds_.capacity() + perm_.capacity() * sizeof(uint32_t);
-  b += (grid_.num_cells() + 1) * sizeof(uint32_t);
-  return b;
+typename LevelSet<D>::Memory LevelSet<D>::memory() const {
+  Memory m;
+  for (int k = 0; k < D; ++k) {
+    m.positions += cloud_.pos[k].capacity() * sizeof(float);
+    m.velocities += cloud_.velocity[k].capacity() * sizeof(float);
+  }
+  m.values = cloud_.value.capacity() * sizeof(float);
+  m.radii = cloud_.radius.capacity() * sizeof(float);
+  m.fits = fits_.bytes();
+  m.kinds = kinds_.capacity() * sizeof(FitKind);
+  m.permutation = perm_.capacity() * sizeof(uint32_t);
+  m.grid = (grid_.num_cells() + 1) * sizeof(uint32_t);
+  return m;
 }
 
 // ------------------------------------------------------ Dolbow sums ----

@@ -45,6 +45,36 @@ namespace pbls::app {
 namespace {
 
 using render::Vec3f;
+using Json = nlohmann::json;
+
+// What the renderer keeps for a still frame's level set: scene files'
+// level sets drop what only refits read (LevelSet::release_refit_data,
+// scene_shapes.cpp), and so do the benchmark's.
+std::shared_ptr<const LevelSet<3>> render_level_set(LevelSet<3>&& built) {
+  auto ls = std::make_shared<LevelSet<3>>(std::move(built));
+  ls->release_refit_data();
+  return ls;
+}
+
+// Bytes per sample of each part the renderer keeps for one level set (the
+// parts of SceneStats::level_set_bytes), and what it does not count.
+Json memory_per_sample(const LevelSet<3>& ls, const render::LevelSetGeometry& geom, size_t bvh_bytes) {
+  const LevelSet<3>::Memory m = ls.memory();
+  const double n = double(ls.size());
+  return {{"positions", double(m.positions) / n},
+          {"values", double(m.values) / n},
+          {"radii", double(m.radii) / n},
+          {"velocities", double(m.velocities) / n},
+          {"fits", double(m.fits) / n},
+          {"fit_kinds", double(m.kinds) / n},
+          {"input_permutation", double(m.permutation) / n},
+          {"grid_cells", double(m.grid) / n},
+          {"bricks_and_masks", double(geom.memory_bytes()) / n},
+          {"embree_bvh", double(bvh_bytes) / n},
+          {"total", double(m.total() + geom.memory_bytes() + bvh_bytes) / n},
+          {"not_counted_brick_caches_all_threads_shared_by_all_level_sets",
+           double(render::LevelSetGeometry::brick_cache_bytes()) / n}};
+}
 
 struct Frame {
   std::vector<float> depth;  // kInf where the ray misses
@@ -269,7 +299,7 @@ int bench_render(int argc, char** argv) {
   auto t0 = Clock::now();
   LevelSetParams lp;
   lp.radius = R;
-  auto ls = std::make_shared<const LevelSet<3>>(sample_shape<3>(torus, sp), lp);
+  auto ls = render_level_set(LevelSet<3>(sample_shape<3>(torus, sp), lp));
   const double fit_s = seconds_since(t0);
   render::LevelSetGeometryParams gp;
   gp.brick_cells = brick_cells;
@@ -288,7 +318,7 @@ int bench_render(int argc, char** argv) {
   mcp.sizing.levels = 0;
   t0 = Clock::now();
   MeshConversion conv = convert_mesh(prod_mesh, mcp);
-  auto conv_ls = std::make_shared<const LevelSet<3>>(std::move(conv.cloud), conv.level_set_params);
+  auto conv_ls = render_level_set(LevelSet<3>(std::move(conv.cloud), conv.level_set_params));
   const double conv_s = seconds_since(t0);
   render::LevelSetGeometryParams cgp = gp;
   cgp.min_step = float(min_step_factor) * conv_ls->radius();
@@ -471,8 +501,9 @@ int bench_render(int argc, char** argv) {
         {"tolerance", geom->tolerance()},
         {"fit_seconds", fit_s},
         {"brick_build_seconds", geom->build_seconds()},
-        // Points, values, fits, grid, bricks, masks and Embree's BVH.
+        // Points, fits, grid, bricks, masks and Embree's BVH.
         {"bytes", ls_scene.stats().level_set_bytes},
+        {"bytes_per_point_by_part", memory_per_sample(*ls, *geom, ls_scene.stats().level_set_bvh_bytes)},
         {"bytes_per_point", double(ls_scene.stats().level_set_bytes) / double(ls->size())},
         {"bytes_embree_bvh", ls_scene.stats().level_set_bvh_bytes},
         {"surface_error_max_whole_view", ls_err}}},
@@ -486,7 +517,8 @@ int bench_render(int argc, char** argv) {
         {"bricks", conv_geom->num_bricks()},
         {"conversion_seconds", conv_s},
         {"bytes", conv_scene.stats().level_set_bytes},
-        {"bytes_per_point", double(conv_scene.stats().level_set_bytes) / double(conv_ls->size())}}},
+        {"bytes_per_point", double(conv_scene.stats().level_set_bytes) / double(conv_ls->size())},
+        {"bytes_per_point_by_part", memory_per_sample(*conv_ls, *conv_geom, conv_scene.stats().level_set_bvh_bytes)}}},
       {"triangles_equal_error",
        {{"segments", {segments, segments / 2}},
         {"triangles", eq_mesh.num_faces()},

@@ -73,6 +73,35 @@ nlohmann::json fit_ranges(const LevelSet<3>& ls) {
 using Json = nlohmann::json;
 using render::Vec3f;
 
+// What the renderer keeps for a still frame's level set: scene files'
+// level sets drop what only refits read (LevelSet::release_refit_data,
+// scene_shapes.cpp), and so do the benchmark's.
+std::shared_ptr<const LevelSet<3>> render_level_set(LevelSet<3>&& built) {
+  auto ls = std::make_shared<LevelSet<3>>(std::move(built));
+  ls->release_refit_data();
+  return ls;
+}
+
+// Bytes per sample of each part the renderer keeps for one level set (the
+// parts of SceneStats::level_set_bytes), and what it does not count.
+Json memory_per_sample(const LevelSet<3>& ls, const render::LevelSetGeometry& geom, size_t bvh_bytes) {
+  const LevelSet<3>::Memory m = ls.memory();
+  const double n = double(ls.size());
+  return {{"positions", double(m.positions) / n},
+          {"values", double(m.values) / n},
+          {"radii", double(m.radii) / n},
+          {"velocities", double(m.velocities) / n},
+          {"fits", double(m.fits) / n},
+          {"fit_kinds", double(m.kinds) / n},
+          {"input_permutation", double(m.permutation) / n},
+          {"grid_cells", double(m.grid) / n},
+          {"bricks_and_masks", double(geom.memory_bytes()) / n},
+          {"embree_bvh", double(bvh_bytes) / n},
+          {"total", double(m.total() + geom.memory_bytes() + bvh_bytes) / n},
+          {"not_counted_brick_caches_all_threads_shared_by_all_level_sets",
+           double(render::LevelSetGeometry::brick_cache_bytes()) / n}};
+}
+
 
 // Depth differences where both traces hit, in units of h.
 Json depth_agreement(const std::vector<float>& a, const std::vector<float>& ref, double h) {
@@ -118,8 +147,8 @@ Json compare_tracing(const Surface& s, int width, int height, int threads, int r
     s_tri.push_back(trace_rays(tri, rays, threads, t_tri));
   }
   const double n = double(rays.size());
-  // Everything the renderer keeps for the level set: points, values, fits,
-  // grid, bricks, masks and Embree's BVH over the bricks (SceneStats).
+  // Everything the renderer keeps for the level set: points, fits, grid,
+  // bricks, masks and Embree's BVH over the bricks (SceneStats).
   const size_t ours_bytes = ours.stats().level_set_bytes;
   size_t hits = 0;
   for (float t : t_tri) hits += t < render::kInf;
@@ -150,6 +179,7 @@ Json compare_tracing(const Surface& s, int width, int height, int threads, int r
         {"bytes_brick_caches_all_threads", render::LevelSetGeometry::brick_cache_bytes()},
         {"bytes_level_set", s.ls->memory_bytes()},
         {"bytes_fits", s.ls->fits().bytes()},
+        {"bytes_per_sample_by_part", memory_per_sample(*s.ls, *geom, ours.stats().level_set_bvh_bytes)},
         {"fit_ranges", fit_ranges(*s.ls)},
         {"bricks", geom->num_bricks()},
         {"build_seconds", s.ours_build_seconds + bricks_s},
@@ -174,7 +204,7 @@ Surface torus_surface(double h, int half_width, int threads) {
   LevelSetParams lp;
   lp.radius = float(2.0 * h);
   tbb::task_arena arena(threads);
-  arena.execute([&] { s.ls = std::make_shared<const LevelSet<3>>(sample_shape<3>(torus, sp), lp); });
+  arena.execute([&] { s.ls = render_level_set(LevelSet<3>(sample_shape<3>(torus, sp), lp)); });
   s.ours_build_seconds = seconds_since(t0);
   const Box<3> b = torus.bounds();
   s.vdb = VdbLevelSet::from_sdf([&](double x, double y, double z) { return torus.sdf(Vec3d(x, y, z)); },
@@ -216,7 +246,7 @@ Surface mesh_surface(const std::string& path, int half_width, int threads) {
   tbb::task_arena arena(threads);
   arena.execute([&] {
     MeshConversion conv = convert_mesh(mesh, mp);
-    s.ls = std::make_shared<const LevelSet<3>>(std::move(conv.cloud), conv.level_set_params);
+    s.ls = render_level_set(LevelSet<3>(std::move(conv.cloud), conv.level_set_params));
   });
   s.ours_build_seconds = seconds_since(t0);
   BenchMesh bm;

@@ -75,7 +75,9 @@ LevelSetGeometry::LevelSetGeometry(std::shared_ptr<const LevelSet<3>> level_set,
       for (int a = 0; a < 3; ++a) {
         const float va = v[size_t(a)][i];
         if (!std::isfinite(va))
-          throw Error("level-set geometry: the velocity of point " + std::to_string(ls_->input_index()[i]) +
+          throw Error("level-set geometry: the velocity of point " +
+                      (ls_->input_index().empty() ? std::to_string(i) + " (in cell order)"
+                                                  : std::to_string(ls_->input_index()[i])) +
                       " is not finite");
         vmin_[a] = std::min(vmin_[a], va);
         vmax_[a] = std::max(vmax_[a], va);

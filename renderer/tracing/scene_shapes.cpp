@@ -300,8 +300,14 @@ void read_level_set(const JsonValue& v, SceneBuilder& b, size_t index) {
       // A simulated sequence hands the frame's level set in place of the
       // source; otherwise the source builds it (and reports its own errors
       // at its keys).
-      const std::shared_ptr<const LevelSet<3>> ls =
-          simulated ? builder->simulated : std::make_shared<const LevelSet<3>>(source());
+      // A still frame's level set is only evaluated: release what only
+      // refits read (LevelSet::release_refit_data, docs/tracing.md sec. 8).
+      std::shared_ptr<const LevelSet<3>> ls = builder->simulated;
+      if (!simulated) {
+        auto own = std::make_shared<LevelSet<3>>(source());
+        own->release_refit_data();
+        ls = std::move(own);
+      }
       if (log) {
         // A mesh source's conversion and cache use, for --stats.
         stats.meshes_converted += log->meshes_converted;

@@ -81,10 +81,24 @@ class LevelSet {
   void set_values(const std::vector<float>& values);
   /// Refits every point after values changed through mutable_values().
   void refit();
-  std::vector<float>& mutable_values() { return cloud_.value; }
+  std::vector<float>& mutable_values();
 
-  size_t size() const { return cloud_.size(); }
-  bool empty() const { return cloud_.empty(); }
+  /// Frees what only refits, evolution and error messages read, none of
+  /// which Dolbow evaluation needs: the sample values (points().value),
+  /// the fit kinds and the input permutation, 9 bytes a point in 3D. The
+  /// renderer calls it on a level set built for a still frame
+  /// (docs/tracing.md sec. 8, memory); the surface is unchanged bit for
+  /// bit (it is the Dolbow interpolant of the stored fits). Afterwards
+  /// set_values(), refit() and mutable_values() throw pbls::Error,
+  /// input_index() and fit_kinds() are empty, and points().value is empty,
+  /// so points().size() is 0: use size().
+  void release_refit_data();
+  /// False after release_refit_data().
+  bool refittable() const { return refittable_; }
+
+  /// Number of points (also after release_refit_data()).
+  size_t size() const { return fits_.size(); }
+  bool empty() const { return size() == 0; }
   float radius() const { return params_.radius; }
   const LevelSetParams& params() const { return params_; }
   const PointCloud<D>& points() const { return cloud_; }
@@ -119,11 +133,19 @@ class LevelSet {
   void sums_gradient(const Vec<D>& x, DolbowSums<D>& s) const;
   void sums_all(const Vec<D>& x, DolbowSums<D>& s) const;
 
-  /// Approximate bytes held (points, grid, fits, kinds, permutation).
-  size_t memory_bytes() const;
+  /// Heap bytes held, per part: the vectors' capacities, so what
+  /// release_refit_data() freed is not counted.
+  struct Memory {
+    size_t positions = 0, values = 0, radii = 0, velocities = 0, fits = 0, kinds = 0, permutation = 0, grid = 0;
+    size_t total() const { return positions + values + radii + velocities + fits + kinds + permutation + grid; }
+  };
+  Memory memory() const;
+  /// memory().total().
+  size_t memory_bytes() const { return memory().total(); }
 
  private:
   void fit_all();
+  void require_refittable(const char* what) const;
   template <unsigned Need>
   void sums_scalar(const Vec<D>& x, DolbowSums<D>& s) const;
 
@@ -135,6 +157,7 @@ class LevelSet {
   std::vector<FitKind> kinds_;
   FitReport report_;
   Box<D> bounds_;
+  bool refittable_ = true;
 };
 
 template <int D>
