@@ -7,6 +7,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <sstream>
 
 #if PBLS_AVX2_KERNELS
@@ -46,12 +47,56 @@ std::vector<float>& LevelSet<D>::mutable_values() {
 }
 
 template <int D>
-void LevelSet<D>::release_refit_data() {
+void LevelSet<D>::release_refit_data(bool positions_16bit) {
   // Swapping with empty vectors frees the memory (clear() keeps capacity).
   std::vector<float>().swap(cloud_.value);
   std::vector<FitKind>().swap(kinds_);
   std::vector<uint32_t>().swap(perm_);
   refittable_ = false;
+  // A radius column that only repeats the default carries nothing (the
+  // grid's cell is the largest radius either way). The weights then divide
+  // by the same radius through its reciprocal, a rounding apart.
+  if (cloud_.has_radius() &&
+      std::all_of(cloud_.radius.begin(), cloud_.radius.end(), [&](float r) { return r == params_.radius; })) {
+    std::vector<float>().swap(cloud_.radius);
+    cloud_.radius_enabled = false;
+  }
+  if (!positions_16bit || compact_positions() || cloud_.pos[0].empty()) return;
+  // Positions as offsets o in [0, 65535] within the point's cell, rounded
+  // to nearest: decode(k, c, o) = base + o * step, step = cell / 2^16
+  // (exact: a power-of-two scaling). The sort put each point in the cell
+  // holding it up to the rounding of floor((x - origin) / cell); the clamp
+  // covers a point that rounding put just outside its cell's lattice
+  // (qerr_ records the largest move, for tests).
+  const size_t n = size();
+  qstep_ = std::ldexp(grid_.cell_size(), -16);
+  const float inv = 1.0f / qstep_;
+  for (auto& q : qpos_) q.assign(n + FitStorage<D>::kPad, 0);
+  qerr_ = 0.0f;
+  for (size_t l = 0; l < grid_.num_cells(); ++l) {
+    const uint32_t b = grid_.cell_begin(l), e = grid_.cell_end(l);
+    if (b == e) continue;
+    const auto c = grid_.unlinear(l);
+    for (int k = 0; k < D; ++k) {
+      const float base = cell_base(k, c[k]);
+      for (uint32_t i = b; i < e; ++i) {
+        const float x = cloud_.pos[size_t(k)][i];
+        const float o = std::clamp(std::nearbyint((x - base) * inv), 0.0f, 65535.0f);
+        qpos_[size_t(k)][i] = uint16_t(o);
+        qerr_ = std::max(qerr_, std::abs(decode(k, c[k], uint16_t(o)) - x));
+      }
+    }
+  }
+  for (auto& p : cloud_.pos) std::vector<float>().swap(p);
+}
+
+template <int D>
+Vec<D> LevelSet<D>::position(size_t i) const {
+  if (!compact_positions()) return cloud_.position(i);
+  const auto c = grid_.unlinear(grid_.cell_holding(uint32_t(i)));
+  Vec<D> p;
+  for (int k = 0; k < D; ++k) p[k] = decode(k, c[k], qpos_[size_t(k)][i]);
+  return p;
 }
 
 template <int D>
@@ -105,7 +150,7 @@ template <int D>
 typename LevelSet<D>::Memory LevelSet<D>::memory() const {
   Memory m;
   for (int k = 0; k < D; ++k) {
-    m.positions += cloud_.pos[k].capacity() * sizeof(float);
+    m.positions += cloud_.pos[k].capacity() * sizeof(float) + qpos_[size_t(k)].capacity() * sizeof(uint16_t);
     m.velocities += cloud_.velocity[k].capacity() * sizeof(float);
   }
   m.values = cloud_.value.capacity() * sizeof(float);
@@ -126,12 +171,14 @@ void LevelSet<D>::sums_scalar(const Vec<D>& x, DolbowSums<D>& s) const {
   const bool per_point = cloud_.has_radius();
   const float R = params_.radius;
   const float R2 = R * R, invR = 1.0f / R;
+  PositionCursor at(*this);
   grid_.for_each_range(x, grid_.cell_size(), [&](uint32_t b, uint32_t e) {
     for (uint32_t i = b; i < e; ++i) {
+      const Vec<D> p = at(i);
       Vec<D> d;
       float r2 = 0.0f;
       for (int k = 0; k < D; ++k) {
-        d[k] = x[k] - cloud_.pos[k][i];
+        d[k] = x[k] - p[k];
         r2 += d[k] * d[k];
       }
       float w;
@@ -173,9 +220,16 @@ using simd_lanes::tail_mask;
 // candidates of a row are contiguous and the fits are stored one array per
 // coefficient. Quadratic layout (quadratic.h): a, g_k, H_kk, then the
 // off-diagonal H_ab in the order off_a/off_b give.
-template <int D, bool kGrad, bool kHess>
+// kCompact: positions are LevelSet::compact_positions()' 16-bit offsets,
+// decoded per lane as fma(o, step, fma(c, cell, origin)), the same two
+// roundings as LevelSet::decode, so the same floats as every scalar reader.
+// A range is one row of cells: c[1], c[2] are the row's, and a lane's c[0]
+// is the first cell's plus the number of the range's cell bounds at or
+// below its index.
+template <int D, bool kGrad, bool kHess, bool kCompact>
 PBLS_TARGET_AVX2_FMA void sums_avx2(const PointCloud<D>& cloud, const NeighborGrid<D>& grid,
                                     const FitStorage<D>& fits, float R,
+                                    const std::array<std::vector<uint16_t>, size_t(D)>& qpos, float qstep,
                                     const Vec<D>& x, DolbowSums<D>& s) {
   constexpr int NC = quadratic_size(D);
   constexpr int NOFF = sym_size(D) - D;
@@ -200,19 +254,53 @@ PBLS_TARGET_AVX2_FMA void sums_avx2(const PointCloud<D>& cloud, const NeighborGr
   const int8_t* eh = fits.eh.data();
 
   uint32_t rg[NeighborGrid<D>::kMaxRanges][2];
-  const int nr = grid.ranges(x, grid.cell_size(), rg);
+  typename NeighborGrid<D>::RangeCells rc[NeighborGrid<D>::kMaxRanges];
+  const int nr = kCompact ? grid.ranges_cells(x, grid.cell_size(), rg, rc) : grid.ranges(x, grid.cell_size(), rg);
+  const uint16_t* qp[D];
+  for (int k = 0; k < D; ++k) qp[k] = qpos[size_t(k)].data();
+  const __m256 step = _mm256_set1_ps(qstep), cellv = _mm256_set1_ps(grid.cell_size());
+  const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   for (int r = 0; r < nr; ++r) {
     const uint32_t e = rg[r][1];
+    // Per range: x minus the lower corner of the range's first cell (its
+    // row's, for axes 1..D-1), and the range's cell bounds. The offset
+    // x - x_j is then (x - base) - (c_0 - first c_0) cell - o step, summed
+    // in that order: not the bits of x - decode(o), but as accurate (the
+    // terms are at most a few cells, against |x| for x - x_j).
+    __m256 xb[D];
+    __m256i bnd[3];
+    int nb = 0;
+    if constexpr (kCompact) {
+      for (int k = 0; k < D; ++k)
+        xb[k] = _mm256_set1_ps(x[k] - std::fma(float(rc[r].c[k]), grid.cell_size(), grid.origin()[k]));
+      nb = rc[r].nx - 1;
+      for (int b = 0; b < nb; ++b) bnd[b] = _mm256_set1_epi32(int(rc[r].bound[b]) - 1);
+    }
     for (uint32_t i = rg[r][0]; i < e; i += 8) {
       const uint32_t n = e - i;
       const bool full = n >= 8;
       const __m256i lanes = full ? _mm256_set1_epi32(-1) : tail_mask(n);
       __m256 d[D];
       __m256 r2 = zero;
+      if constexpr (kCompact) {
+        // Point indices are below 2^31 (uint32 counts well under it), so
+        // the signed compare idx > bound - 1 is idx >= bound.
+        const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(int(i)), iota);
+        __m256i dc = _mm256_setzero_si256();
+        for (int b = 0; b < nb; ++b) dc = _mm256_sub_epi32(dc, _mm256_cmpgt_epi32(idx, bnd[b]));
+        const __m256 x0 = nb ? _mm256_fnmadd_ps(_mm256_cvtepi32_ps(dc), cellv, xb[0]) : xb[0];
 #pragma GCC unroll 3
-      for (int k = 0; k < D; ++k) {
-        d[k] = _mm256_sub_ps(X[k], load8(px[k], i, full, lanes));
-        r2 = _mm256_fmadd_ps(d[k], d[k], r2);
+        for (int k = 0; k < D; ++k) {
+          const __m256i o = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(qp[k] + i)));
+          d[k] = _mm256_fnmadd_ps(_mm256_cvtepi32_ps(o), step, k == 0 ? x0 : xb[k]);
+          r2 = _mm256_fmadd_ps(d[k], d[k], r2);
+        }
+      } else {
+#pragma GCC unroll 3
+        for (int k = 0; k < D; ++k) {
+          d[k] = _mm256_sub_ps(X[k], load8(px[k], i, full, lanes));
+          r2 = _mm256_fmadd_ps(d[k], d[k], r2);
+        }
       }
       __m256 in, q;
       if (per_point) {
@@ -297,7 +385,10 @@ template <int D>
 void LevelSet<D>::sums_value(const Vec<D>& x, DolbowSums<D>& s) const {
 #if PBLS_AVX2_KERNELS
   if constexpr (D >= 2)
-    if (use_avx2_fma()) return sums_avx2<D, false, false>(cloud_, grid_, fits_, params_.radius, x, s);
+    if (use_avx2_fma())
+      return compact_positions()
+                 ? sums_avx2<D, false, false, true>(cloud_, grid_, fits_, params_.radius, qpos_, qstep_, x, s)
+                 : sums_avx2<D, false, false, false>(cloud_, grid_, fits_, params_.radius, qpos_, qstep_, x, s);
 #endif
   sums_scalar<kValue>(x, s);
 }
@@ -306,7 +397,10 @@ template <int D>
 void LevelSet<D>::sums_gradient(const Vec<D>& x, DolbowSums<D>& s) const {
 #if PBLS_AVX2_KERNELS
   if constexpr (D >= 2)
-    if (use_avx2_fma()) return sums_avx2<D, true, false>(cloud_, grid_, fits_, params_.radius, x, s);
+    if (use_avx2_fma())
+      return compact_positions()
+                 ? sums_avx2<D, true, false, true>(cloud_, grid_, fits_, params_.radius, qpos_, qstep_, x, s)
+                 : sums_avx2<D, true, false, false>(cloud_, grid_, fits_, params_.radius, qpos_, qstep_, x, s);
 #endif
   sums_scalar<kValue | kGradient>(x, s);
 }
@@ -315,7 +409,10 @@ template <int D>
 void LevelSet<D>::sums_all(const Vec<D>& x, DolbowSums<D>& s) const {
 #if PBLS_AVX2_KERNELS
   if constexpr (D >= 2)
-    if (use_avx2_fma()) return sums_avx2<D, true, true>(cloud_, grid_, fits_, params_.radius, x, s);
+    if (use_avx2_fma())
+      return compact_positions()
+                 ? sums_avx2<D, true, true, true>(cloud_, grid_, fits_, params_.radius, qpos_, qstep_, x, s)
+                 : sums_avx2<D, true, true, false>(cloud_, grid_, fits_, params_.radius, qpos_, qstep_, x, s);
 #endif
   sums_scalar<kValue | kGradient | kHessian>(x, s);
 }

@@ -49,10 +49,12 @@ using Json = nlohmann::json;
 
 // What the renderer keeps for a still frame's level set: scene files'
 // level sets drop what only refits read (LevelSet::release_refit_data,
-// scene_shapes.cpp), and so do the benchmark's.
+// scene_shapes.cpp), and so do the benchmark's; --compact-positions also
+// stores the positions in 16 bits (off in the renderer).
+bool g_positions_16bit = false;
 std::shared_ptr<const LevelSet<3>> render_level_set(LevelSet<3>&& built) {
   auto ls = std::make_shared<LevelSet<3>>(std::move(built));
-  ls->release_refit_data();
+  ls->release_refit_data(g_positions_16bit);
   return ls;
 }
 
@@ -61,7 +63,8 @@ std::shared_ptr<const LevelSet<3>> render_level_set(LevelSet<3>&& built) {
 Json memory_per_sample(const LevelSet<3>& ls, const render::LevelSetGeometry& geom, size_t bvh_bytes) {
   const LevelSet<3>::Memory m = ls.memory();
   const double n = double(ls.size());
-  return {{"positions", double(m.positions) / n},
+  return {{"compact_positions", ls.compact_positions()},
+          {"positions", double(m.positions) / n},
           {"values", double(m.values) / n},
           {"radii", double(m.radii) / n},
           {"velocities", double(m.velocities) / n},
@@ -270,6 +273,8 @@ int bench_render(int argc, char** argv) {
       .integer(16, 1 << 14)
       .default_text("the fewest whose chordal error is at most the level set's measured surface error");
   args.add_flag("--packed-gather", "level sets gather from a packed copy of their points (64 more bytes per point)");
+  args.add_flag("--compact-positions", "level sets store their positions as 16-bit offsets within their grid cell "
+                "(6 bytes per point less; off in the renderer, LevelSet::release_refit_data)");
   args.add_flag("--compare-grid-gather",
                 "also trace the level set gathering from the grid's rows instead of the per-thread brick cache "
                 "(contender level_set_grid_gather)");
@@ -278,6 +283,7 @@ int bench_render(int argc, char** argv) {
                 "level_set_incoherent: block_after applies, level_set_geometry.h)");
   args.add_flag("--json", "print the whole result as JSON (else a summary)");
   args.parse(argc, argv);
+  g_positions_16bit = args.flag("compact-positions");
   const double h = args.number("spacing");
   const double vdb_voxel = args.get_double("vdb-voxel").value_or(h);
   const int secant = int(args.integer("vdb-secant"));

@@ -75,10 +75,12 @@ using render::Vec3f;
 
 // What the renderer keeps for a still frame's level set: scene files'
 // level sets drop what only refits read (LevelSet::release_refit_data,
-// scene_shapes.cpp), and so do the benchmark's.
+// scene_shapes.cpp), and so do the benchmark's; --compact-positions also
+// stores the positions in 16 bits (off in the renderer).
+bool g_positions_16bit = false;
 std::shared_ptr<const LevelSet<3>> render_level_set(LevelSet<3>&& built) {
   auto ls = std::make_shared<LevelSet<3>>(std::move(built));
-  ls->release_refit_data();
+  ls->release_refit_data(g_positions_16bit);
   return ls;
 }
 
@@ -87,7 +89,8 @@ std::shared_ptr<const LevelSet<3>> render_level_set(LevelSet<3>&& built) {
 Json memory_per_sample(const LevelSet<3>& ls, const render::LevelSetGeometry& geom, size_t bvh_bytes) {
   const LevelSet<3>::Memory m = ls.memory();
   const double n = double(ls.size());
-  return {{"positions", double(m.positions) / n},
+  return {{"compact_positions", ls.compact_positions()},
+          {"positions", double(m.positions) / n},
           {"values", double(m.values) / n},
           {"radii", double(m.radii) / n},
           {"velocities", double(m.velocities) / n},
@@ -377,6 +380,8 @@ int bench_vs_openvdb(int argc, char** argv) {
   args.add_option("--threads", "N", "threads, the same for both sides").integer(1, 1024).default_text("all cores");
   args.add_flag("--quick", "the smaller defaults above, for a quick check");
   args.add_flag("--no-enright", "leave out the Enright comparison");
+  args.add_flag("--compact-positions", "level sets store their positions as 16-bit offsets within their grid cell "
+                "(6 bytes per point less; off in the renderer, LevelSet::release_refit_data)");
   args.add_option("--markdown", "FILE", "also write the table to FILE").default_text("none");
   args.add_option("--from-json", "FILE", "write the table from the JSON of an earlier run instead of running")
       .default_text("none")
@@ -384,6 +389,7 @@ int bench_vs_openvdb(int argc, char** argv) {
   args.add_option("--note", "TEXT", "a line about the machine, kept in the JSON and the table").default_text("none");
   args.add_flag("--json", "print the result as JSON instead of the table");
   args.parse(argc, argv);
+  g_positions_16bit = args.flag("compact-positions");
   if (auto from = args.get("from-json")) {
     const auto md = args.get("markdown");
     std::ifstream in(*from);

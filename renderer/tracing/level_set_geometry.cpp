@@ -214,6 +214,7 @@ struct LevelSetGeometry::PointBounds {
 
 struct LevelSetGeometry::Scratch {
   std::vector<uint32_t> points;  // candidates that reach the brick
+  std::vector<Vec3f> pos;        // their positions (LevelSet::PositionCursor)
   std::vector<uint64_t> nonpos, nonneg;
   std::vector<float> tab;
 };
@@ -239,14 +240,16 @@ bool LevelSetGeometry::classify_brick(const int32_t c[3], const PointBounds* pb,
   // Pass 1, the whole brick: which points reach it, and may phi change sign
   // in it at all?
   sc.points.clear();
+  sc.pos.clear();
   bool nonpos = false, nonneg = false;
   for (int z = lo[2]; z <= hi[2]; ++z) {
     for (int y = lo[1]; y <= hi[1]; ++y) {
       const size_t row = (size_t(z) * size_t(dims[1]) + size_t(y)) * size_t(dims[0]);
       const uint32_t b = grid.cell_begin(row + size_t(lo[0])), e = grid.cell_end(row + size_t(hi[0]));
+      LevelSet<3>::PositionCursor at(*ls_, row + size_t(lo[0]));
       for (uint32_t i = b; i < e; ++i) {
         const float r = radius_of(i);
-        const Vec3f p = ls_->points().position(i);
+        const Vec3f p = at(i);
         float near2 = 0.0f;
         for (int a = 0; a < 3; ++a) {
           const float gap = std::max(0.0f, std::max(blo[a] - p[a], p[a] - bhi[a]));
@@ -254,6 +257,7 @@ bool LevelSetGeometry::classify_brick(const int32_t c[3], const PointBounds* pb,
         }
         if (near2 >= r * r) continue;  // the support misses the brick
         sc.points.push_back(i);
+        sc.pos.push_back(p);
         if (pb[i].sign != 0) {
           nonneg = nonneg || pb[i].sign > 0;
           nonpos = nonpos || pb[i].sign < 0;
@@ -290,9 +294,10 @@ bool LevelSetGeometry::classify_brick(const int32_t c[3], const PointBounds* pb,
   float* lin_hi = lin_lo + 3 * S;
   float* gap2 = lin_hi + 3 * S;
   float* far2 = gap2 + 3 * S;
-  for (const uint32_t i : sc.points) {
+  for (size_t j = 0; j < sc.points.size(); ++j) {
+    const uint32_t i = sc.points[j];
     const float r = radius_of(i), r2 = r * r;
-    const Vec3f p = ls_->points().position(i);
+    const Vec3f p = sc.pos[j];
     const Quadratic<3> fit = ls_->fit(i);
     const float* q = fit.c;
     const float half_h = 0.5f * pb[i].hn, margin = pb[i].margin;
@@ -430,11 +435,13 @@ bool LevelSetGeometry::velocity_at(const Vec3f& x, Vec3f* u) const {
   const float R = ls_->radius();
   double W = 0.0;
   Eigen::Vector3d U = Eigen::Vector3d::Zero();
+  LevelSet<3>::PositionCursor at(*ls_);
   ls_->grid().for_each_range(x, ls_->grid().cell_size(), [&](uint32_t b, uint32_t e) {
     for (uint32_t i = b; i < e; ++i) {
+      const Vec3f p = at(i);
       float r2 = 0.0f;
       for (int k = 0; k < 3; ++k) {
-        const float dk = x[k] - c.pos[size_t(k)][i];
+        const float dk = x[k] - p[k];
         r2 += dk * dk;
       }
       const float ri = per_point_radius_ ? c.radius[i] : R;

@@ -246,11 +246,13 @@ SegmentDolbow::Records SegmentDolbow::pack(const LevelSet<3>& ls) {
   float* out = rec.data.data() + rec.offset;
   const PointCloud<3>& pc = ls.points();
   const bool per_point = pc.has_radius();
+  LevelSet<3>::PositionCursor at(ls);
   for (size_t i = 0; i < n; ++i) {
     float* r = out + i * kRecord;
-    r[0] = pc.pos[0][i];
-    r[1] = pc.pos[1][i];
-    r[2] = pc.pos[2][i];
+    const Vec3f p = at(uint32_t(i));
+    r[0] = p[0];
+    r[1] = p[1];
+    r[2] = p[2];
     // The same expressions as the copy in gather(), so the same bits.
     const float rad = per_point ? pc.radius[i] : ls.radius();
     r[3] = rad * rad;
@@ -293,13 +295,14 @@ void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b
       const size_t row = (size_t(z) * size_t(dims[1]) + size_t(y)) * size_t(dims[0]);
       const uint32_t begin = grid.cell_begin(row + size_t(lo[0])), end = grid.cell_end(row + size_t(hi[0]));
 #if PBLS_AVX2_KERNELS
-      if (use_avx2_fma()) {
+      if (use_avx2_fma() && !ls.compact_positions()) {
         gather_row_avx2(px, py, pz, per_point ? rad : nullptr, a, ab, inv_l2, R2, 1.0f + 2e-6f, begin, end, index_);
         continue;
       }
 #endif
+      LevelSet<3>::PositionCursor at(ls, row + size_t(lo[0]));
       for (uint32_t i = begin; i < end; ++i) {
-        const Vec3f d(px[i] - a.x(), py[i] - a.y(), pz[i] - a.z());
+        const Vec3f d = at(i) - a;
         const float t = std::clamp(d.dot(ab) * inv_l2, 0.0f, 1.0f);
         const float r2 = per_point ? rad[i] * rad[i] * (1.0f + 2e-6f) : R2;
         if ((d - t * ab).squaredNorm() < r2) index_.push_back(i);
@@ -335,14 +338,19 @@ void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b
     }
     return;
   }
-  auto fill = [&](std::vector<float>& dst, const float* src, float scale) {
-    dst.resize(padded);
-    for (size_t k = 0; k < n_; ++k) dst[k] = scale * src[index_[k]];
-    std::fill(dst.begin() + std::ptrdiff_t(n_), dst.end(), 0.0f);
-  };
-  fill(x_, px, 1.0f);
-  fill(y_, py, 1.0f);
-  fill(z_, pz, 1.0f);
+  x_.assign(padded, 0.0f);
+  y_.assign(padded, 0.0f);
+  z_.assign(padded, 0.0f);
+  {
+    // index_ increases (rows in cell order), as the cursor wants.
+    LevelSet<3>::PositionCursor at(ls);
+    for (size_t k = 0; k < n_; ++k) {
+      const Vec3f p = at(index_[k]);
+      x_[k] = p[0];
+      y_[k] = p[1];
+      z_[k] = p[2];
+    }
+  }
   // Decoded from the level set's compact fits (fit_storage.h), exactly:
   // the same floats as build_block's.
   for (int k = 0; k < 10; ++k) {
@@ -363,6 +371,8 @@ void SegmentDolbow::gather(const LevelSet<3>& ls, const Vec3f& a, const Vec3f& b
   std::fill(inv_r_.begin() + std::ptrdiff_t(n_), inv_r_.end(), 0.0f);
 }
 
+static std::vector<Vec3f>& position_scratch();
+
 void SegmentDolbow::build_block(const LevelSet<3>& ls, const int32_t cell_lo[3], int cells, const Box<3>& box,
                                 Block& block) {
   block.n = 0;
@@ -379,35 +389,43 @@ void SegmentDolbow::build_block(const LevelSet<3>& ls, const int32_t cell_lo[3],
   }
   std::vector<uint32_t>& keep = index_scratch();
   keep.clear();
+  std::vector<Vec3f>& keep_pos = position_scratch();
+  keep_pos.clear();
   const float R = ls.radius();
   for (int z = lo[2]; z <= hi[2]; ++z) {
     for (int y = lo[1]; y <= hi[1]; ++y) {
       const size_t row = (size_t(z) * size_t(dims[1]) + size_t(y)) * size_t(dims[0]);
       if (lo[0] > hi[0]) continue;
       const uint32_t begin = grid.cell_begin(row + size_t(lo[0])), end = grid.cell_end(row + size_t(hi[0]));
+      LevelSet<3>::PositionCursor at(ls, row + size_t(lo[0]));
       for (uint32_t i = begin; i < end; ++i) {
+        const Vec3f pi = at(i);
         float d2 = 0.0f;
         for (int k = 0; k < 3; ++k) {
-          const float p = pc.pos[k][i];
+          const float p = pi[k];
           const float g = std::max(0.0f, std::max(box.lo[k] - p, p - box.hi[k]));
           d2 += g * g;
         }
         const float r = per_point ? pc.radius[i] : R;
         // 1 + 1e-4: a sample just outside the box by rounding of o + t d
         // still finds every point whose support reaches it.
-        if (d2 < r * r * (1.0f + 1e-4f)) keep.push_back(i);
+        if (d2 < r * r * (1.0f + 1e-4f)) {
+          keep.push_back(i);
+          keep_pos.push_back(pi);
+        }
       }
     }
   }
   const size_t n = keep.size(), padded = (n + 7) / 8 * 8;
   block.n = n;
-  auto fill = [&](std::vector<float>& dst, const float* src, float scale) {
-    dst.assign(padded, 0.0f);
-    for (size_t k = 0; k < n; ++k) dst[k] = scale * src[keep[k]];
-  };
-  fill(block.x, pc.pos[0].data(), 1.0f);
-  fill(block.y, pc.pos[1].data(), 1.0f);
-  fill(block.z, pc.pos[2].data(), 1.0f);
+  block.x.assign(padded, 0.0f);
+  block.y.assign(padded, 0.0f);
+  block.z.assign(padded, 0.0f);
+  for (size_t k = 0; k < n; ++k) {
+    block.x[k] = keep_pos[k][0];
+    block.y[k] = keep_pos[k][1];
+    block.z[k] = keep_pos[k][2];
+  }
   // The level set's compact fits (fit_storage.h) decoded, exactly: the
   // same floats as gather()'s copy. The block keeps floats, not the
   // compact form: decoding in the marcher's innermost loop cost 12% of the
@@ -425,6 +443,11 @@ void SegmentDolbow::build_block(const LevelSet<3>& ls, const int32_t cell_lo[3],
     block.r2[k] = r * r;
     block.inv_r[k] = 1.0f / r;
   }
+}
+
+static std::vector<Vec3f>& position_scratch() {
+  thread_local std::vector<Vec3f> v;
+  return v;
 }
 
 std::vector<uint32_t>& SegmentDolbow::index_scratch() {

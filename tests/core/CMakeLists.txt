@@ -8,5 +8,6 @@ pbls_add_test_suite(test_core
   test_type_table.cpp
   test_simd.cpp
   test_fit_storage.cpp
+  test_release.cpp
 )
 target_link_libraries(test_core PRIVATE pbls::core pbls::io pbls::testing)

@@ -117,6 +117,64 @@ class NeighborGrid {
     return n;
   }
 
+  /// The cells of one range of ranges_cells(): the coordinates of its first
+  /// cell, the number of cells along x (the same for every range of one
+  /// query) and, for k < nx - 1, bound[k], the first point index of cell
+  /// c[0] + k + 1 (so point i of the range lies in cell c[0] + the number
+  /// of bounds <= i).
+  struct RangeCells {
+    int c[D];
+    int nx;
+    uint32_t bound[3];
+  };
+
+  /// ranges(x, r, out) for r <= cell_size(), also writing each range's
+  /// cells into cells[] (for readers that decode positions stored relative
+  /// to their cell, LevelSet::compact_positions()).
+  int ranges_cells(const Vec<D>& x, float r, uint32_t (*out)[2], RangeCells* cells) const {
+    if (num_points_ == 0) return 0;
+    const float rr = r * (1.0f + 1e-6f);
+    Index lo, hi;
+    for (int k = 0; k < D; ++k) {
+      const float a = std::floor((x[k] - rr - origin_[k]) * inv_cell_);
+      const float b = std::floor((x[k] + rr - origin_[k]) * inv_cell_);
+      if (!(b >= 0.0f) || !(a <= float(dims_[k] - 1))) return 0;
+      lo[k] = a < 0.0f ? 0 : int(a);
+      hi[k] = b > float(dims_[k] - 1) ? dims_[k] - 1 : int(b);
+    }
+    const int nx = hi[0] - lo[0] + 1;  // at most 4 (r <= cell)
+    int n = 0;
+    auto emit = [&](size_t row, int y, int z) {
+      const size_t l0 = row + size_t(lo[0]);
+      const uint32_t b = cell_start_[l0], e = cell_start_[row + size_t(hi[0]) + 1];
+      if (b == e) return;
+      out[n][0] = b;
+      out[n][1] = e;
+      RangeCells& rc = cells[n];
+      rc.c[0] = lo[0];
+      if constexpr (D >= 2) rc.c[1] = y;
+      if constexpr (D >= 3) rc.c[2] = z;
+      rc.nx = nx;
+      for (int k = 0; k + 1 < nx; ++k) rc.bound[k] = cell_start_[l0 + size_t(k) + 1];
+      ++n;
+    };
+    if constexpr (D == 1) {
+      emit(0, 0, 0);
+    } else if constexpr (D == 2) {
+      for (int y = lo[1]; y <= hi[1]; ++y) emit(size_t(y) * size_t(dims_[0]), y, 0);
+    } else {
+      for (int z = lo[2]; z <= hi[2]; ++z)
+        for (int y = lo[1]; y <= hi[1]; ++y)
+          emit((size_t(z) * size_t(dims_[1]) + size_t(y)) * size_t(dims_[0]), y, z);
+    }
+    return n;
+  }
+
+  /// The cell holding point index i < num_points() (a binary search).
+  size_t cell_holding(uint32_t i) const {
+    return size_t(std::upper_bound(cell_start_.begin(), cell_start_.end(), i) - cell_start_.begin()) - 1;
+  }
+
   /// Calls f(begin, end) for every contiguous range of point indices whose
   /// cells meet the box [x - r, x + r], for any r (see ranges()).
   template <class F>

@@ -23,6 +23,8 @@
 #include "pbls/core/mls.h"
 
 #include <array>
+#include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -83,18 +85,99 @@ class LevelSet {
   void refit();
   std::vector<float>& mutable_values();
 
-  /// Frees what only refits, evolution and error messages read, none of
-  /// which Dolbow evaluation needs: the sample values (points().value),
-  /// the fit kinds and the input permutation, 9 bytes a point in 3D. The
-  /// renderer calls it on a level set built for a still frame
-  /// (docs/tracing.md sec. 8, memory); the surface is unchanged bit for
-  /// bit (it is the Dolbow interpolant of the stored fits). Afterwards
-  /// set_values(), refit() and mutable_values() throw pbls::Error,
-  /// input_index() and fit_kinds() are empty, and points().value is empty,
-  /// so points().size() is 0: use size().
-  void release_refit_data();
+  /// Keeps only what Dolbow evaluation reads (docs/tracing.md sec. 8,
+  /// memory). The renderer calls it on a level set built for a still
+  /// frame. It frees what only refits, evolution and error messages read:
+  /// the sample values (points().value), the fit kinds and the input
+  /// permutation (9 bytes a point in 3D), and a per-point radius column
+  /// whose entries all equal radius() (4 bytes; the weights then use the
+  /// reciprocal of the same radius, a rounding apart).
+  ///
+  /// positions_16bit (off in the renderer: it cost about 22% of the
+  /// primary rays/s, docs/tracing.md sec. 8) also stores the positions as
+  /// 16-bit offsets within their grid cell (compact_positions(), 6 bytes a
+  /// point in 3D instead of 12). The offsets round each coordinate to a
+  /// lattice of cell / 65536, moving a point by at most half of that per
+  /// axis, 1.5e-5 h for the usual cell of 2h; the fits are kept as they
+  /// are, so the surface moves by at most |grad phi| times that, ~1.5e-5 h
+  /// on a distance field, 60 times below the surface error of the fits
+  /// (~1e-3 h; docs/method.md sec. 1.5). Every reader then decodes the same
+  /// offsets (decode(), position(), PositionCursor, the AVX2 sums).
+  ///
+  /// Afterwards set_values(), refit() and mutable_values() throw
+  /// pbls::Error, input_index() and fit_kinds() are empty, and points() has
+  /// no values (points().size() is 0: use size()) and, with
+  /// positions_16bit, no positions (use position() or a PositionCursor).
+  void release_refit_data(bool positions_16bit = false);
   /// False after release_refit_data().
   bool refittable() const { return refittable_; }
+  /// True after release_refit_data(): positions are 16-bit offsets within
+  /// the point's grid cell (position_offsets()); points().pos is empty.
+  bool compact_positions() const { return !qpos_[0].empty(); }
+  /// The compact positions: qpos[k][i], coordinate k of point i as an
+  /// offset o in [0, 65535] within its cell c: decode(k, c[k], o). Padded
+  /// with 8 zero entries past the last point (whole 8-lane loads).
+  const std::array<std::vector<uint16_t>, size_t(D)>& position_offsets() const { return qpos_; }
+  /// Largest distance (per axis) that release_refit_data() moved a point.
+  float position_rounding() const { return qerr_; }
+  /// The lattice spacing of the compact positions, cell_size() / 65536.
+  float position_step() const { return qstep_; }
+  /// Lower corner coordinate k of grid cell index c: fma(c, cell, origin_k),
+  /// one rounding, the same bits in every reader (scalar std::fma and
+  /// _mm256_fmadd_ps round alike).
+  float cell_base(int k, int c) const { return std::fma(float(c), grid_.cell_size(), grid_.origin()[k]); }
+  /// Coordinate k of the compact offset o in cell c: fma(o, step, base).
+  float decode(int k, int c, uint16_t o) const { return std::fma(float(o), qstep_, cell_base(k, c)); }
+  /// Position of point i: the stored float, or the decoded compact offset
+  /// (a binary search for the cell: for sparse reads; sequential readers
+  /// use a PositionCursor).
+  Vec<D> position(size_t i) const;
+
+  /// Positions of points read in increasing index order, e.g. a grid
+  /// range's: one binary search for the first point's cell, then a step at
+  /// each cell boundary. Reads the floats when positions are not compact.
+  class PositionCursor {
+   public:
+    explicit PositionCursor(const LevelSet& ls) : ls_(ls) {}
+    /// Starting at grid cell `cell` (a row range's first cell): no search.
+    PositionCursor(const LevelSet& ls, size_t cell) : ls_(ls) {
+      if (ls.compact_positions()) set_cell(cell);
+    }
+    Vec<D> operator()(uint32_t i) {
+      if (!ls_.compact_positions()) return ls_.cloud_.position(i);
+      if (i < begin_ || i >= end_) seek(i);
+      Vec<D> p;
+      for (int k = 0; k < D; ++k) p[k] = std::fma(float(ls_.qpos_[size_t(k)][i]), ls_.qstep_, base_[k]);
+      return p;
+    }
+
+   private:
+    void seek(uint32_t i) {
+      const NeighborGrid<D>& g = ls_.grid_;
+      size_t l = cell_;
+      // Forward over at most a few (possibly empty) cells, else search.
+      if (started_ && i >= end_ && l + 4 < g.num_cells() && i < g.cell_end(l + 4)) {
+        while (g.cell_end(l) <= i) ++l;
+      } else {
+        l = g.cell_holding(i);
+      }
+      set_cell(l);
+    }
+    void set_cell(size_t l) {
+      const NeighborGrid<D>& g = ls_.grid_;
+      started_ = true;
+      cell_ = l;
+      begin_ = g.cell_begin(l);
+      end_ = g.cell_end(l);
+      const auto c = g.unlinear(l);
+      for (int k = 0; k < D; ++k) base_[k] = ls_.cell_base(k, c[k]);
+    }
+    bool started_ = false;
+    const LevelSet& ls_;
+    size_t cell_ = 0;
+    uint32_t begin_ = 0, end_ = 0;
+    float base_[D] = {};
+  };
 
   /// Number of points (also after release_refit_data()).
   size_t size() const { return fits_.size(); }
@@ -119,6 +202,8 @@ class LevelSet {
 
   /// Kernel radius of point i.
   float point_radius(size_t i) const { return cloud_.has_radius() ? cloud_.radius[i] : params_.radius; }
+  /// True when points carry their own kernel radius (points().radius).
+  bool has_point_radius() const { return cloud_.has_radius(); }
 
   /// Dolbow interpolation at x of what `Need` asks for (eq. 2.9, 2.11).
   template <unsigned Need>
@@ -158,6 +243,8 @@ class LevelSet {
   FitReport report_;
   Box<D> bounds_;
   bool refittable_ = true;
+  std::array<std::vector<uint16_t>, size_t(D)> qpos_;  // compact positions, after release_refit_data()
+  float qstep_ = 0.0f, qerr_ = 0.0f;
 };
 
 template <int D>
