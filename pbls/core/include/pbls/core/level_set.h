@@ -99,8 +99,9 @@ class LevelSet {
   /// point in 3D instead of 12). The offsets round each coordinate to a
   /// lattice of cell / 65536, moving a point by at most half of that per
   /// axis, 1.5e-5 h for the usual cell of 2h; the fits are kept as they
-  /// are, so the surface moves by at most |grad phi| times that, ~1.5e-5 h
-  /// on a distance field, 60 times below the surface error of the fits
+  /// are, so the surface moves by at most |grad phi| sqrt(D) times that
+  /// (plus the weights' change, of the same order), ~2.6e-5 h in 3D on a
+  /// distance field, 40 times below the surface error of the fits
   /// (~1e-3 h; docs/method.md sec. 1.5). Every reader then decodes the same
   /// offsets (decode(), position(), PositionCursor, the AVX2 sums).
   ///
