@@ -259,20 +259,22 @@ PBLS_TARGET_AVX2_FMA void sums_avx2(const PointCloud<D>& cloud, const NeighborGr
   const uint16_t* qp[D];
   for (int k = 0; k < D; ++k) qp[k] = qpos[size_t(k)].data();
   const __m256 step = _mm256_set1_ps(qstep), cellv = _mm256_set1_ps(grid.cell_size());
+  const __m256 org0 = _mm256_set1_ps(grid.origin()[0]);
   const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   for (int r = 0; r < nr; ++r) {
     const uint32_t e = rg[r][1];
-    // Per range: x minus the lower corner of the range's first cell (its
-    // row's, for axes 1..D-1), and the range's cell bounds. The offset
-    // x - x_j is then (x - base) - (c_0 - first c_0) cell - o step, summed
-    // in that order: not the bits of x - decode(o), but as accurate (the
-    // terms are at most a few cells, against |x| for x - x_j).
-    __m256 xb[D];
+    // Per range: the lower corners of the row's cells along axes 1..D-1,
+    // and the range's cell bounds. x_j is decoded as every scalar reader
+    // decodes it (LevelSet::decode: fma(o, step, fma(c, cell, origin))),
+    // and x - x_j formed from it, so these sums give the bits of the
+    // renderer's block sums, which subtract the decoded floats (the
+    // marcher relies on that: docs/tracing.md sec. 2).
+    __m256 base[D];
     __m256i bnd[3];
     int nb = 0;
     if constexpr (kCompact) {
-      for (int k = 0; k < D; ++k)
-        xb[k] = _mm256_set1_ps(x[k] - std::fma(float(rc[r].c[k]), grid.cell_size(), grid.origin()[k]));
+      for (int k = 1; k < D; ++k)
+        base[k] = _mm256_set1_ps(std::fma(float(rc[r].c[k]), grid.cell_size(), grid.origin()[k]));
       nb = rc[r].nx - 1;
       for (int b = 0; b < nb; ++b) bnd[b] = _mm256_set1_epi32(int(rc[r].bound[b]) - 1);
     }
@@ -286,13 +288,13 @@ PBLS_TARGET_AVX2_FMA void sums_avx2(const PointCloud<D>& cloud, const NeighborGr
         // Point indices are below 2^31 (uint32 counts well under it), so
         // the signed compare idx > bound - 1 is idx >= bound.
         const __m256i idx = _mm256_add_epi32(_mm256_set1_epi32(int(i)), iota);
-        __m256i dc = _mm256_setzero_si256();
-        for (int b = 0; b < nb; ++b) dc = _mm256_sub_epi32(dc, _mm256_cmpgt_epi32(idx, bnd[b]));
-        const __m256 x0 = nb ? _mm256_fnmadd_ps(_mm256_cvtepi32_ps(dc), cellv, xb[0]) : xb[0];
+        __m256i cx = _mm256_set1_epi32(rc[r].c[0]);
+        for (int b = 0; b < nb; ++b) cx = _mm256_sub_epi32(cx, _mm256_cmpgt_epi32(idx, bnd[b]));
+        base[0] = _mm256_fmadd_ps(_mm256_cvtepi32_ps(cx), cellv, org0);
 #pragma GCC unroll 3
         for (int k = 0; k < D; ++k) {
           const __m256i o = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(qp[k] + i)));
-          d[k] = _mm256_fnmadd_ps(_mm256_cvtepi32_ps(o), step, k == 0 ? x0 : xb[k]);
+          d[k] = _mm256_sub_ps(X[k], _mm256_fmadd_ps(_mm256_cvtepi32_ps(o), step, base[k]));
           r2 = _mm256_fmadd_ps(d[k], d[k], r2);
         }
       } else {

@@ -125,7 +125,7 @@ void check_positions_16bit() {
 
 }  // namespace
 
-TEST_CASE("release: values, kinds and permutation are freed; the surface is unchanged bit for bit") {
+TEST_CASE("release: values, kinds and permutation are freed, the surface unchanged bit for bit") {
   const LevelSet<3> full = sphere_level_set<3>(0.05f, false);
   LevelSet<3> ls = full;
   ls.release_refit_data();

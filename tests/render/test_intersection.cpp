@@ -31,13 +31,18 @@ constexpr float kSpacing = 0.05f;
 constexpr float kDepthTolerance = 1e-3f;
 constexpr float kNormalToleranceDeg = 1.0f;
 
-std::shared_ptr<const LevelSetGeometry> sphere_geometry(int brick_cells = 1) {
+// How the geometry's level set is kept (LevelSet::release_refit_data).
+enum class Keep { Everything, Released, Positions16 };
+
+std::shared_ptr<const LevelSetGeometry> sphere_geometry(int brick_cells = 1, Keep keep = Keep::Everything) {
   const Sphere<3> sphere(Vec3d::Zero(), 1.0);
   SampleParams<3> sp;
   sp.spacing = kSpacing;
   LevelSetParams lp;
   lp.radius = 2.0f * kSpacing;
-  auto ls = std::make_shared<const LevelSet<3>>(sample_shape<3>(sphere, sp), lp);
+  auto own = std::make_shared<LevelSet<3>>(sample_shape<3>(sphere, sp), lp);
+  if (keep != Keep::Everything) own->release_refit_data(keep == Keep::Positions16);
+  std::shared_ptr<const LevelSet<3>> ls = own;
   LevelSetGeometryParams gp;
   gp.brick_cells = brick_cells;
   return std::make_shared<const LevelSetGeometry>(ls, gp);
@@ -46,7 +51,8 @@ std::shared_ptr<const LevelSetGeometry> sphere_geometry(int brick_cells = 1) {
 struct SphereScene {
   std::shared_ptr<const LevelSetGeometry> geometry;
   Scene scene;
-  explicit SphereScene(int brick_cells = 1) : geometry(sphere_geometry(brick_cells)), scene(0) {
+  explicit SphereScene(int brick_cells = 1, Keep keep = Keep::Everything)
+      : geometry(sphere_geometry(brick_cells, keep)), scene(0) {
     scene.add_level_set(geometry, Transform{}, 0);
     scene.commit();
   }
@@ -250,6 +256,44 @@ TEST_CASE("intersection: Embree's traversal agrees with visiting every brick") {
     REQUIRE(a == b);
     if (a) CHECK(hit.t == t_brute);
   }
+}
+
+// What a renderer keeps of a level set (LevelSet::release_refit_data):
+// released, the hits are the same bits as with everything kept; with
+// 16-bit positions, every reader (the brick classifier, the blocks, the
+// core's sums at faces and normals) decodes the same positions, so
+// Embree's traversal still agrees bit for bit with visiting every brick,
+// and the hits stay within the exact sphere's tolerance.
+TEST_CASE("intersection: a released level set, and one with 16-bit positions, trace consistently") {
+  SphereScene full, released(1, Keep::Released), compact(1, Keep::Positions16);
+  REQUIRE(compact.geometry->level_set().compact_positions());
+  REQUIRE_FALSE(released.geometry->level_set().compact_positions());
+  CHECK(compact.geometry->num_bricks() == full.geometry->num_bricks());
+  Rng rng(19, 1);
+  int hits = 0;
+  for (int i = 0; i < 400; ++i) {
+    Ray ray;
+    ray.o = 2.5f * random_direction(rng);
+    ray.d = (0.9f * random_direction(rng) - ray.o).normalized();
+    SurfaceHit hf, hr, hc;
+    const bool f = full.scene.intersect(ray, &hf);
+    const bool r = released.scene.intersect(ray, &hr);
+    REQUIRE(f == r);
+    if (f) {
+      CHECK(hf.t == hr.t);
+      CHECK(hf.ns == hr.ns);
+    }
+    float t_brute = kInf;
+    const bool c = compact.scene.intersect(ray, &hc);
+    const bool cb = compact.geometry->intersect_brute_force(ray.o, ray.d, 0.0f, kInf, &t_brute);
+    REQUIRE(c == cb);
+    if (!c) continue;
+    ++hits;
+    CHECK(hc.t == t_brute);
+    CHECK(std::abs(hc.t - exact_sphere_t(ray.o, ray.d)) < kDepthTolerance);
+    CHECK(angle_deg(hc.ns, ray.o + hc.t * ray.d) < kNormalToleranceDeg);
+  }
+  CHECK(hits > 100);
 }
 
 TEST_CASE("intersection: occlusion agrees with the closest hit, and tmin/tmax bound both") {
