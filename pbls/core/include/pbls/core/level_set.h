@@ -93,7 +93,7 @@ class LevelSet {
   /// whose entries all equal radius() (4 bytes; the weights then use the
   /// reciprocal of the same radius, a rounding apart).
   ///
-  /// positions_16bit (off in the renderer: it cost about 22% of the
+  /// positions_16bit (off in the renderer: it cost 9 to 23% of the
   /// primary rays/s, docs/tracing.md sec. 8) also stores the positions as
   /// 16-bit offsets within their grid cell (compact_positions(), 6 bytes a
   /// point in 3D instead of 12). The offsets round each coordinate to a
