@@ -4,7 +4,7 @@
 /// 16-bit integer mantissas sharing one power-of-two exponent per point
 /// (block floating point), 24 bytes per point in 3D instead of 40.
 ///
-/// Why this format (docs/tracing.md sec. 9 has the measurements). The
+/// Why this format (docs/tracing.md sec. 8 has the measurements). The
 /// Dolbow value is a weighted mean of S_j(d_j), d_j = x - x_j, |d_j| < r_j
 /// (about 2h), S_j(d) = a + g . d + d^T H d / 2 (quadratic.h), so an
 /// absolute error e in a coefficient moves phi by at most e |d|^p, p = 0,
