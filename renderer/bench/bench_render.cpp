@@ -18,6 +18,7 @@
 #include "render/cli/args.h"
 #include "pbls/base/timing.h"
 #include "render/bench/benchmarks.h"
+#include "bench_memory.h"
 #include "bench_rays.h"
 
 #include "pbls/core/sampling.h"
@@ -47,37 +48,9 @@ namespace {
 using render::Vec3f;
 using Json = nlohmann::json;
 
-// What the renderer keeps for a still frame's level set: scene files'
-// level sets drop what only refits read (LevelSet::release_refit_data,
-// scene_shapes.cpp), and so do the benchmark's; --compact-positions also
-// stores the positions in 16 bits (off in the renderer).
+// Set by --compact-positions: render_level_set (bench_memory.h) then stores
+// the positions in 16 bits.
 bool g_positions_16bit = false;
-std::shared_ptr<const LevelSet<3>> render_level_set(LevelSet<3>&& built) {
-  auto ls = std::make_shared<LevelSet<3>>(std::move(built));
-  ls->release_refit_data(g_positions_16bit);
-  return ls;
-}
-
-// Bytes per sample of each part the renderer keeps for one level set (the
-// parts of SceneStats::level_set_bytes), and what it does not count.
-Json memory_per_sample(const LevelSet<3>& ls, const render::LevelSetGeometry& geom, size_t bvh_bytes) {
-  const LevelSet<3>::Memory m = ls.memory();
-  const double n = double(ls.size());
-  return {{"compact_positions", ls.compact_positions()},
-          {"positions", double(m.positions) / n},
-          {"values", double(m.values) / n},
-          {"radii", double(m.radii) / n},
-          {"velocities", double(m.velocities) / n},
-          {"fits", double(m.fits) / n},
-          {"fit_kinds", double(m.kinds) / n},
-          {"input_permutation", double(m.permutation) / n},
-          {"grid_cells", double(m.grid) / n},
-          {"bricks_and_masks", double(geom.memory_bytes()) / n},
-          {"embree_bvh", double(bvh_bytes) / n},
-          {"total", double(m.total() + geom.memory_bytes() + bvh_bytes) / n},
-          {"not_counted_brick_caches_all_threads_shared_by_all_level_sets",
-           double(render::LevelSetGeometry::brick_cache_bytes()) / n}};
-}
 
 struct Frame {
   std::vector<float> depth;  // kInf where the ray misses
@@ -305,7 +278,7 @@ int bench_render(int argc, char** argv) {
   auto t0 = Clock::now();
   LevelSetParams lp;
   lp.radius = R;
-  auto ls = render_level_set(LevelSet<3>(sample_shape<3>(torus, sp), lp));
+  auto ls = render_level_set(LevelSet<3>(sample_shape<3>(torus, sp), lp), g_positions_16bit);
   const double fit_s = seconds_since(t0);
   render::LevelSetGeometryParams gp;
   gp.brick_cells = brick_cells;
@@ -324,7 +297,7 @@ int bench_render(int argc, char** argv) {
   mcp.sizing.levels = 0;
   t0 = Clock::now();
   MeshConversion conv = convert_mesh(prod_mesh, mcp);
-  auto conv_ls = render_level_set(LevelSet<3>(std::move(conv.cloud), conv.level_set_params));
+  auto conv_ls = render_level_set(LevelSet<3>(std::move(conv.cloud), conv.level_set_params), g_positions_16bit);
   const double conv_s = seconds_since(t0);
   render::LevelSetGeometryParams cgp = gp;
   cgp.min_step = float(min_step_factor) * conv_ls->radius();

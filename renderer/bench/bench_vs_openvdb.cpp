@@ -23,6 +23,7 @@
 #include "bench_evolution.h"
 #include "pbls/base/timing.h"
 #include "bench_mesh.h"
+#include "bench_memory.h"
 #include "bench_rays.h"
 #include "render/cli/args.h"
 #include "render/bench/benchmarks.h"
@@ -73,37 +74,9 @@ nlohmann::json fit_ranges(const LevelSet<3>& ls) {
 using Json = nlohmann::json;
 using render::Vec3f;
 
-// What the renderer keeps for a still frame's level set: scene files'
-// level sets drop what only refits read (LevelSet::release_refit_data,
-// scene_shapes.cpp), and so do the benchmark's; --compact-positions also
-// stores the positions in 16 bits (off in the renderer).
+// Set by --compact-positions: render_level_set (bench_memory.h) then stores
+// the positions in 16 bits.
 bool g_positions_16bit = false;
-std::shared_ptr<const LevelSet<3>> render_level_set(LevelSet<3>&& built) {
-  auto ls = std::make_shared<LevelSet<3>>(std::move(built));
-  ls->release_refit_data(g_positions_16bit);
-  return ls;
-}
-
-// Bytes per sample of each part the renderer keeps for one level set (the
-// parts of SceneStats::level_set_bytes), and what it does not count.
-Json memory_per_sample(const LevelSet<3>& ls, const render::LevelSetGeometry& geom, size_t bvh_bytes) {
-  const LevelSet<3>::Memory m = ls.memory();
-  const double n = double(ls.size());
-  return {{"compact_positions", ls.compact_positions()},
-          {"positions", double(m.positions) / n},
-          {"values", double(m.values) / n},
-          {"radii", double(m.radii) / n},
-          {"velocities", double(m.velocities) / n},
-          {"fits", double(m.fits) / n},
-          {"fit_kinds", double(m.kinds) / n},
-          {"input_permutation", double(m.permutation) / n},
-          {"grid_cells", double(m.grid) / n},
-          {"bricks_and_masks", double(geom.memory_bytes()) / n},
-          {"embree_bvh", double(bvh_bytes) / n},
-          {"total", double(m.total() + geom.memory_bytes() + bvh_bytes) / n},
-          {"not_counted_brick_caches_all_threads_shared_by_all_level_sets",
-           double(render::LevelSetGeometry::brick_cache_bytes()) / n}};
-}
 
 
 // Depth differences where both traces hit, in units of h.
@@ -207,7 +180,7 @@ Surface torus_surface(double h, int half_width, int threads) {
   LevelSetParams lp;
   lp.radius = float(2.0 * h);
   tbb::task_arena arena(threads);
-  arena.execute([&] { s.ls = render_level_set(LevelSet<3>(sample_shape<3>(torus, sp), lp)); });
+  arena.execute([&] { s.ls = render_level_set(LevelSet<3>(sample_shape<3>(torus, sp), lp), g_positions_16bit); });
   s.ours_build_seconds = seconds_since(t0);
   const Box<3> b = torus.bounds();
   s.vdb = VdbLevelSet::from_sdf([&](double x, double y, double z) { return torus.sdf(Vec3d(x, y, z)); },
@@ -249,7 +222,7 @@ Surface mesh_surface(const std::string& path, int half_width, int threads) {
   tbb::task_arena arena(threads);
   arena.execute([&] {
     MeshConversion conv = convert_mesh(mesh, mp);
-    s.ls = render_level_set(LevelSet<3>(std::move(conv.cloud), conv.level_set_params));
+    s.ls = render_level_set(LevelSet<3>(std::move(conv.cloud), conv.level_set_params), g_positions_16bit);
   });
   s.ours_build_seconds = seconds_since(t0);
   BenchMesh bm;

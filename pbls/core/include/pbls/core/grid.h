@@ -85,15 +85,8 @@ class NeighborGrid {
   /// distance test never puts a point outside.
   int ranges(const Vec<D>& x, float r, uint32_t (*out)[2]) const {
     if (num_points_ == 0) return 0;
-    const float rr = r * (1.0f + 1e-6f);
     Index lo, hi;
-    for (int k = 0; k < D; ++k) {
-      const float a = std::floor((x[k] - rr - origin_[k]) * inv_cell_);
-      const float b = std::floor((x[k] + rr - origin_[k]) * inv_cell_);
-      if (!(b >= 0.0f) || !(a <= float(dims_[k] - 1))) return 0;  // also rejects NaN
-      lo[k] = a < 0.0f ? 0 : int(a);
-      hi[k] = b > float(dims_[k] - 1) ? dims_[k] - 1 : int(b);
-    }
+    if (!cell_box(x, r, lo, hi)) return 0;
     // Skipping rows beyond r and clipping rows to the ball's chord was
     // measured 6-9% slower for Dolbow sums: the per-row square roots and
     // branches cost more than the candidates they save.
@@ -133,15 +126,8 @@ class NeighborGrid {
   /// to their cell, LevelSet::compact_positions()).
   int ranges_cells(const Vec<D>& x, float r, uint32_t (*out)[2], RangeCells* cells) const {
     if (num_points_ == 0) return 0;
-    const float rr = r * (1.0f + 1e-6f);
     Index lo, hi;
-    for (int k = 0; k < D; ++k) {
-      const float a = std::floor((x[k] - rr - origin_[k]) * inv_cell_);
-      const float b = std::floor((x[k] + rr - origin_[k]) * inv_cell_);
-      if (!(b >= 0.0f) || !(a <= float(dims_[k] - 1))) return 0;
-      lo[k] = a < 0.0f ? 0 : int(a);
-      hi[k] = b > float(dims_[k] - 1) ? dims_[k] - 1 : int(b);
-    }
+    if (!cell_box(x, r, lo, hi)) return 0;
     const int nx = hi[0] - lo[0] + 1;  // at most 4 (r <= cell)
     int n = 0;
     auto emit = [&](size_t row, int y, int z) {
@@ -223,6 +209,22 @@ class NeighborGrid {
            std::vector<float>& dist2) const;
 
  private:
+  /// The cells [lo, hi] (clipped to the grid) that meet the box [x - r,
+  /// x + r], r widened by a relative 1e-6 so that rounding in the caller's
+  /// distance test never puts a point outside; false when the box misses
+  /// the grid (or x is NaN).
+  bool cell_box(const Vec<D>& x, float r, Index& lo, Index& hi) const {
+    const float rr = r * (1.0f + 1e-6f);
+    for (int k = 0; k < D; ++k) {
+      const float a = std::floor((x[k] - rr - origin_[k]) * inv_cell_);
+      const float b = std::floor((x[k] + rr - origin_[k]) * inv_cell_);
+      if (!(b >= 0.0f) || !(a <= float(dims_[k] - 1))) return false;  // also rejects NaN
+      lo[k] = a < 0.0f ? 0 : int(a);
+      hi[k] = b > float(dims_[k] - 1) ? dims_[k] - 1 : int(b);
+    }
+    return true;
+  }
+
   Vec<D> origin_ = Vec<D>::Zero();
   float cell_ = 1.0f;
   float inv_cell_ = 1.0f;
