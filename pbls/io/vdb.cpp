@@ -42,6 +42,10 @@ openvdb::FloatGrid::Ptr sample_grid(const LevelSet<3>& ls, const VdbExportParams
     throw Error("OpenVDB export: voxel size must be positive, got " + std::to_string(p.voxel_size));
   if (p.half_width < 1 || p.half_width > 64)
     throw Error("OpenVDB export: half-width must be 1..64 voxels, got " + std::to_string(p.half_width));
+  // The band test below reads the points' values, which a level set
+  // released for rendering (LevelSet::release_refit_data) no longer has.
+  if (!ls.refittable())
+    throw Error("OpenVDB export: the level set's values were released for rendering; export the level set as built");
   init_openvdb();
   const double h = p.voxel_size;
   const float band = float(p.half_width * h);

@@ -209,6 +209,14 @@ TEST_CASE("bad OpenVDB input and export parameters") {
   CHECK_THROWS_WITH_AS(write_vdb_level_set(dir + "/x.vdb", ls, vp), doctest::Contains("voxel size must be positive"),
                        Error);
   CHECK_FALSE(fs::exists(dir + "/x.vdb"));
+  // A level set released for rendering has no values for the band test:
+  // refused with a message, nothing written (not a read past an empty array).
+  LevelSet<3> released(c, lp);
+  released.release_refit_data();
+  vp.voxel_size = 0.05;
+  CHECK_THROWS_WITH_AS(write_vdb_level_set(dir + "/released.vdb", released, vp),
+                       doctest::Contains("values were released for rendering"), Error);
+  CHECK_FALSE(fs::exists(dir + "/released.vdb"));
   PolygonMesh m;
   m.vertices = {Vec3f::Zero(), Vec3f(1, 0, 0), Vec3f(0, 1, 0)};
   m.faces = {{0, 1, 2}};
