@@ -251,6 +251,10 @@ int bench_render(int argc, char** argv) {
   args.add_flag("--compare-grid-gather",
                 "also trace the level set gathering from the grid's rows instead of the per-thread brick cache "
                 "(contender level_set_grid_gather)");
+  args.add_flag("--compare-core-faces",
+                "also trace the level set with brick-face samples and hit normals from the core's grid query "
+                "instead of the brick's block (contender level_set_core_faces: block_faces = never, the marcher "
+                "before camera rays took them from the block)");
   args.add_flag("--compare-incoherent",
                 "also trace the level set's rays as incoherent queries, as a path tracer's bounces are (contender "
                 "level_set_incoherent: block_after applies, level_set_geometry.h)");
@@ -314,6 +318,15 @@ int bench_render(int argc, char** argv) {
   if (grid_geom) {
     grid_scene.add_level_set(grid_geom, render::Transform{}, 0);
     grid_scene.commit();
+  }
+  // The same with faces and normals from the core (block_faces = never).
+  const bool compare_core_faces = args.flag("compare-core-faces");
+  render::LevelSetGeometryParams fgp = gp;
+  fgp.block_faces = render::LevelSetGeometryParams::BlockFaces::never;
+  render::Scene core_faces_scene(max_threads);
+  if (compare_core_faces) {
+    core_faces_scene.add_level_set(std::make_shared<const render::LevelSetGeometry>(ls, fgp), render::Transform{}, 0);
+    core_faces_scene.commit();
   }
   const bool compare_incoherent = args.flag("compare-incoherent");
   render::Scene ls_scene(max_threads), conv_scene(max_threads), prod_scene(max_threads);
@@ -403,6 +416,7 @@ int bench_render(int argc, char** argv) {
     add_vdb("openvdb_secant", grid, secant);
     add_vdb("openvdb_equal_error", eq_grid, secant);
     if (compare_grid) add_scene("level_set_grid_gather", grid_scene);
+    if (compare_core_faces) add_scene("level_set_core_faces", core_faces_scene);
     if (compare_incoherent)
       cs.push_back({"level_set_incoherent", [&cam, &ls_scene](int th, Frame& f) { return trace(ls_scene, cam, th, f, true); },
                     {}, {}, {}});

@@ -622,8 +622,8 @@ const SegmentDolbow::Block& LevelSetGeometry::brick_block(uint32_t brick, MarchC
 }
 
 Vec3f LevelSetGeometry::normal_in_brick(uint32_t brick, const Vec3f& x, const Vec3f& fallback,
-                                        MarchCounters* counters) const {
-  if (!params_.brick_cache || !params_.block_faces) return normal(x, fallback);
+                                        MarchCounters* counters, bool incoherent) const {
+  if (!block_faces_for(incoherent)) return normal(x, fallback);
   MarchCounters local;
   Vec3f g;
   if (!SegmentDolbow::gradient(brick_block(brick, counters ? *counters : local), x, &g)) return fallback;
@@ -634,7 +634,8 @@ Vec3f LevelSetGeometry::normal_in_brick(uint32_t brick, const Vec3f& x, const Ve
 
 bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar,
                                        float* t_hit, MarchCounters* counters, MarchCache* cache,
-                                       bool incoherent) const {
+                                       bool incoherent, Vec3f* normal_out, bool* has_normal) const {
+  if (has_normal) *has_normal = false;
   const Box<3> box = brick_box(brick);
   float t0 = tnear, t1 = tfar;
   if (!clip_to_box(box, o, d, t0, t1)) return false;
@@ -684,6 +685,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
   };
   float t_enter = t0;
   int core_left = incoherent ? params_.block_after : 0;
+  const bool faces_from_block = block_faces_for(incoherent);
   for (;;) {
     if (!marked()) {
       const float te = exit_t();
@@ -721,7 +723,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
       const SegmentDolbow::Block* blk = nullptr;
       auto phi = [&](float tt) {
         if (params_.brick_cache) {
-          if ((tt == t0 || tt == t1) && !params_.block_faces) return value(o + tt * d);
+          if ((tt == t0 || tt == t1) && !faces_from_block) return value(o + tt * d);
           // The first block_after samples inside the brick: the core's sums
           // (see LevelSetGeometryParams::block_after). Counted per brick
           // and ray, across runs, so the choice is the ray's own.
@@ -731,7 +733,11 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
             return value(o + tt * d);
           }
           if (!blk) blk = &brick_block(brick, cnt);
-          if (tt == t0 || tt == t1) return SegmentDolbow::face_value(*blk, o + tt * d);
+          // A face sample is always an end of the run (t_enter or run_end),
+          // so once the run is gathered its selected groups hold every
+          // point with weight there: the same bits as the whole block's.
+          if (tt == t0 || tt == t1)
+            return gathered ? segment.face_value(o + tt * d) : SegmentDolbow::face_value(*blk, o + tt * d);
           if (!gathered) {
             segment.gather_block(*blk, o + t_enter * d, o + run_end * d);
             gathered = true;
@@ -775,6 +781,14 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
           if (th > tnear && th < tfar) {
             *t_hit = th;
             ++cnt.hits;
+            // The normal from the run's selected groups: th lies on the
+            // gathered segment, so they hold every point with weight there.
+            if (normal_out && gathered && segment.from_block()) {
+              Vec3f g;
+              const float gn = segment.gradient(o + th * d, &g) ? g.norm() : 0.0f;
+              *normal_out = gn > 0.0f && std::isfinite(gn) ? Vec3f(g / gn) : Vec3f(-d * inv_dn);
+              *has_normal = true;
+            }
             return true;
           }
           if (!std::isnan(th) && th >= tfar) return false;
@@ -793,11 +807,13 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
 }
 
 bool LevelSetGeometry::intersect_brute_force(const Vec3f& o, const Vec3f& d, float tnear, float tfar,
-                                             float* t_hit, float tau) const {
+                                             float* t_hit, float tau, bool incoherent) const {
   bool hit = false;
   for (uint32_t b = 0; b < bricks_.size(); ++b) {
     float t;
-    if (intersect_brick_at(b, tau, o, d, tnear, tfar, &t)) {
+    const bool static_frame = tau == 0.0f || !has_velocity_;
+    if (static_frame ? intersect_brick(b, o, d, tnear, tfar, &t, nullptr, nullptr, incoherent)
+                     : intersect_brick_at(b, tau, o, d, tnear, tfar, &t)) {
       tfar = t;
       hit = true;
     }

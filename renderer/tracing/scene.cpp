@@ -230,10 +230,12 @@ void level_set_query(const Args* args) {
     // tau = 0 (no velocities, or the frame's own instant) is the static
     // Dolbow interpolant, marched as ever; other instants march phi(x, tau).
     const float tau = user->moving ? user->shutter.at(RTCRayN_time(ray, N, i)) : 0.0f;
+    const bool incoherent = (ctx->rtc.flags & RTC_INTERSECT_CONTEXT_FLAG_COHERENT) == 0;
+    Vec3f n_march;
+    bool has_n = false;
     if (tau == 0.0f) {
-      const bool incoherent = (ctx->rtc.flags & RTC_INTERSECT_CONTEXT_FLAG_COHERENT) == 0;
       if (!g->intersect_brick(args->primID, o, d, tnear, tfar, &t, counters, N == 1 ? &ctx->cache : nullptr,
-                              incoherent))
+                              incoherent, Occlusion ? nullptr : &n_march, &has_n))
         continue;
     } else if (!g->intersect_brick_at(args->primID, tau, o, d, tnear, tfar, &t, counters)) {
       continue;
@@ -242,8 +244,9 @@ void level_set_query(const Args* args) {
       tfar = -kInf;
     } else {
       tfar = t;
-      const Vec3f n = tau == 0.0f ? g->normal_in_brick(args->primID, o + t * d, -d.normalized(), counters)
-                                  : g->normal_at_time(o + t * d, tau, -d.normalized());
+      const Vec3f n = has_n ? n_march
+                      : tau == 0.0f ? g->normal_in_brick(args->primID, o + t * d, -d.normalized(), counters, incoherent)
+                                    : g->normal_at_time(o + t * d, tau, -d.normalized());
       RTCHitN_Ng_x(hit, N, i) = n.x();
       RTCHitN_Ng_y(hit, N, i) = n.y();
       RTCHitN_Ng_z(hit, N, i) = n.z();

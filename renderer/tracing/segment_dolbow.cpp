@@ -103,6 +103,10 @@ PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow
     const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(pz + i));
     const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
     const __m256 in = _mm256_cmp_ps(r2, _mm256_loadu_ps(pr2 + i), _CMP_LT_OQ);
+    // A group selected for the run may have no point reaching this sample;
+    // it would add exact zeros (P and W never hold -0), so skipping it
+    // leaves the bits alone.
+    if (_mm256_movemask_ps(in) == 0) continue;
     const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(r2), _mm256_loadu_ps(pinv_r + i));
     const __m256 a = _mm256_sub_ps(one, q);
     const __m256 a2 = _mm256_mul_ps(a, a);
@@ -121,17 +125,41 @@ PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
+// For face_value_avx2: kCompress.idx[m] lists the set bits of m in
+// increasing order (then zeros), and kRotate[c][L] = (L - c) mod 8.
+struct CompressTable {
+  alignas(32) int32_t idx[256][8];
+  constexpr CompressTable() : idx{} {
+    for (int m = 0; m < 256; ++m) {
+      int k = 0;
+      for (int b = 0; b < 8; ++b)
+        if (m & (1 << b)) idx[m][k++] = b;
+    }
+  }
+};
+constexpr CompressTable kCompress;
+alignas(32) constexpr int32_t kRotate[8][8] = {
+    {0, 1, 2, 3, 4, 5, 6, 7}, {7, 0, 1, 2, 3, 4, 5, 6}, {6, 7, 0, 1, 2, 3, 4, 5}, {5, 6, 7, 0, 1, 2, 3, 4},
+    {4, 5, 6, 7, 0, 1, 2, 3}, {3, 4, 5, 6, 7, 0, 1, 2}, {2, 3, 4, 5, 6, 7, 0, 1}, {1, 2, 3, 4, 5, 6, 7, 0}};
+
 // SegmentDolbow::face_value: the terms of value_groups_avx2 over every
-// group of the block, added to the sums lane by lane in the block's order
-// (never a horizontal sum, whose grouping would depend on which other
-// points share a group).
-PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::Block& b) {
+// group of the block (or the selected ones), summed so that the result
+// depends only on the sequence of terms with weight, in the block's order,
+// and not on how they fall into groups of 8, which differs between two
+// blocks: term r is added to lane r mod 8, and the lanes are summed in a
+// fixed order at the end.
+// `groups` (first entries, increasing), or every group when null: a group
+// left out holds no point with weight at x, and a point without weight adds
+// nothing to the lane-by-lane sums, so both give the same bits.
+PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::Block& b, const uint32_t* groups,
+                                           size_t ngroups) {
   const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
   const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
-  alignas(32) float wl[8], pl[8];
-  float sw = 0.0f, sp = 0.0f;
-  const uint32_t n = uint32_t(b.n);
-  for (uint32_t i = 0; i < n; i += 8) {
+  __m256 W = _mm256_setzero_ps(), P = W;
+  unsigned count = 0;  // terms with weight so far
+  const size_t ng = groups ? ngroups : (b.n + 7) / 8;
+  for (size_t gi = 0; gi < ng; ++gi) {
+    const uint32_t i = groups ? groups[gi] : uint32_t(8 * gi);
     const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(b.x.data() + i));
     const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(b.y.data() + i));
     const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(b.z.data() + i));
@@ -150,25 +178,34 @@ PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::
     S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[7].data() + i), _mm256_mul_ps(dx, dy), S);
     S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[8].data() + i), _mm256_mul_ps(dy, dz), S);
     S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[9].data() + i), _mm256_mul_ps(dx, dz), S);
-    _mm256_store_ps(wl, w);
-    _mm256_store_ps(pl, _mm256_mul_ps(w, S));
-    while (m) {
-      const unsigned k = unsigned(__builtin_ctz(m));
-      sw += wl[k];
-      sp += pl[k];
-      m &= m - 1;
-    }
+    // The r-th term with weight (r counted over the whole sum, in the
+    // block's order) goes to lane r mod 8: compress this group's terms to
+    // the low lanes (kCompress) and rotate them by the count so far
+    // (kRotate). Each lane then adds its terms in the block's order, and
+    // which groups the terms came in does not matter.
+    const int k = __builtin_popcount(m);
+    const __m256i rot = _mm256_load_si256(reinterpret_cast<const __m256i*>(kRotate[count & 7]));
+    const __m256i pick =
+        _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.idx[m])), rot);
+    const __m256 take = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(k), rot));
+    W = _mm256_add_ps(W, _mm256_and_ps(take, _mm256_permutevar8x32_ps(w, pick)));
+    P = _mm256_add_ps(P, _mm256_and_ps(take, _mm256_permutevar8x32_ps(_mm256_mul_ps(w, S), pick)));
+    count += unsigned(k);
   }
+  const float sw = hsum(W), sp = hsum(P);
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
 // SegmentDolbow::gradient: sum_j w_j (g_j + H_j d_j), d_j = x - x_j.
-PBLS_TARGET_AVX2_FMA bool gradient_avx2(const Vec3f& x, const SegmentDolbow::Block& b, Vec3f* g) {
+// Over `groups` or, when null, every group of the block (as face_value_avx2).
+PBLS_TARGET_AVX2_FMA bool gradient_avx2(const Vec3f& x, const SegmentDolbow::Block& b, const uint32_t* groups,
+                                        size_t ngroups, Vec3f* g) {
   const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
   const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
   __m256 W = _mm256_setzero_ps(), G0 = W, G1 = W, G2 = W;
-  const uint32_t n = uint32_t(b.n);
-  for (uint32_t i = 0; i < n; i += 8) {
+  const size_t count = groups ? ngroups : (b.n + 7) / 8;
+  for (size_t gi = 0; gi < count; ++gi) {
+    const uint32_t i = groups ? groups[gi] : uint32_t(8 * gi);
     const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(b.x.data() + i));
     const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(b.y.data() + i));
     const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(b.z.data() + i));
@@ -534,41 +571,73 @@ float SegmentDolbow::value(const Vec3f& x) const {
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
-float SegmentDolbow::face_value(const Block& b, const Vec3f& x) {
-#if PBLS_AVX2_KERNELS
-  if (use_avx2_fma()) return face_value_avx2(x, b);
-#endif
+// The scalar forms of face_value and gradient, over `groups` or, when
+// null, every group of the block.
+static float face_value_scalar(const SegmentDolbow::Block& b, const uint32_t* groups, size_t ngroups,
+                               const Vec3f& x) {
   // One point at a time in the block's order (see the header).
   float sw = 0.0f, sp = 0.0f;
-  for (size_t i = 0; i < b.n; ++i) {
-    add_block_point(b, i, x, sw, sp);
+  const size_t count = groups ? ngroups : (b.n + 7) / 8;
+  for (size_t gi = 0; gi < count; ++gi) {
+    const uint32_t g = groups ? groups[gi] : uint32_t(8 * gi);
+    for (uint32_t i = g; i < g + 8; ++i) add_block_point(b, i, x, sw, sp);
   }
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
-bool SegmentDolbow::gradient(const Block& b, const Vec3f& x, Vec3f* g) {
-#if PBLS_AVX2_KERNELS
-  if (use_avx2_fma()) return gradient_avx2(x, b, g);
-#endif
+static bool gradient_scalar(const SegmentDolbow::Block& b, const uint32_t* groups, size_t ngroups, const Vec3f& x,
+                            Vec3f* g) {
   float sw = 0.0f;
   Vec3f G = Vec3f::Zero();
-  for (size_t i = 0; i < b.n; ++i) {
-    const Vec3f d(x.x() - b.x[i], x.y() - b.y[i], x.z() - b.z[i]);
-    const float r2 = d.squaredNorm();
-    if (!(r2 < b.r2[i])) continue;
-    const float q = std::sqrt(r2) * b.inv_r[i];
-    const float a = 1.0f - q, a2 = a * a;
-    const float w = a2 * a2 * (4.0f * q + 1.0f);
-    // grad S = g + H d; the block holds H_kk / 2.
-    const Vec3f gs(b.c[1][i] + 2.0f * b.c[4][i] * d.x() + b.c[7][i] * d.y() + b.c[9][i] * d.z(),
-                   b.c[2][i] + 2.0f * b.c[5][i] * d.y() + b.c[7][i] * d.x() + b.c[8][i] * d.z(),
-                   b.c[3][i] + 2.0f * b.c[6][i] * d.z() + b.c[8][i] * d.y() + b.c[9][i] * d.x());
-    G += w * gs;
-    sw += w;
+  const size_t count = groups ? ngroups : (b.n + 7) / 8;
+  for (size_t gi = 0; gi < count; ++gi) {
+    const uint32_t first = groups ? groups[gi] : uint32_t(8 * gi);
+    for (uint32_t i = first; i < first + 8; ++i) {
+      const Vec3f d(x.x() - b.x[i], x.y() - b.y[i], x.z() - b.z[i]);
+      const float r2 = d.squaredNorm();
+      if (!(r2 < b.r2[i])) continue;  // padding entries have r2 = 0
+      const float q = std::sqrt(r2) * b.inv_r[i];
+      const float a = 1.0f - q, a2 = a * a;
+      const float w = a2 * a2 * (4.0f * q + 1.0f);
+      // grad S = g + H d; the block holds H_kk / 2.
+      const Vec3f gs(b.c[1][i] + 2.0f * b.c[4][i] * d.x() + b.c[7][i] * d.y() + b.c[9][i] * d.z(),
+                     b.c[2][i] + 2.0f * b.c[5][i] * d.y() + b.c[7][i] * d.x() + b.c[8][i] * d.z(),
+                     b.c[3][i] + 2.0f * b.c[6][i] * d.z() + b.c[8][i] * d.y() + b.c[9][i] * d.x());
+      G += w * gs;
+      sw += w;
+    }
   }
   if (!(sw > 0.0f)) return false;
   *g = G;
   return true;
+}
+
+float SegmentDolbow::face_value(const Block& b, const Vec3f& x) {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return face_value_avx2(x, b, nullptr, 0);
+#endif
+  return face_value_scalar(b, nullptr, 0, x);
+}
+
+float SegmentDolbow::face_value(const Vec3f& x) const {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return face_value_avx2(x, *block_, groups_.data(), groups_.size());
+#endif
+  return face_value_scalar(*block_, groups_.data(), groups_.size(), x);
+}
+
+bool SegmentDolbow::gradient(const Block& b, const Vec3f& x, Vec3f* g) {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return gradient_avx2(x, b, nullptr, 0, g);
+#endif
+  return gradient_scalar(b, nullptr, 0, x, g);
+}
+
+bool SegmentDolbow::gradient(const Vec3f& x, Vec3f* g) const {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return gradient_avx2(x, *block_, groups_.data(), groups_.size(), g);
+#endif
+  return gradient_scalar(*block_, groups_.data(), groups_.size(), x, g);
 }
 
 }  // namespace pbls::render

@@ -74,18 +74,31 @@ class SegmentDolbow {
   /// reaches [a, b] (|x_j - [a, b]| < r_j, as gather()). `block` must
   /// outlive the calls of value() that follow.
   void gather_block(const Block& block, const Vec3f& a, const Vec3f& b);
-  /// phi at x (inside the block's box) from the whole block, the terms
-  /// w_j S_j and w_j added one point at a time in the block's order, which
-  /// is the level set's index order. Two blocks whose boxes both hold x
-  /// hold the same points with non-zero weight at x, in the same order, and
-  /// the others add exact zeros, so both give the same bits: the value on a
-  /// face shared by two bricks (level_set_geometry.h). +infinity where no
-  /// support reaches x.
+  /// phi at x (inside the block's box) from the whole block, summed so that
+  /// the result depends only on the sequence of terms w_j S_j and w_j with
+  /// weight at x in the block's order, which is the level set's index
+  /// order (the r-th such term goes to lane r mod 8 of the vector sums;
+  /// the scalar build adds them one at a time). Two blocks whose boxes both
+  /// hold x hold the same points with non-zero weight at x, in the same
+  /// order, so both give the same bits: the value on a face shared by two
+  /// bricks (level_set_geometry.h). +infinity where no support reaches x.
   static float face_value(const Block& block, const Vec3f& x);
   /// sum_j w_j grad S_j(x - x_j) over the block (thesis eq. 2.11 times
   /// sum_j w_j, which the normal does not need); false where no support
   /// reaches x. x inside the block's box.
   static bool gradient(const Block& block, const Vec3f& x, Vec3f* g);
+  /// After gather_block(): face_value(block, x) from the selected groups
+  /// only, the same bits for x on the gathered segment (a group left out
+  /// holds no point with weight there, and the point-by-point sum skips
+  /// points without weight alike).
+  float face_value(const Vec3f& x) const;
+  /// After gather_block(): gradient(block, x, g) from the selected groups,
+  /// for x on the gathered segment (the same points with weight, the same
+  /// sums: the groups are a subset of the block's, in its order).
+  bool gradient(const Vec3f& x, Vec3f* g) const;
+  /// Whether the last gather was gather_block() (value(), face_value() and
+  /// gradient() then read the block).
+  bool from_block() const { return block_ != nullptr; }
   size_t size() const { return n_; }
   /// phi at x, which must lie on the gathered segment; +infinity where no
   /// support reaches x.

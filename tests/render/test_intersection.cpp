@@ -89,18 +89,22 @@ Vec3f random_direction(Rng& rng) {
 
 // Checks one ray against the exact sphere; returns false (and records why)
 // on a miss or a wrong hit.
+// As a path tracer's bounce (incoherent, brick faces and normals from the
+// core) and as a camera ray (coherent, from the bricks' blocks).
 void check_ray(const Scene& scene, const Vec3f& o, const Vec3f& d) {
   Ray ray;
   ray.o = o;
   ray.d = d;
-  SurfaceHit hit;
-  const bool found = scene.intersect(ray, &hit);
-  const float te = exact_sphere_t(o, d);
-  REQUIRE_MESSAGE(found == (te < kInf), "o = ", str(o), " d = ", str(d));
-  if (!found) return;
-  CHECK_MESSAGE(std::abs(hit.t - te) < kDepthTolerance, "o = ", str(o), " d = ", str(d), " t = ", hit.t,
-                " exact ", te);
-  CHECK(angle_deg(hit.ns, ray.at(te)) < kNormalToleranceDeg);
+  for (const bool coherent : {false, true}) {
+    SurfaceHit hit;
+    const bool found = scene.intersect(ray, &hit, nullptr, coherent);
+    const float te = exact_sphere_t(o, d);
+    REQUIRE_MESSAGE(found == (te < kInf), "o = ", str(o), " d = ", str(d), " coherent ", coherent);
+    if (!found) return;
+    CHECK_MESSAGE(std::abs(hit.t - te) < kDepthTolerance, "o = ", str(o), " d = ", str(d), " t = ", hit.t,
+                  " exact ", te, " coherent ", coherent);
+    CHECK(angle_deg(hit.ns, ray.at(te)) < kNormalToleranceDeg);
+  }
 }
 
 }  // namespace
@@ -242,19 +246,26 @@ TEST_CASE("intersection: crossings on brick seams and rays along brick faces are
   CHECK(seam_hits > 300);
 }
 
+// Camera rays (coherent queries) take brick faces from the bricks' blocks,
+// the others from the core (LevelSetGeometryParams::block_faces); either
+// way both bricks of a face must see the same bits, or Embree's order of
+// visiting bricks would change the hit.
 TEST_CASE("intersection: Embree's traversal agrees with visiting every brick") {
   SphereScene s;
-  Rng rng(15, 1);
-  for (int i = 0; i < 300; ++i) {
-    Ray ray;
-    ray.o = 2.5f * random_direction(rng);
-    ray.d = (0.9f * random_direction(rng) - ray.o).normalized();
-    SurfaceHit hit;
-    float t_brute = kInf;
-    const bool a = s.scene.intersect(ray, &hit);
-    const bool b = s.geometry->intersect_brute_force(ray.o, ray.d, 0.0f, kInf, &t_brute);
-    REQUIRE(a == b);
-    if (a) CHECK(hit.t == t_brute);
+  for (const bool coherent : {false, true}) {
+    CAPTURE(coherent);
+    Rng rng(15, 1);
+    for (int i = 0; i < 300; ++i) {
+      Ray ray;
+      ray.o = 2.5f * random_direction(rng);
+      ray.d = (0.9f * random_direction(rng) - ray.o).normalized();
+      SurfaceHit hit;
+      float t_brute = kInf;
+      const bool a = s.scene.intersect(ray, &hit, nullptr, coherent);
+      const bool b = s.geometry->intersect_brute_force(ray.o, ray.d, 0.0f, kInf, &t_brute, 0.0f, !coherent);
+      REQUIRE(a == b);
+      if (a) CHECK(hit.t == t_brute);
+    }
   }
 }
 
@@ -283,10 +294,15 @@ TEST_CASE("intersection: a released level set, and one with 16-bit positions, tr
       CHECK(hf.t == hr.t);
       CHECK(hf.ns == hr.ns);
     }
-    float t_brute = kInf;
+    float t_brute = kInf, t_brute_camera = kInf;
     const bool c = compact.scene.intersect(ray, &hc);
-    const bool cb = compact.geometry->intersect_brute_force(ray.o, ray.d, 0.0f, kInf, &t_brute);
+    const bool cb = compact.geometry->intersect_brute_force(ray.o, ray.d, 0.0f, kInf, &t_brute, 0.0f, true);
     REQUIRE(c == cb);
+    // As a camera ray, whose brick faces come from the blocks.
+    SurfaceHit hcc;
+    const bool cc = compact.scene.intersect(ray, &hcc, nullptr, true);
+    REQUIRE(cc == compact.geometry->intersect_brute_force(ray.o, ray.d, 0.0f, kInf, &t_brute_camera));
+    if (cc) CHECK(hcc.t == t_brute_camera);
     if (!c) continue;
     ++hits;
     CHECK(hc.t == t_brute);

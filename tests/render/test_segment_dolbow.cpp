@@ -134,7 +134,7 @@ TEST_CASE("segment dolbow: the per-thread brick cache finds the grid gather's hi
       // -1: one-cell bricks whose faces are summed over the block.
       LevelSetGeometryParams grid_p, cache_p;
       grid_p.brick_cells = cache_p.brick_cells = std::abs(cells);
-      cache_p.block_faces = cells < 0;
+      cache_p.block_faces = cells < 0 ? LevelSetGeometryParams::BlockFaces::always : LevelSetGeometryParams::BlockFaces::never;
       grid_p.brick_cache = false;
       const LevelSetGeometry plain(ls, grid_p), cached(ls, cache_p);
       CHECK(cached.memory_bytes() == plain.memory_bytes());
@@ -282,7 +282,7 @@ TEST_CASE("segment dolbow: the normal from a brick's block is the level set's no
   for (const bool per_point : {false, true}) {
     auto ls = sphere_level_set(per_point);
     LevelSetGeometryParams gp;
-    gp.block_faces = true;
+    gp.block_faces = LevelSetGeometryParams::BlockFaces::always;
     const LevelSetGeometry geom(ls, gp);
     Rng rng(19);
     int compared = 0;
@@ -319,6 +319,49 @@ void random_ray(Rng& rng, Vec3f& o, Vec3f& d) {
 }
 
 }  // namespace
+
+TEST_CASE("segment dolbow: the normal a march returns at a hit is the level set's normal") {
+  // intersect_brick's normal: the gradient (thesis eq. 2.11) summed over
+  // the run's selected groups, which hold every point with weight at the
+  // hit; the same terms as LevelSet::dolbow's in another order, so within
+  // 1e-5 of its normalised gradient (float rounding, relative 1e-6, over
+  // |grad phi| about 1). A group left out moves it by the group's weight
+  // share times its gradient's spread, 1e-3 and more.
+  for (const bool per_point : {false, true}) {
+    auto ls = sphere_level_set(per_point);
+    const LevelSetGeometry geom(ls);
+    Rng rng(23);
+    int from_march = 0;
+    float worst = 0.0f;
+    for (int i = 0; i < 400; ++i) {
+      Vec3f o, d;
+      random_ray(rng, o, d);
+      for (const bool incoherent : {false, true}) {
+        float tb = 10.0f;
+        Vec3f n_best;
+        bool have = false, hit = false;
+        for (uint32_t b = 0; b < geom.num_bricks(); ++b) {
+          float t;
+          Vec3f n;
+          bool has_n = false;
+          if (geom.intersect_brick(b, o, d, 0.0f, tb, &t, nullptr, nullptr, incoherent, &n, &has_n)) {
+            tb = t;
+            hit = true;
+            have = has_n;
+            n_best = n;
+          }
+        }
+        if (!hit || !have) continue;
+        ++from_march;
+        const DolbowSample<3> ref = ls->dolbow<kValue | kGradient>(o + tb * d);
+        REQUIRE(ref.valid());
+        worst = std::max(worst, (n_best - ref.gradient.normalized()).norm());
+      }
+    }
+    CHECK(from_march > 150);  // camera rays gather at every hit; incoherent ones seldom
+    CHECK(worst <= 1e-5f);
+  }
+}
 
 TEST_CASE("segment dolbow: incoherent queries take block_after samples from the core, then the block, same hits") {
   // LevelSetGeometryParams::block_after: an incoherent query takes its

@@ -41,11 +41,11 @@
 /// points reaching the brick, kept in a per-thread cache; docs/tracing.md
 /// sec. 2), and the samples inside the run sum over those; samples on a
 /// brick's faces, which the neighbouring brick sees too, use the core's
-/// LevelSet::dolbow (or, with block_faces, the whole block summed point by
-/// point in index order, SegmentDolbow::face_value), either of which gives
-/// both sides the same bits; the normal at a hit is the core's gradient
-/// (with block_faces, the gradient summed over the hit brick's block,
-/// normal_in_brick). Queries other than camera rays (a path tracer's
+/// LevelSet::dolbow or, for camera rays (block_faces), the block summed
+/// point by point in index order (SegmentDolbow::face_value), either of
+/// which gives both sides the same bits; the normal at a hit is the
+/// gradient over the run's selected points when the run gathered from the
+/// block, else the core's gradient (or the block's, normal_in_brick). Queries other than camera rays (a path tracer's
 /// bounces and shadow rays, which seldom reuse a cached block) take their
 /// first block_after samples inside a brick from the core's
 /// LevelSet::dolbow and use the block only for more
@@ -108,14 +108,18 @@ struct LevelSetGeometryParams {
   /// (kBrickCacheSlots blocks per thread, a few kilobytes each). Off: the
   /// grid-row gather (for measuring the difference).
   bool brick_cache = true;
-  /// With the brick cache: samples on brick faces (SegmentDolbow::
-  /// face_value, the same bits from both bricks) and the normal at a hit
-  /// (normal_in_brick) from the brick's block instead of the core's
-  /// LevelSet::dolbow. Off by default: in CPU samples it saved about 10% of
-  /// the level set's tracing time on primary rays (bench render) but cost
-  /// about 20% on a path-traced frame (bench frame), whose incoherent rays
-  /// then build a block for bricks they only cross (docs/tracing.md sec. 8).
-  bool block_faces = false;
+  /// With the brick cache, which queries take their samples on brick faces
+  /// from the brick's block (SegmentDolbow::face_value, the same bits from
+  /// both bricks) instead of the core's LevelSet::dolbow, whose grid scan
+  /// reads about twice the block's points. Faces of one ray all come from
+  /// one of the two, so a crossing on a seam is seen alike from both sides.
+  /// `coherent` (the default): camera rays, which find their blocks in the
+  /// cache; the others (a path tracer's bounces and shadow rays) keep the
+  /// core, since a block for every brick they cross cost about 20% of a
+  /// path-traced frame (docs/tracing.md sec. 8). `always` and `never` are
+  /// for measuring.
+  enum class BlockFaces : uint8_t { never, coherent, always };
+  BlockFaces block_faces = BlockFaces::coherent;
   /// With the brick cache, for incoherent queries (intersect_brick's
   /// `incoherent`: every ray but camera rays): the first `block_after`
   /// samples a ray takes inside one brick (off its faces) use the core's
@@ -247,11 +251,17 @@ class LevelSetGeometry {
   Vec3f normal(const Vec3f& x, const Vec3f& fallback) const;
 
   /// normal(x, fallback) for x in brick_box(brick); with brick_cache and
-  /// block_faces, the gradient summed over the brick's block in this
+  /// block faces for this query (block_faces, `incoherent` as in
+  /// intersect_brick), the gradient summed over the brick's block in this
   /// thread's brick cache (the same points with weight at x, so the same
   /// normal up to float summation order).
   Vec3f normal_in_brick(uint32_t brick, const Vec3f& x, const Vec3f& fallback,
-                        MarchCounters* counters = nullptr) const;
+                        MarchCounters* counters = nullptr, bool incoherent = false) const;
+  /// Whether a query takes brick faces and normals from the block.
+  bool block_faces_for(bool incoherent) const {
+    return params_.brick_cache && (params_.block_faces == LevelSetGeometryParams::BlockFaces::always ||
+                                   (params_.block_faces == LevelSetGeometryParams::BlockFaces::coherent && !incoherent));
+  }
 
   /// First zero crossing of phi along o + t d with tnear < t < tfar inside
   /// the brick. d need not be unit length (instances scale it); t is in its
@@ -261,9 +271,15 @@ class LevelSetGeometry {
   /// `incoherent`: the query is not a camera ray (Scene's queries say
   /// which), so the brick's block is used only after block_after samples
   /// (LevelSetGeometryParams::block_after); otherwise from the first.
+  /// `normal`, when given, receives the unit normal at a hit whose run
+  /// gathered from the brick's block: the gradient (thesis eq. 2.11) summed
+  /// over the run's selected groups, which hold every point with weight at
+  /// the hit (the same points as normal(), in another order; -d normalised
+  /// where it vanishes); `*has_normal` says whether it was set, and the
+  /// caller computes normal_in_brick otherwise.
   bool intersect_brick(uint32_t brick, const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit,
                        MarchCounters* counters = nullptr, MarchCache* cache = nullptr,
-                       bool incoherent = false) const;
+                       bool incoherent = false, Vec3f* normal = nullptr, bool* has_normal = nullptr) const;
   /// The same for phi(., tau) inside brick_box_at(brick, tau): sphere
   /// tracing and regula falsi on value_at_time, every sample through the
   /// level set's own evaluation. tau = 0 is intersect_brick.
@@ -271,9 +287,10 @@ class LevelSetGeometry {
                           float* t_hit, MarchCounters* counters = nullptr) const;
 
   /// First crossing over all bricks without Embree, visiting each brick the
-  /// ray's slab test accepts, at instant tau. For tests; O(number of bricks).
+  /// ray's slab test accepts, at instant tau, as the query `incoherent`
+  /// (intersect_brick) would. For tests; O(number of bricks).
   bool intersect_brute_force(const Vec3f& o, const Vec3f& d, float tnear, float tfar, float* t_hit,
-                             float tau = 0.0f) const;
+                             float tau = 0.0f, bool incoherent = false) const;
 
  private:
   struct Brick {
