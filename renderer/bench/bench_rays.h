@@ -48,7 +48,10 @@ inline double trace_rays(const render::Scene& scene, const std::vector<BenchRay>
         ray.o = render::Vec3f(rays[i].o[0], rays[i].o[1], rays[i].o[2]);
         ray.d = render::Vec3f(rays[i].d[0], rays[i].d[1], rays[i].d[2]);
         render::SurfaceHit hit;
-        if (scene.intersect(ray, &hit, &c)) t[i] = hit.t;
+        // Camera rays, so coherent queries, as the renderer's own camera
+        // rays are (Scene::intersect; they use the brick cache from the
+        // first sample, docs/tracing.md sec. 2).
+        if (scene.intersect(ray, &hit, &c, true)) t[i] = hit.t;
       }
     });
   });

@@ -45,8 +45,9 @@
 /// point by point in index order (SegmentDolbow::face_value), either of
 /// which gives both sides the same bits; the normal at a hit is the
 /// gradient over the run's selected points when the run gathered from the
-/// block, else the core's gradient (or the block's, normal_in_brick). Queries other than camera rays (a path tracer's
-/// bounces and shadow rays, which seldom reuse a cached block) take their
+/// block, else the core's gradient (or the block's, normal_in_brick).
+/// Queries other than camera rays (a path tracer's bounces and shadow
+/// rays, which seldom reuse a cached block) take their
 /// first block_after samples inside a brick from the core's
 /// LevelSet::dolbow and use the block only for more
 /// (LevelSetGeometryParams::block_after).
