@@ -734,7 +734,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
           }
           if (!blk) blk = &brick_block(brick, cnt);
           // A face sample is always an end of the run (t_enter or run_end),
-          // so once the run is gathered its selected groups hold every
+          // so once the run is gathered its points hold every
           // point with weight there: the same bits as the whole block's.
           if (tt == t0 || tt == t1)
             return gathered ? segment.face_value(o + tt * d) : SegmentDolbow::face_value(*blk, o + tt * d);
@@ -781,7 +781,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
           if (th > tnear && th < tfar) {
             *t_hit = th;
             ++cnt.hits;
-            // The normal from the run's selected groups: th lies on the
+            // The normal from the run's gathered points: th lies on the
             // gathered segment, so they hold every point with weight there.
             if (normal_out && gathered && segment.from_block()) {
               Vec3f g;

@@ -61,32 +61,69 @@ PBLS_TARGET_AVX2_FMA void gather_row_avx2(const float* px, const float* py, cons
   }
 }
 
-// The groups of 8 of a block holding a point j with |x_j - [a, a + ab]|^2 <
-// r_j^2 (1 + 2e-6), the row filter's test: appends the groups' first entries.
-PBLS_TARGET_AVX2_FMA void select_groups_avx2(const float* px, const float* py, const float* pz, const float* pr2,
-                                             const Vec3f& a, const Vec3f& ab, float inv_l2, uint32_t end,
-                                             std::vector<uint32_t>& groups) {
+// For compress_avx2 and face_value_avx2: kCompress.idx[m] lists the set bits of m in
+// increasing order (then zeros), and kRotate[c][L] = (L - c) mod 8.
+struct CompressTable {
+  alignas(32) int32_t idx[256][8];
+  constexpr CompressTable() : idx{} {
+    for (int m = 0; m < 256; ++m) {
+      int k = 0;
+      for (int b = 0; b < 8; ++b)
+        if (m & (1 << b)) idx[m][k++] = b;
+    }
+  }
+};
+constexpr CompressTable kCompress;
+alignas(32) constexpr int32_t kRotate[8][8] = {
+    {0, 1, 2, 3, 4, 5, 6, 7}, {7, 0, 1, 2, 3, 4, 5, 6}, {6, 7, 0, 1, 2, 3, 4, 5}, {5, 6, 7, 0, 1, 2, 3, 4},
+    {4, 5, 6, 7, 0, 1, 2, 3}, {3, 4, 5, 6, 7, 0, 1, 2}, {2, 3, 4, 5, 6, 7, 0, 1}, {1, 2, 3, 4, 5, 6, 7, 0}};
+
+// Copies the points j of block `b` with |x_j - [a, a + ab]|^2 < r_j^2
+// (1 + 2e-6), the row filter's test, into the columns of `out` from entry
+// 0 on, in the block's order, and returns their number. out's columns must
+// hold b's padded size plus 8 entries: each group's points are compressed
+// to the low lanes (kCompress) and stored whole, the next store
+// overwriting the lanes past them.
+PBLS_TARGET_AVX2_FMA uint32_t compress_avx2(const SegmentDolbow::Block& b, const Vec3f& a, const Vec3f& ab,
+                                            float inv_l2, SegmentDolbow::Block& out) {
   const __m256 ax = _mm256_set1_ps(a.x()), ay = _mm256_set1_ps(a.y()), az = _mm256_set1_ps(a.z());
   const __m256 bx = _mm256_set1_ps(ab.x()), by = _mm256_set1_ps(ab.y()), bz = _mm256_set1_ps(ab.z());
   const __m256 il2 = _mm256_set1_ps(inv_l2), zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
   const __m256 scale = _mm256_set1_ps(1.0f + 2e-6f);
+  const float* src[15] = {b.x.data(), b.y.data(), b.z.data(), b.r2.data(), b.inv_r.data()};
+  float* dst[15] = {out.x.data(), out.y.data(), out.z.data(), out.r2.data(), out.inv_r.data()};
+  for (int k = 0; k < 10; ++k) {
+    src[5 + k] = b.c[k].data();
+    dst[5 + k] = out.c[k].data();
+  }
+  uint32_t n = 0;
+  const uint32_t end = uint32_t(b.n);
   // Blocks are padded to a multiple of 8 with r^2 = 0, which never passes.
   for (uint32_t i = 0; i < end; i += 8) {
-    const __m256 dx = _mm256_sub_ps(_mm256_loadu_ps(px + i), ax);
-    const __m256 dy = _mm256_sub_ps(_mm256_loadu_ps(py + i), ay);
-    const __m256 dz = _mm256_sub_ps(_mm256_loadu_ps(pz + i), az);
+    const __m256 px = _mm256_loadu_ps(src[0] + i), py = _mm256_loadu_ps(src[1] + i), pz = _mm256_loadu_ps(src[2] + i);
+    const __m256 dx = _mm256_sub_ps(px, ax), dy = _mm256_sub_ps(py, ay), dz = _mm256_sub_ps(pz, az);
     __m256 t = _mm256_mul_ps(_mm256_fmadd_ps(dz, bz, _mm256_fmadd_ps(dy, by, _mm256_mul_ps(dx, bx))), il2);
     t = _mm256_min_ps(_mm256_max_ps(t, zero), one);
     const __m256 ex = _mm256_fnmadd_ps(t, bx, dx), ey = _mm256_fnmadd_ps(t, by, dy), ez = _mm256_fnmadd_ps(t, bz, dz);
     const __m256 d2 = _mm256_fmadd_ps(ez, ez, _mm256_fmadd_ps(ey, ey, _mm256_mul_ps(ex, ex)));
-    const __m256 r2 = _mm256_mul_ps(_mm256_loadu_ps(pr2 + i), scale);
-    if (_mm256_movemask_ps(_mm256_cmp_ps(d2, r2, _CMP_LT_OQ)) != 0) groups.push_back(i);
+    const __m256 r2 = _mm256_loadu_ps(src[3] + i);
+    const unsigned m = unsigned(_mm256_movemask_ps(_mm256_cmp_ps(d2, _mm256_mul_ps(r2, scale), _CMP_LT_OQ)));
+    if (m == 0) continue;
+    const __m256i pick = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.idx[m]));
+    _mm256_storeu_ps(dst[0] + n, _mm256_permutevar8x32_ps(px, pick));
+    _mm256_storeu_ps(dst[1] + n, _mm256_permutevar8x32_ps(py, pick));
+    _mm256_storeu_ps(dst[2] + n, _mm256_permutevar8x32_ps(pz, pick));
+    _mm256_storeu_ps(dst[3] + n, _mm256_permutevar8x32_ps(r2, pick));
+    for (int k = 4; k < 15; ++k)
+      _mm256_storeu_ps(dst[k] + n, _mm256_permutevar8x32_ps(_mm256_loadu_ps(src[k] + i), pick));
+    n += unsigned(__builtin_popcount(m));
   }
+  return n;
 }
 
-// value_avx2's sums over the selected groups of 8 of a block, in place.
-PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow::Block& b,
-                                             const std::vector<uint32_t>& groups) {
+// value_avx2's sums over every group of 8 of a block (a brick's, or a run's
+// compacted points, SegmentDolbow::gather_block), in place.
+PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow::Block& b) {
   const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
   const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
   __m256 P = _mm256_setzero_ps(), W = _mm256_setzero_ps();
@@ -97,15 +134,15 @@ PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow
   const float* pinv_r = b.inv_r.data();
   const float* c[10];
   for (int k = 0; k < 10; ++k) c[k] = b.c[k].data();
-  for (const uint32_t i : groups) {
+  const uint32_t end = uint32_t(b.n);
+  for (uint32_t i = 0; i < end; i += 8) {
     const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(px + i));
     const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(py + i));
     const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(pz + i));
     const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
     const __m256 in = _mm256_cmp_ps(r2, _mm256_loadu_ps(pr2 + i), _CMP_LT_OQ);
-    // A group selected for the run may have no point reaching this sample;
-    // it would add exact zeros (P and W never hold -0), so skipping it
-    // leaves the bits alone.
+    // A group may have no point reaching this sample; it would add exact
+    // zeros (P and W never hold -0), so skipping it leaves the bits alone.
     if (_mm256_movemask_ps(in) == 0) continue;
     const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(r2), _mm256_loadu_ps(pinv_r + i));
     const __m256 a = _mm256_sub_ps(one, q);
@@ -124,23 +161,6 @@ PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow
   const float sw = hsum(W), sp = hsum(P);
   return sw > 0.0f ? sp / sw : kUndefined;
 }
-
-// For face_value_avx2: kCompress.idx[m] lists the set bits of m in
-// increasing order (then zeros), and kRotate[c][L] = (L - c) mod 8.
-struct CompressTable {
-  alignas(32) int32_t idx[256][8];
-  constexpr CompressTable() : idx{} {
-    for (int m = 0; m < 256; ++m) {
-      int k = 0;
-      for (int b = 0; b < 8; ++b)
-        if (m & (1 << b)) idx[m][k++] = b;
-    }
-  }
-};
-constexpr CompressTable kCompress;
-alignas(32) constexpr int32_t kRotate[8][8] = {
-    {0, 1, 2, 3, 4, 5, 6, 7}, {7, 0, 1, 2, 3, 4, 5, 6}, {6, 7, 0, 1, 2, 3, 4, 5}, {5, 6, 7, 0, 1, 2, 3, 4},
-    {4, 5, 6, 7, 0, 1, 2, 3}, {3, 4, 5, 6, 7, 0, 1, 2}, {2, 3, 4, 5, 6, 7, 0, 1}, {1, 2, 3, 4, 5, 6, 7, 0}};
 
 // SegmentDolbow::face_value: the terms of value_groups_avx2 over every
 // group of the block (or the selected ones), summed so that the result
@@ -493,30 +513,43 @@ std::vector<uint32_t>& SegmentDolbow::index_scratch() {
 }
 
 void SegmentDolbow::gather_block(const Block& block, const Vec3f& a, const Vec3f& b) {
-  groups_.clear();
-  block_ = &block;
+  block_ = &run_;
   const Vec3f ab = b - a;
   const float l2 = ab.squaredNorm();
   const float inv_l2 = l2 > 0.0f ? 1.0f / l2 : 0.0f;
   const uint32_t n = uint32_t(block.n);
+  // Room for every point of the block and one group's whole store past them.
+  const size_t room = (size_t(n) + 7) / 8 * 8 + 8;
+  if (run_.x.size() < room) {
+    for (std::vector<float>* v : {&run_.x, &run_.y, &run_.z, &run_.r2, &run_.inv_r}) v->resize(room);
+    for (auto& c : run_.c) c.resize(room);
+  }
+  uint32_t kept = 0;
 #if PBLS_AVX2_KERNELS
   if (use_avx2_fma()) {
-    select_groups_avx2(block.x.data(), block.y.data(), block.z.data(), block.r2.data(), a, ab, inv_l2, n, groups_);
-    n_ = 8 * groups_.size();
-    return;
-  }
+    kept = compress_avx2(block, a, ab, inv_l2, run_);
+  } else
 #endif
-  for (uint32_t g = 0; g < n; g += 8) {
-    for (uint32_t i = g; i < g + 8 && i < n; ++i) {
+  {
+    for (uint32_t i = 0; i < n; ++i) {
       const Vec3f d(block.x[i] - a.x(), block.y[i] - a.y(), block.z[i] - a.z());
       const float t = std::clamp(d.dot(ab) * inv_l2, 0.0f, 1.0f);
-      if ((d - t * ab).squaredNorm() < block.r2[i] * (1.0f + 2e-6f)) {
-        groups_.push_back(g);
-        break;
-      }
+      if (!((d - t * ab).squaredNorm() < block.r2[i] * (1.0f + 2e-6f))) continue;
+      run_.x[kept] = block.x[i];
+      run_.y[kept] = block.y[i];
+      run_.z[kept] = block.z[i];
+      run_.r2[kept] = block.r2[i];
+      run_.inv_r[kept] = block.inv_r[i];
+      for (int k = 0; k < 10; ++k) run_.c[k][kept] = block.c[k][i];
+      ++kept;
     }
   }
-  n_ = 8 * groups_.size();
+  // Padding to a whole group: radius 0 never weighs (the other columns
+  // hold finite leftovers, masked out with it).
+  const uint32_t padded = (kept + 7) / 8 * 8;
+  for (uint32_t k = kept; k < padded; ++k) run_.r2[k] = 0.0f;
+  run_.n = padded;
+  n_ = kept;
 }
 
 // Block point i's term of the scalar Dolbow sums at x: the Wendland
@@ -541,14 +574,10 @@ float SegmentDolbow::value(const Vec3f& x) const {
   if (block_) {
     const Block& b = *block_;
 #if PBLS_AVX2_KERNELS
-    if (use_avx2_fma()) return value_groups_avx2(x, b, groups_);
+    if (use_avx2_fma()) return value_groups_avx2(x, b);
 #endif
     float sw = 0.0f, sp = 0.0f;
-    for (const uint32_t g : groups_) {
-      for (uint32_t i = g; i < g + 8; ++i) {
-        add_block_point(b, i, x, sw, sp);
-      }
-    }
+    for (size_t i = 0; i < b.n; ++i) add_block_point(b, i, x, sw, sp);
     return sw > 0.0f ? sp / sw : kUndefined;
   }
   const size_t n = x_.size();
@@ -621,9 +650,9 @@ float SegmentDolbow::face_value(const Block& b, const Vec3f& x) {
 
 float SegmentDolbow::face_value(const Vec3f& x) const {
 #if PBLS_AVX2_KERNELS
-  if (use_avx2_fma()) return face_value_avx2(x, *block_, groups_.data(), groups_.size());
+  if (use_avx2_fma()) return face_value_avx2(x, *block_, nullptr, 0);
 #endif
-  return face_value_scalar(*block_, groups_.data(), groups_.size(), x);
+  return face_value_scalar(*block_, nullptr, 0, x);
 }
 
 bool SegmentDolbow::gradient(const Block& b, const Vec3f& x, Vec3f* g) {
@@ -635,9 +664,9 @@ bool SegmentDolbow::gradient(const Block& b, const Vec3f& x, Vec3f* g) {
 
 bool SegmentDolbow::gradient(const Vec3f& x, Vec3f* g) const {
 #if PBLS_AVX2_KERNELS
-  if (use_avx2_fma()) return gradient_avx2(x, *block_, groups_.data(), groups_.size(), g);
+  if (use_avx2_fma()) return gradient_avx2(x, *block_, nullptr, 0, g);
 #endif
-  return gradient_scalar(*block_, groups_.data(), groups_.size(), x, g);
+  return gradient_scalar(*block_, nullptr, 0, x, g);
 }
 
 }  // namespace pbls::render

@@ -70,9 +70,10 @@ class SegmentDolbow {
   /// below their radius (times 1 + 1e-4, against rounding).
   static void build_block(const LevelSet<3>& ls, const int32_t cell_lo[3], int cells, const Box<3>& box,
                           Block& block);
-  /// Selects the blocks of 8 of `block` that hold a point whose support
-  /// reaches [a, b] (|x_j - [a, b]| < r_j, as gather()). `block` must
-  /// outlive the calls of value() that follow.
+  /// Copies the points of `block` whose support reaches [a, b]
+  /// (|x_j - [a, b]| < r_j, as gather()) into this object, in the block's
+  /// order: the samples that follow read only those (about half of the
+  /// block's groups of 8 on a one-cell brick).
   void gather_block(const Block& block, const Vec3f& a, const Vec3f& b);
   /// phi at x (inside the block's box) from the whole block, summed so that
   /// the result depends only on the sequence of terms w_j S_j and w_j with
@@ -87,14 +88,14 @@ class SegmentDolbow {
   /// sum_j w_j, which the normal does not need); false where no support
   /// reaches x. x inside the block's box.
   static bool gradient(const Block& block, const Vec3f& x, Vec3f* g);
-  /// After gather_block(): face_value(block, x) from the selected groups
-  /// only, the same bits for x on the gathered segment (a group left out
-  /// holds no point with weight there, and the point-by-point sum skips
-  /// points without weight alike).
+  /// After gather_block(): face_value(block, x) from the gathered points
+  /// only, the same bits for x on the gathered segment (they hold every
+  /// point with weight there, in the block's order, and the sum depends
+  /// only on the sequence of terms with weight).
   float face_value(const Vec3f& x) const;
-  /// After gather_block(): gradient(block, x, g) from the selected groups,
-  /// for x on the gathered segment (the same points with weight, the same
-  /// sums: the groups are a subset of the block's, in its order).
+  /// After gather_block(): gradient(block, x, g) from the gathered points,
+  /// for x on the gathered segment (the same points with weight, in
+  /// another grouping, so equal up to float summation order).
   bool gradient(const Vec3f& x, Vec3f* g) const;
   /// Whether the last gather was gather_block() (value(), face_value() and
   /// gradient() then read the block).
@@ -112,10 +113,12 @@ class SegmentDolbow {
   std::vector<float> c_[10];
   std::vector<uint32_t> index_;
   size_t n_ = 0;
-  // After gather_block: the block and its selected groups of 8 (first
-  // entries); value() sums over those. Null after gather().
+  // After gather_block: &run_, the points of the block whose support
+  // reaches the segment, in the block's order (so in the level set's index
+  // order), padded to whole groups of 8; value(), face_value() and
+  // gradient() sum over those. Null after gather().
   const Block* block_ = nullptr;
-  std::vector<uint32_t> groups_;
+  Block run_;
   static std::vector<uint32_t>& index_scratch();
 };
 

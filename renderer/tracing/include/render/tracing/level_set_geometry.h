@@ -274,7 +274,7 @@ class LevelSetGeometry {
   /// (LevelSetGeometryParams::block_after); otherwise from the first.
   /// `normal`, when given, receives the unit normal at a hit whose run
   /// gathered from the brick's block: the gradient (thesis eq. 2.11) summed
-  /// over the run's selected groups, which hold every point with weight at
+  /// over the run's gathered points, which hold every point with weight at
   /// the hit (the same points as normal(), in another order; -d normalised
   /// where it vanishes); `*has_normal` says whether it was set, and the
   /// caller computes normal_in_brick otherwise.
