@@ -76,6 +76,13 @@ const std::string& host_name() {
   return host;
 }
 
+void rename_over(const std::string& tmp, const std::string& path) {
+  if (::rename(tmp.c_str(), path.c_str()) != 0)
+    throw Error("cannot write '" + path + "': cannot rename the temporary over it: " + errno_message(errno));
+}
+
+}  // namespace
+
 // Removes, once per directory and process, the temporaries in `dir` that a
 // process of this host left when it died before renaming them (see
 // write_atomically in atomic_file.h). Such a name can never be renamed by
@@ -109,12 +116,6 @@ void remove_stale_temporaries(const std::filesystem::path& dir) {
   for (const auto& p : stale) ::unlink(p.c_str());
 }
 
-void rename_over(const std::string& tmp, const std::string& path) {
-  if (::rename(tmp.c_str(), path.c_str()) != 0)
-    throw Error("cannot write '" + path + "': cannot rename the temporary over it: " + errno_message(errno));
-}
-
-}  // namespace
 
 std::string temporary_mark(long pid) { return ".pbls-tmp." + host_name() + "." + std::to_string(pid) + "."; }
 

@@ -473,6 +473,10 @@ SequenceReport render_sequence(const std::string& scene_path, const SequenceOpti
     log("skipping " + std::to_string(skipped) + " frame" + (skipped == 1 ? "" : "s") +
         (options.simulate_only ? " whose point cache exists" : " whose EXR and PNG exist") +
         " (--force renders them again)");
+  // A run that finds every frame done writes nothing into the folder, yet
+  // must still clear the temporaries killed runs left (write_atomically
+  // clears them at a process's first write into a folder).
+  if (std::error_code e; fs::is_directory(options.out, e)) remove_stale_temporaries(options.out);
   if (todo.empty()) return report;
   if (options.from_caches && seq->simulation)
     for (const int k : todo)

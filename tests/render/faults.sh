@@ -177,6 +177,13 @@ kill)
   rm -f "seq/.csg_sequence.0000.exr.pbls-tmp.other-host.$gone.0"
   no_temporaries seq "the run after the kills"
   no_temporaries still "the still after the kills"
+  # Once more with every frame done, so that the run writes nothing into the
+  # folder: it must still clear a dead process's temporary (whether the
+  # run above had frames left depends on where the kills landed).
+  echo partial >"seq/.csg_sequence.0003.exr.pbls-tmp.$host.$gone.0"
+  "$pbls" render "$scenes/csg_sequence.json" --resolution 16x12 --spp 2 --frames 0-7 --quiet --out seq \
+    || fail "the run over a finished sequence failed"
+  no_temporaries seq "the run over a finished sequence"
   for k in 0 1 2 3 4 5 6 7; do
     for ext in exr png ply; do
       ls seq/csg_sequence.*"$k.$ext" >/dev/null 2>&1 || fail "frame $k: no .$ext after the resumed run"

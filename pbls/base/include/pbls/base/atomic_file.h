@@ -9,6 +9,7 @@
 /// meshes, EXR and PNG images all write this way.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
@@ -37,6 +38,13 @@ class AtomicBatch;
 /// the batch's other files.
 void write_atomically(const std::string& path, const std::function<void(const std::string& tmp_path)>& write,
                       AtomicBatch* batch = nullptr);
+
+/// Removes, once per directory and process, the stale temporaries in `dir`
+/// (those of this host whose process is gone, as write_atomically's first
+/// write there does). For a run that may write nothing into its output
+/// folder (a sequence whose frames are all done), so that it still clears
+/// what killed runs left.
+void remove_stale_temporaries(const std::filesystem::path& dir);
 
 /// ".pbls-tmp.<host>.<pid>.": the part of a temporary's name that says who
 /// writes it (this host's name, '.' and '/' replaced by '_').
