@@ -61,32 +61,69 @@ PBLS_TARGET_AVX2_FMA void gather_row_avx2(const float* px, const float* py, cons
   }
 }
 
-// The groups of 8 of a block holding a point j with |x_j - [a, a + ab]|^2 <
-// r_j^2 (1 + 2e-6), the row filter's test: appends the groups' first entries.
-PBLS_TARGET_AVX2_FMA void select_groups_avx2(const float* px, const float* py, const float* pz, const float* pr2,
-                                             const Vec3f& a, const Vec3f& ab, float inv_l2, uint32_t end,
-                                             std::vector<uint32_t>& groups) {
+// For compress_avx2 and face_value_avx2: kCompress.idx[m] lists the set bits of m in
+// increasing order (then zeros), and kRotate[c][L] = (L - c) mod 8.
+struct CompressTable {
+  alignas(32) int32_t idx[256][8];
+  constexpr CompressTable() : idx{} {
+    for (int m = 0; m < 256; ++m) {
+      int k = 0;
+      for (int b = 0; b < 8; ++b)
+        if (m & (1 << b)) idx[m][k++] = b;
+    }
+  }
+};
+constexpr CompressTable kCompress;
+alignas(32) constexpr int32_t kRotate[8][8] = {
+    {0, 1, 2, 3, 4, 5, 6, 7}, {7, 0, 1, 2, 3, 4, 5, 6}, {6, 7, 0, 1, 2, 3, 4, 5}, {5, 6, 7, 0, 1, 2, 3, 4},
+    {4, 5, 6, 7, 0, 1, 2, 3}, {3, 4, 5, 6, 7, 0, 1, 2}, {2, 3, 4, 5, 6, 7, 0, 1}, {1, 2, 3, 4, 5, 6, 7, 0}};
+
+// Copies the points j of block `b` with |x_j - [a, a + ab]|^2 < r_j^2
+// (1 + 2e-6), the row filter's test, into the columns of `out` from entry
+// 0 on, in the block's order, and returns their number. out's columns must
+// hold b's padded size plus 8 entries: each group's points are compressed
+// to the low lanes (kCompress) and stored whole, the next store
+// overwriting the lanes past them.
+PBLS_TARGET_AVX2_FMA uint32_t compress_avx2(const SegmentDolbow::Block& b, const Vec3f& a, const Vec3f& ab,
+                                            float inv_l2, SegmentDolbow::Block& out) {
   const __m256 ax = _mm256_set1_ps(a.x()), ay = _mm256_set1_ps(a.y()), az = _mm256_set1_ps(a.z());
   const __m256 bx = _mm256_set1_ps(ab.x()), by = _mm256_set1_ps(ab.y()), bz = _mm256_set1_ps(ab.z());
   const __m256 il2 = _mm256_set1_ps(inv_l2), zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f);
   const __m256 scale = _mm256_set1_ps(1.0f + 2e-6f);
+  const float* src[15] = {b.x.data(), b.y.data(), b.z.data(), b.r2.data(), b.inv_r.data()};
+  float* dst[15] = {out.x.data(), out.y.data(), out.z.data(), out.r2.data(), out.inv_r.data()};
+  for (int k = 0; k < 10; ++k) {
+    src[5 + k] = b.c[k].data();
+    dst[5 + k] = out.c[k].data();
+  }
+  uint32_t n = 0;
+  const uint32_t end = uint32_t(b.n);
   // Blocks are padded to a multiple of 8 with r^2 = 0, which never passes.
   for (uint32_t i = 0; i < end; i += 8) {
-    const __m256 dx = _mm256_sub_ps(_mm256_loadu_ps(px + i), ax);
-    const __m256 dy = _mm256_sub_ps(_mm256_loadu_ps(py + i), ay);
-    const __m256 dz = _mm256_sub_ps(_mm256_loadu_ps(pz + i), az);
+    const __m256 px = _mm256_loadu_ps(src[0] + i), py = _mm256_loadu_ps(src[1] + i), pz = _mm256_loadu_ps(src[2] + i);
+    const __m256 dx = _mm256_sub_ps(px, ax), dy = _mm256_sub_ps(py, ay), dz = _mm256_sub_ps(pz, az);
     __m256 t = _mm256_mul_ps(_mm256_fmadd_ps(dz, bz, _mm256_fmadd_ps(dy, by, _mm256_mul_ps(dx, bx))), il2);
     t = _mm256_min_ps(_mm256_max_ps(t, zero), one);
     const __m256 ex = _mm256_fnmadd_ps(t, bx, dx), ey = _mm256_fnmadd_ps(t, by, dy), ez = _mm256_fnmadd_ps(t, bz, dz);
     const __m256 d2 = _mm256_fmadd_ps(ez, ez, _mm256_fmadd_ps(ey, ey, _mm256_mul_ps(ex, ex)));
-    const __m256 r2 = _mm256_mul_ps(_mm256_loadu_ps(pr2 + i), scale);
-    if (_mm256_movemask_ps(_mm256_cmp_ps(d2, r2, _CMP_LT_OQ)) != 0) groups.push_back(i);
+    const __m256 r2 = _mm256_loadu_ps(src[3] + i);
+    const unsigned m = unsigned(_mm256_movemask_ps(_mm256_cmp_ps(d2, _mm256_mul_ps(r2, scale), _CMP_LT_OQ)));
+    if (m == 0) continue;
+    const __m256i pick = _mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.idx[m]));
+    _mm256_storeu_ps(dst[0] + n, _mm256_permutevar8x32_ps(px, pick));
+    _mm256_storeu_ps(dst[1] + n, _mm256_permutevar8x32_ps(py, pick));
+    _mm256_storeu_ps(dst[2] + n, _mm256_permutevar8x32_ps(pz, pick));
+    _mm256_storeu_ps(dst[3] + n, _mm256_permutevar8x32_ps(r2, pick));
+    for (int k = 4; k < 15; ++k)
+      _mm256_storeu_ps(dst[k] + n, _mm256_permutevar8x32_ps(_mm256_loadu_ps(src[k] + i), pick));
+    n += unsigned(__builtin_popcount(m));
   }
+  return n;
 }
 
-// value_avx2's sums over the selected groups of 8 of a block, in place.
-PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow::Block& b,
-                                             const std::vector<uint32_t>& groups) {
+// value_avx2's sums over every group of 8 of a block (a brick's, or a run's
+// compacted points, SegmentDolbow::gather_block), in place.
+PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow::Block& b) {
   const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
   const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
   __m256 P = _mm256_setzero_ps(), W = _mm256_setzero_ps();
@@ -97,12 +134,16 @@ PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow
   const float* pinv_r = b.inv_r.data();
   const float* c[10];
   for (int k = 0; k < 10; ++k) c[k] = b.c[k].data();
-  for (const uint32_t i : groups) {
+  const uint32_t end = uint32_t(b.n);
+  for (uint32_t i = 0; i < end; i += 8) {
     const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(px + i));
     const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(py + i));
     const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(pz + i));
     const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
     const __m256 in = _mm256_cmp_ps(r2, _mm256_loadu_ps(pr2 + i), _CMP_LT_OQ);
+    // A group may have no point reaching this sample; it would add exact
+    // zeros (P and W never hold -0), so skipping it leaves the bits alone.
+    if (_mm256_movemask_ps(in) == 0) continue;
     const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(r2), _mm256_loadu_ps(pinv_r + i));
     const __m256 a = _mm256_sub_ps(one, q);
     const __m256 a2 = _mm256_mul_ps(a, a);
@@ -122,16 +163,23 @@ PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow
 }
 
 // SegmentDolbow::face_value: the terms of value_groups_avx2 over every
-// group of the block, added to the sums lane by lane in the block's order
-// (never a horizontal sum, whose grouping would depend on which other
-// points share a group).
-PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::Block& b) {
+// group of the block (or the selected ones), summed so that the result
+// depends only on the sequence of terms with weight, in the block's order,
+// and not on how they fall into groups of 8, which differs between two
+// blocks: term r is added to lane r mod 8, and the lanes are summed in a
+// fixed order at the end.
+// `groups` (first entries, increasing), or every group when null: a group
+// left out holds no point with weight at x, and a point without weight adds
+// nothing to the lane-by-lane sums, so both give the same bits.
+PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::Block& b, const uint32_t* groups,
+                                           size_t ngroups) {
   const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
   const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
-  alignas(32) float wl[8], pl[8];
-  float sw = 0.0f, sp = 0.0f;
-  const uint32_t n = uint32_t(b.n);
-  for (uint32_t i = 0; i < n; i += 8) {
+  __m256 W = _mm256_setzero_ps(), P = W;
+  unsigned count = 0;  // terms with weight so far
+  const size_t ng = groups ? ngroups : (b.n + 7) / 8;
+  for (size_t gi = 0; gi < ng; ++gi) {
+    const uint32_t i = groups ? groups[gi] : uint32_t(8 * gi);
     const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(b.x.data() + i));
     const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(b.y.data() + i));
     const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(b.z.data() + i));
@@ -150,25 +198,34 @@ PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::
     S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[7].data() + i), _mm256_mul_ps(dx, dy), S);
     S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[8].data() + i), _mm256_mul_ps(dy, dz), S);
     S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[9].data() + i), _mm256_mul_ps(dx, dz), S);
-    _mm256_store_ps(wl, w);
-    _mm256_store_ps(pl, _mm256_mul_ps(w, S));
-    while (m) {
-      const unsigned k = unsigned(__builtin_ctz(m));
-      sw += wl[k];
-      sp += pl[k];
-      m &= m - 1;
-    }
+    // The r-th term with weight (r counted over the whole sum, in the
+    // block's order) goes to lane r mod 8: compress this group's terms to
+    // the low lanes (kCompress) and rotate them by the count so far
+    // (kRotate). Each lane then adds its terms in the block's order, and
+    // which groups the terms came in does not matter.
+    const int k = __builtin_popcount(m);
+    const __m256i rot = _mm256_load_si256(reinterpret_cast<const __m256i*>(kRotate[count & 7]));
+    const __m256i pick =
+        _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.idx[m])), rot);
+    const __m256 take = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(k), rot));
+    W = _mm256_add_ps(W, _mm256_and_ps(take, _mm256_permutevar8x32_ps(w, pick)));
+    P = _mm256_add_ps(P, _mm256_and_ps(take, _mm256_permutevar8x32_ps(_mm256_mul_ps(w, S), pick)));
+    count += unsigned(k);
   }
+  const float sw = hsum(W), sp = hsum(P);
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
 // SegmentDolbow::gradient: sum_j w_j (g_j + H_j d_j), d_j = x - x_j.
-PBLS_TARGET_AVX2_FMA bool gradient_avx2(const Vec3f& x, const SegmentDolbow::Block& b, Vec3f* g) {
+// Over `groups` or, when null, every group of the block (as face_value_avx2).
+PBLS_TARGET_AVX2_FMA bool gradient_avx2(const Vec3f& x, const SegmentDolbow::Block& b, const uint32_t* groups,
+                                        size_t ngroups, Vec3f* g) {
   const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
   const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f);
   __m256 W = _mm256_setzero_ps(), G0 = W, G1 = W, G2 = W;
-  const uint32_t n = uint32_t(b.n);
-  for (uint32_t i = 0; i < n; i += 8) {
+  const size_t count = groups ? ngroups : (b.n + 7) / 8;
+  for (size_t gi = 0; gi < count; ++gi) {
+    const uint32_t i = groups ? groups[gi] : uint32_t(8 * gi);
     const __m256 dx = _mm256_sub_ps(vx, _mm256_loadu_ps(b.x.data() + i));
     const __m256 dy = _mm256_sub_ps(vy, _mm256_loadu_ps(b.y.data() + i));
     const __m256 dz = _mm256_sub_ps(vz, _mm256_loadu_ps(b.z.data() + i));
@@ -456,30 +513,43 @@ std::vector<uint32_t>& SegmentDolbow::index_scratch() {
 }
 
 void SegmentDolbow::gather_block(const Block& block, const Vec3f& a, const Vec3f& b) {
-  groups_.clear();
-  block_ = &block;
+  block_ = &run_;
   const Vec3f ab = b - a;
   const float l2 = ab.squaredNorm();
   const float inv_l2 = l2 > 0.0f ? 1.0f / l2 : 0.0f;
   const uint32_t n = uint32_t(block.n);
+  // Room for every point of the block and one group's whole store past them.
+  const size_t room = (size_t(n) + 7) / 8 * 8 + 8;
+  if (run_.x.size() < room) {
+    for (std::vector<float>* v : {&run_.x, &run_.y, &run_.z, &run_.r2, &run_.inv_r}) v->resize(room);
+    for (auto& c : run_.c) c.resize(room);
+  }
+  uint32_t kept = 0;
 #if PBLS_AVX2_KERNELS
   if (use_avx2_fma()) {
-    select_groups_avx2(block.x.data(), block.y.data(), block.z.data(), block.r2.data(), a, ab, inv_l2, n, groups_);
-    n_ = 8 * groups_.size();
-    return;
-  }
+    kept = compress_avx2(block, a, ab, inv_l2, run_);
+  } else
 #endif
-  for (uint32_t g = 0; g < n; g += 8) {
-    for (uint32_t i = g; i < g + 8 && i < n; ++i) {
+  {
+    for (uint32_t i = 0; i < n; ++i) {
       const Vec3f d(block.x[i] - a.x(), block.y[i] - a.y(), block.z[i] - a.z());
       const float t = std::clamp(d.dot(ab) * inv_l2, 0.0f, 1.0f);
-      if ((d - t * ab).squaredNorm() < block.r2[i] * (1.0f + 2e-6f)) {
-        groups_.push_back(g);
-        break;
-      }
+      if (!((d - t * ab).squaredNorm() < block.r2[i] * (1.0f + 2e-6f))) continue;
+      run_.x[kept] = block.x[i];
+      run_.y[kept] = block.y[i];
+      run_.z[kept] = block.z[i];
+      run_.r2[kept] = block.r2[i];
+      run_.inv_r[kept] = block.inv_r[i];
+      for (int k = 0; k < 10; ++k) run_.c[k][kept] = block.c[k][i];
+      ++kept;
     }
   }
-  n_ = 8 * groups_.size();
+  // Padding to a whole group: radius 0 never weighs (the other columns
+  // hold finite leftovers, masked out with it).
+  const uint32_t padded = (kept + 7) / 8 * 8;
+  for (uint32_t k = kept; k < padded; ++k) run_.r2[k] = 0.0f;
+  run_.n = padded;
+  n_ = kept;
 }
 
 // Block point i's term of the scalar Dolbow sums at x: the Wendland
@@ -504,14 +574,10 @@ float SegmentDolbow::value(const Vec3f& x) const {
   if (block_) {
     const Block& b = *block_;
 #if PBLS_AVX2_KERNELS
-    if (use_avx2_fma()) return value_groups_avx2(x, b, groups_);
+    if (use_avx2_fma()) return value_groups_avx2(x, b);
 #endif
     float sw = 0.0f, sp = 0.0f;
-    for (const uint32_t g : groups_) {
-      for (uint32_t i = g; i < g + 8; ++i) {
-        add_block_point(b, i, x, sw, sp);
-      }
-    }
+    for (size_t i = 0; i < b.n; ++i) add_block_point(b, i, x, sw, sp);
     return sw > 0.0f ? sp / sw : kUndefined;
   }
   const size_t n = x_.size();
@@ -534,41 +600,73 @@ float SegmentDolbow::value(const Vec3f& x) const {
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
-float SegmentDolbow::face_value(const Block& b, const Vec3f& x) {
-#if PBLS_AVX2_KERNELS
-  if (use_avx2_fma()) return face_value_avx2(x, b);
-#endif
+// The scalar forms of face_value and gradient, over `groups` or, when
+// null, every group of the block.
+static float face_value_scalar(const SegmentDolbow::Block& b, const uint32_t* groups, size_t ngroups,
+                               const Vec3f& x) {
   // One point at a time in the block's order (see the header).
   float sw = 0.0f, sp = 0.0f;
-  for (size_t i = 0; i < b.n; ++i) {
-    add_block_point(b, i, x, sw, sp);
+  const size_t count = groups ? ngroups : (b.n + 7) / 8;
+  for (size_t gi = 0; gi < count; ++gi) {
+    const uint32_t g = groups ? groups[gi] : uint32_t(8 * gi);
+    for (uint32_t i = g; i < g + 8; ++i) add_block_point(b, i, x, sw, sp);
   }
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
-bool SegmentDolbow::gradient(const Block& b, const Vec3f& x, Vec3f* g) {
-#if PBLS_AVX2_KERNELS
-  if (use_avx2_fma()) return gradient_avx2(x, b, g);
-#endif
+static bool gradient_scalar(const SegmentDolbow::Block& b, const uint32_t* groups, size_t ngroups, const Vec3f& x,
+                            Vec3f* g) {
   float sw = 0.0f;
   Vec3f G = Vec3f::Zero();
-  for (size_t i = 0; i < b.n; ++i) {
-    const Vec3f d(x.x() - b.x[i], x.y() - b.y[i], x.z() - b.z[i]);
-    const float r2 = d.squaredNorm();
-    if (!(r2 < b.r2[i])) continue;
-    const float q = std::sqrt(r2) * b.inv_r[i];
-    const float a = 1.0f - q, a2 = a * a;
-    const float w = a2 * a2 * (4.0f * q + 1.0f);
-    // grad S = g + H d; the block holds H_kk / 2.
-    const Vec3f gs(b.c[1][i] + 2.0f * b.c[4][i] * d.x() + b.c[7][i] * d.y() + b.c[9][i] * d.z(),
-                   b.c[2][i] + 2.0f * b.c[5][i] * d.y() + b.c[7][i] * d.x() + b.c[8][i] * d.z(),
-                   b.c[3][i] + 2.0f * b.c[6][i] * d.z() + b.c[8][i] * d.y() + b.c[9][i] * d.x());
-    G += w * gs;
-    sw += w;
+  const size_t count = groups ? ngroups : (b.n + 7) / 8;
+  for (size_t gi = 0; gi < count; ++gi) {
+    const uint32_t first = groups ? groups[gi] : uint32_t(8 * gi);
+    for (uint32_t i = first; i < first + 8; ++i) {
+      const Vec3f d(x.x() - b.x[i], x.y() - b.y[i], x.z() - b.z[i]);
+      const float r2 = d.squaredNorm();
+      if (!(r2 < b.r2[i])) continue;  // padding entries have r2 = 0
+      const float q = std::sqrt(r2) * b.inv_r[i];
+      const float a = 1.0f - q, a2 = a * a;
+      const float w = a2 * a2 * (4.0f * q + 1.0f);
+      // grad S = g + H d; the block holds H_kk / 2.
+      const Vec3f gs(b.c[1][i] + 2.0f * b.c[4][i] * d.x() + b.c[7][i] * d.y() + b.c[9][i] * d.z(),
+                     b.c[2][i] + 2.0f * b.c[5][i] * d.y() + b.c[7][i] * d.x() + b.c[8][i] * d.z(),
+                     b.c[3][i] + 2.0f * b.c[6][i] * d.z() + b.c[8][i] * d.y() + b.c[9][i] * d.x());
+      G += w * gs;
+      sw += w;
+    }
   }
   if (!(sw > 0.0f)) return false;
   *g = G;
   return true;
+}
+
+float SegmentDolbow::face_value(const Block& b, const Vec3f& x) {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return face_value_avx2(x, b, nullptr, 0);
+#endif
+  return face_value_scalar(b, nullptr, 0, x);
+}
+
+float SegmentDolbow::face_value(const Vec3f& x) const {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return face_value_avx2(x, *block_, nullptr, 0);
+#endif
+  return face_value_scalar(*block_, nullptr, 0, x);
+}
+
+bool SegmentDolbow::gradient(const Block& b, const Vec3f& x, Vec3f* g) {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return gradient_avx2(x, b, nullptr, 0, g);
+#endif
+  return gradient_scalar(b, nullptr, 0, x, g);
+}
+
+bool SegmentDolbow::gradient(const Vec3f& x, Vec3f* g) const {
+#if PBLS_AVX2_KERNELS
+  if (use_avx2_fma()) return gradient_avx2(x, *block_, nullptr, 0, g);
+#endif
+  return gradient_scalar(*block_, nullptr, 0, x, g);
 }
 
 }  // namespace pbls::render

@@ -70,22 +70,36 @@ class SegmentDolbow {
   /// below their radius (times 1 + 1e-4, against rounding).
   static void build_block(const LevelSet<3>& ls, const int32_t cell_lo[3], int cells, const Box<3>& box,
                           Block& block);
-  /// Selects the blocks of 8 of `block` that hold a point whose support
-  /// reaches [a, b] (|x_j - [a, b]| < r_j, as gather()). `block` must
-  /// outlive the calls of value() that follow.
+  /// Copies the points of `block` whose support reaches [a, b]
+  /// (|x_j - [a, b]| < r_j, as gather()) into this object, in the block's
+  /// order: the samples that follow read only those (about half of the
+  /// block's groups of 8 on a one-cell brick).
   void gather_block(const Block& block, const Vec3f& a, const Vec3f& b);
-  /// phi at x (inside the block's box) from the whole block, the terms
-  /// w_j S_j and w_j added one point at a time in the block's order, which
-  /// is the level set's index order. Two blocks whose boxes both hold x
-  /// hold the same points with non-zero weight at x, in the same order, and
-  /// the others add exact zeros, so both give the same bits: the value on a
-  /// face shared by two bricks (level_set_geometry.h). +infinity where no
-  /// support reaches x.
+  /// phi at x (inside the block's box) from the whole block, summed so that
+  /// the result depends only on the sequence of terms w_j S_j and w_j with
+  /// weight at x in the block's order, which is the level set's index
+  /// order (the r-th such term goes to lane r mod 8 of the vector sums;
+  /// the scalar build adds them one at a time). Two blocks whose boxes both
+  /// hold x hold the same points with non-zero weight at x, in the same
+  /// order, so both give the same bits: the value on a face shared by two
+  /// bricks (level_set_geometry.h). +infinity where no support reaches x.
   static float face_value(const Block& block, const Vec3f& x);
   /// sum_j w_j grad S_j(x - x_j) over the block (thesis eq. 2.11 times
   /// sum_j w_j, which the normal does not need); false where no support
   /// reaches x. x inside the block's box.
   static bool gradient(const Block& block, const Vec3f& x, Vec3f* g);
+  /// After gather_block(): face_value(block, x) from the gathered points
+  /// only, the same bits for x on the gathered segment (they hold every
+  /// point with weight there, in the block's order, and the sum depends
+  /// only on the sequence of terms with weight).
+  float face_value(const Vec3f& x) const;
+  /// After gather_block(): gradient(block, x, g) from the gathered points,
+  /// for x on the gathered segment (the same points with weight, in
+  /// another grouping, so equal up to float summation order).
+  bool gradient(const Vec3f& x, Vec3f* g) const;
+  /// Whether the last gather was gather_block() (value(), face_value() and
+  /// gradient() then read the block).
+  bool from_block() const { return block_ != nullptr; }
   size_t size() const { return n_; }
   /// phi at x, which must lie on the gathered segment; +infinity where no
   /// support reaches x.
@@ -99,10 +113,12 @@ class SegmentDolbow {
   std::vector<float> c_[10];
   std::vector<uint32_t> index_;
   size_t n_ = 0;
-  // After gather_block: the block and its selected groups of 8 (first
-  // entries); value() sums over those. Null after gather().
+  // After gather_block: &run_, the points of the block whose support
+  // reaches the segment, in the block's order (so in the level set's index
+  // order), padded to whole groups of 8; value(), face_value() and
+  // gradient() sum over those. Null after gather().
   const Block* block_ = nullptr;
-  std::vector<uint32_t> groups_;
+  Block run_;
   static std::vector<uint32_t>& index_scratch();
 };
 
