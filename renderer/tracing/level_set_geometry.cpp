@@ -604,12 +604,25 @@ std::atomic<size_t>& cache_bytes() {
 
 size_t LevelSetGeometry::brick_cache_bytes() { return cache_bytes().load(std::memory_order_relaxed); }
 
+namespace {
+
+// This thread's brick cache, direct mapped by brick index.
+std::vector<SegmentDolbow::Block>& thread_blocks() {
+  thread_local std::vector<SegmentDolbow::Block> blocks(LevelSetGeometry::kBrickCacheSlots);
+  return blocks;
+}
+
+}  // namespace
+
+const SegmentDolbow::Block* LevelSetGeometry::cached_block(uint32_t brick) const {
+  const SegmentDolbow::Block& blk = thread_blocks()[brick % uint32_t(kBrickCacheSlots)];
+  return blk.owner == id_ && blk.key == brick ? &blk : nullptr;
+}
+
 const SegmentDolbow::Block& LevelSetGeometry::brick_block(uint32_t brick, MarchCounters& cnt) const {
-  // This thread's cache, direct mapped by brick index. A block's content
-  // depends only on the brick, so renders stay the same for any thread
-  // count and any order of rays.
-  thread_local std::vector<SegmentDolbow::Block> blocks(kBrickCacheSlots);
-  SegmentDolbow::Block& blk = blocks[brick % uint32_t(kBrickCacheSlots)];
+  // A block's content depends only on the brick, so renders stay the same
+  // for any thread count and any order of rays.
+  SegmentDolbow::Block& blk = thread_blocks()[brick % uint32_t(kBrickCacheSlots)];
   if (blk.owner != id_ || blk.key != brick) {
     const size_t before = blk.bytes();
     SegmentDolbow::build_block(*ls_, bricks_[brick].c, params_.brick_cells, brick_box(brick), blk);
@@ -686,6 +699,11 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
   float t_enter = t0;
   int core_left = incoherent ? params_.block_after : 0;
   const bool faces_from_block = block_faces_for(incoherent);
+  // Where the level set's own sums give a block's bits (SegmentDolbow::
+  // core_value), an incoherent query samples a brick from its block when
+  // this thread's cache already holds it and from the level set otherwise:
+  // the bits, and so the hit, are the same either way.
+  const bool canon = params_.brick_cache && SegmentDolbow::canonical(*ls_);
   for (;;) {
     if (!marked()) {
       const float te = exit_t();
@@ -722,6 +740,31 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
       bool gathered = false;
       const SegmentDolbow::Block* blk = nullptr;
       auto phi = [&](float tt) {
+        if (canon && incoherent) {
+          const Vec3f x = o + tt * d;
+          const bool face = tt == t0 || tt == t1;
+          if (!blk && (blk = cached_block(brick)) == nullptr) {
+            // The first block_after samples inside the brick without a
+            // cached block come from the level set; a ray that needs more
+            // builds the block (LevelSetGeometryParams::block_after).
+            if (face || core_left > 0) {
+              if (!face) {
+                --core_left;
+                ++cnt.core_samples;
+              }
+              return SegmentDolbow::core_value(*ls_, x);
+            }
+            blk = &brick_block(brick, cnt);
+          }
+          if (!gathered) {
+            if (face) return SegmentDolbow::face_value(*blk, x);
+            segment.gather_block(*blk, o + t_enter * d, o + run_end * d);
+            gathered = true;
+            ++cnt.gathers;
+            cnt.gathered += segment.size();
+          }
+          return segment.face_value(x);
+        }
         if (params_.brick_cache) {
           if ((tt == t0 || tt == t1) && !faces_from_block) return value(o + tt * d);
           // The first block_after samples inside the brick: the core's sums
@@ -783,7 +826,9 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
             ++cnt.hits;
             // The normal from the run's gathered points: th lies on the
             // gathered segment, so they hold every point with weight there.
-            if (normal_out && gathered && segment.from_block()) {
+            // Not for an incoherent query that may have found the block in
+            // the cache: its normal would then depend on the cache.
+            if (normal_out && gathered && segment.from_block() && !(canon && incoherent)) {
               Vec3f g;
               const float gn = segment.gradient(o + th * d, &g) ? g.norm() : 0.0f;
               *normal_out = gn > 0.0f && std::isfinite(gn) ? Vec3f(g / gn) : Vec3f(-d * inv_dn);

@@ -216,6 +216,85 @@ PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
+// SegmentDolbow::core_value: face_value_avx2's sum read straight from the
+// level set's grid, columns and compact fits. The grid's 3^3 cells around x
+// hold every point with weight at x and come as ranges in increasing index
+// order, so the terms with weight form the same sequence as in any block
+// whose box holds x; each term is formed by the block's very operations
+// (positions as stored; r^2 = r r and 1 / r; the fits decoded as
+// build_block decodes them, the Hessian's diagonal halved after decoding),
+// so the sum has the block's bits.
+PBLS_TARGET_AVX2_FMA float core_value_avx2(const LevelSet<3>& ls, const Vec3f& x) {
+  const NeighborGrid<3>& grid = ls.grid();
+  uint32_t rg[NeighborGrid<3>::kMaxRanges][2];
+  const int nr = grid.ranges(x, grid.cell_size(), rg);
+  const PointCloud<3>& pc = ls.points();
+  const bool per_point = pc.has_radius();
+  const FitStorage<3>& f = ls.fits();
+  const float R = ls.radius();
+  const __m256 vx = _mm256_set1_ps(x.x()), vy = _mm256_set1_ps(x.y()), vz = _mm256_set1_ps(x.z());
+  const __m256 one = _mm256_set1_ps(1.0f), four = _mm256_set1_ps(4.0f), half = _mm256_set1_ps(0.5f);
+  const __m256 vR2 = _mm256_set1_ps(R * R), vinvR = _mm256_set1_ps(1.0f / R);
+  const float* px = pc.pos[0].data();
+  const float* py = pc.pos[1].data();
+  const float* pz = pc.pos[2].data();
+  const float* rad = pc.radius.data();
+  __m256 W = _mm256_setzero_ps(), P = W;
+  unsigned count = 0;
+  for (int r = 0; r < nr; ++r) {
+    const uint32_t e = rg[r][1];
+    for (uint32_t i = rg[r][0]; i < e; i += 8) {
+      const uint32_t left = e - i;
+      const __m256i lanes = left >= 8 ? _mm256_set1_epi32(-1)
+                                      : _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kTail + 8 - left));
+      const __m256 dx = _mm256_sub_ps(vx, _mm256_maskload_ps(px + i, lanes));
+      const __m256 dy = _mm256_sub_ps(vy, _mm256_maskload_ps(py + i, lanes));
+      const __m256 dz = _mm256_sub_ps(vz, _mm256_maskload_ps(pz + i, lanes));
+      const __m256 r2 = _mm256_fmadd_ps(dz, dz, _mm256_fmadd_ps(dy, dy, _mm256_mul_ps(dx, dx)));
+      __m256 rj2 = vR2, inv_r = vinvR;
+      if (per_point) {
+        const __m256 rj = _mm256_maskload_ps(rad + i, lanes);
+        rj2 = _mm256_mul_ps(rj, rj);
+        inv_r = _mm256_div_ps(one, rj);
+      }
+      const __m256 in = _mm256_and_ps(_mm256_cmp_ps(r2, rj2, _CMP_LT_OQ), _mm256_castsi256_ps(lanes));
+      const unsigned m = unsigned(_mm256_movemask_ps(in));
+      if (m == 0) continue;
+      const __m256 q = _mm256_mul_ps(_mm256_sqrt_ps(r2), inv_r);
+      const __m256 a = _mm256_sub_ps(one, q);
+      const __m256 a2 = _mm256_mul_ps(a, a);
+      const __m256 w = _mm256_mul_ps(_mm256_mul_ps(a2, a2), _mm256_fmadd_ps(four, q, one));
+      // The fit columns carry FitStorage::kPad entries past the last point,
+      // so whole loads are safe at a tail (its lanes are not picked).
+      const __m256 sg = fit_lanes::scale8(f.eg.data(), i), sh = fit_lanes::scale8(f.eh.data(), i);
+      const __m256 c0 = _mm256_loadu_ps(f.a.data() + i);
+      const __m256 c1 = fit_lanes::decode8(f.m[0].data(), i, sg), c2 = fit_lanes::decode8(f.m[1].data(), i, sg),
+                   c3 = fit_lanes::decode8(f.m[2].data(), i, sg);
+      const __m256 c4 = _mm256_mul_ps(half, fit_lanes::decode8(f.m[3].data(), i, sh)),
+                   c5 = _mm256_mul_ps(half, fit_lanes::decode8(f.m[4].data(), i, sh)),
+                   c6 = _mm256_mul_ps(half, fit_lanes::decode8(f.m[5].data(), i, sh));
+      const __m256 c7 = fit_lanes::decode8(f.m[6].data(), i, sh), c8 = fit_lanes::decode8(f.m[7].data(), i, sh),
+                   c9 = fit_lanes::decode8(f.m[8].data(), i, sh);
+      __m256 S = _mm256_fmadd_ps(dx, _mm256_fmadd_ps(c4, dx, c1), c0);
+      S = _mm256_fmadd_ps(dy, _mm256_fmadd_ps(c5, dy, c2), S);
+      S = _mm256_fmadd_ps(dz, _mm256_fmadd_ps(c6, dz, c3), S);
+      S = _mm256_fmadd_ps(c7, _mm256_mul_ps(dx, dy), S);
+      S = _mm256_fmadd_ps(c8, _mm256_mul_ps(dy, dz), S);
+      S = _mm256_fmadd_ps(c9, _mm256_mul_ps(dx, dz), S);
+      const int k = __builtin_popcount(m);
+      const __m256i rot = _mm256_load_si256(reinterpret_cast<const __m256i*>(kRotate[count & 7]));
+      const __m256i pick =
+          _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.idx[m])), rot);
+      const __m256 take = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(k), rot));
+      W = _mm256_add_ps(W, _mm256_and_ps(take, _mm256_permutevar8x32_ps(w, pick)));
+      P = _mm256_add_ps(P, _mm256_and_ps(take, _mm256_permutevar8x32_ps(_mm256_mul_ps(w, S), pick)));
+      count += unsigned(k);
+    }
+  }
+  const float sw = hsum(W), sp = hsum(P);
+  return sw > 0.0f ? sp / sw : kUndefined;
+}
+
 // SegmentDolbow::gradient: sum_j w_j (g_j + H_j d_j), d_j = x - x_j.
 // Over `groups` or, when null, every group of the block (as face_value_avx2).
 PBLS_TARGET_AVX2_FMA bool gradient_avx2(const Vec3f& x, const SegmentDolbow::Block& b, const uint32_t* groups,
@@ -639,6 +718,25 @@ static bool gradient_scalar(const SegmentDolbow::Block& b, const uint32_t* group
   if (!(sw > 0.0f)) return false;
   *g = G;
   return true;
+}
+
+bool SegmentDolbow::canonical(const LevelSet<3>& ls) {
+#if PBLS_AVX2_KERNELS
+  return use_avx2_fma() && !ls.compact_positions();
+#else
+  (void)ls;
+  return false;
+#endif
+}
+
+float SegmentDolbow::core_value(const LevelSet<3>& ls, const Vec3f& x) {
+#if PBLS_AVX2_KERNELS
+  return core_value_avx2(ls, x);
+#else
+  (void)ls;
+  (void)x;
+  return std::numeric_limits<float>::quiet_NaN();
+#endif
 }
 
 float SegmentDolbow::face_value(const Block& b, const Vec3f& x) {

@@ -84,6 +84,18 @@ class SegmentDolbow {
   /// order, so both give the same bits: the value on a face shared by two
   /// bricks (level_set_geometry.h). +infinity where no support reaches x.
   static float face_value(const Block& block, const Vec3f& x);
+  /// Whether face_value's sums can be formed from the level set itself with
+  /// the same bits (core_value): the AVX2+FMA kernels, positions stored as
+  /// floats (the grid's cell is the largest support radius, so its 3^3
+  /// cells around x hold every point with weight there).
+  static bool canonical(const LevelSet<3>& ls);
+  /// face_value(block, x)'s bits for any block whose box holds x, summed
+  /// over the level set's grid instead (only where canonical(ls)): the
+  /// same terms with weight, formed by the same operations, in the same
+  /// index order, accumulated the same way. So a sample may come from a
+  /// brick's block when this thread's cache holds it and from the level
+  /// set otherwise, and the marcher's hits do not depend on the cache.
+  static float core_value(const LevelSet<3>& ls, const Vec3f& x);
   /// sum_j w_j grad S_j(x - x_j) over the block (thesis eq. 2.11 times
   /// sum_j w_j, which the normal does not need); false where no support
   /// reaches x. x inside the block's box.

@@ -274,6 +274,42 @@ TEST_CASE("segment dolbow: a face value is the same bits from both bricks that s
   }
 }
 
+TEST_CASE("segment dolbow: the level set's canonical sums are a block's face value, bit for bit") {
+  // SegmentDolbow::core_value reads the grid, the columns and the compact
+  // fits instead of a block, and must give face_value's bits at every x of
+  // the block's box (inside it, not only on its faces): an incoherent ray
+  // takes a sample from whichever of the two it has, and its hit may not
+  // depend on that (level_set_geometry.h). A term formed in another order
+  // (the Hessian's diagonal halved before decoding, say) or a plain lane
+  // sum breaks the equality on most samples.
+  for (const bool per_point : {false, true}) {
+    auto ls = sphere_level_set(per_point);
+    if (!SegmentDolbow::canonical(*ls)) {
+      MESSAGE("skipped: no AVX2+FMA kernels here");
+      return;
+    }
+    const LevelSetGeometry geom(ls);
+    Rng rng(29);
+    SegmentDolbow::Block blk;
+    int defined = 0;
+    for (int s = 0; s < 300; ++s) {
+      const uint32_t b = uint32_t(rng.uniform(0.0f, 1.0f) * float(geom.num_bricks() - 1));
+      const Box<3> box = geom.brick_box(b);
+      int32_t c[3];
+      brick_cell(*ls, box, c);
+      SegmentDolbow::build_block(*ls, c, 1, box, blk);
+      for (int k = 0; k < 10; ++k) {
+        Vec3f x;
+        for (int a = 0; a < 3; ++a) x[a] = box.lo[a] + rng.uniform(0.0f, 1.0f) * (box.hi[a] - box.lo[a]);
+        const float vb = SegmentDolbow::face_value(blk, x), vc = SegmentDolbow::core_value(*ls, x);
+        REQUIRE(same_bits(vb, vc));
+        defined += std::isfinite(vb);
+      }
+    }
+    CHECK(defined > 2000);
+  }
+}
+
 TEST_CASE("segment dolbow: the normal from a brick's block is the level set's normal") {
   // LevelSetGeometry::normal_in_brick sums the gradient (thesis eq. 2.11)
   // over the brick's block instead of the grid; the same terms in another
@@ -375,7 +411,12 @@ TEST_CASE("segment dolbow: incoherent queries take block_after samples from the 
   for (const int after : {0, 3, 1 << 20}) {
     LevelSetGeometryParams gp;
     gp.block_after = after;
-    const LevelSetGeometry geom(ls, gp);
+    // The incoherent queries run on a geometry of their own, so that only
+    // their own builds put its blocks in the cache: where the level set's
+    // sums have a block's bits (SegmentDolbow::canonical), an incoherent
+    // query uses a block it finds cached, and the coherent queries' blocks
+    // would hide the switch.
+    const LevelSetGeometry geom(ls, gp), geom_i(ls, gp);
     CHECK(geom.params().block_after == after);
     Rng rng(23);
     int hits = 0, calls_with_build = 0;
@@ -397,13 +438,13 @@ TEST_CASE("segment dolbow: incoherent queries take block_after samples from the 
         // Per call: at most block_after core samples, and a block only
         // once they are used up.
         MarchCounters cnt;
-        const bool h = geom.intersect_brick(b, o, d, 0.0f, ti, &t, &cnt, nullptr, true);
+        const bool h = geom_i.intersect_brick(b, o, d, 0.0f, ti, &t, &cnt, nullptr, true);
         if (h) {
           ti = t;
           hi = true;
         }
         CHECK(cnt.core_samples <= uint64_t(after));
-        if (cnt.gathers > 0) {
+        if (cnt.block_builds > 0) {
           CHECK(cnt.core_samples == uint64_t(after));
           ++calls_with_build;
         }
@@ -434,20 +475,24 @@ TEST_CASE("segment dolbow: incoherent queries take block_after samples from the 
 }
 
 TEST_CASE("segment dolbow: an incoherent query's hit does not depend on what the brick cache holds") {
-  // Renders are the same for any thread count only if a ray's samples
-  // depend on the ray and the brick, never on which blocks this thread's
-  // cache happens to hold (which depends on the rays it traced before).
+  // Renders are the same for any thread count only if a ray's hit depends
+  // on the ray and the brick, never on which blocks this thread's cache
+  // happens to hold (which depends on the rays it traced before).
   // Each ray is traced with a cold cache (a fresh geometry: its blocks are
   // keyed by a new id), then again after coherent queries have filled the
-  // cache with every block it reaches; the hits must be the same bits, and
-  // the same samples must come from the core and from blocks (the hits
-  // alone would not show a choice that depends on the cache: the core's
-  // and a block's sums mostly round to the same hit).
+  // cache with every block it reaches; the hits must be the same bits.
+  // Where the level set's sums have a block's bits (SegmentDolbow::
+  // canonical), the warm trace takes samples from the cached blocks, and
+  // the test checks that it did, so that the equality is not vacuous;
+  // elsewhere the same samples must come from the core and from blocks
+  // (the hits alone would not show a choice that depends on the cache:
+  // the core's and a block's sums mostly round to the same hit).
   auto ls = sphere_level_set(false);
   LevelSetGeometryParams gp;
   gp.block_after = 3;
   Rng rng(29);
-  int hits = 0, compared = 0, used_blocks = 0;
+  const bool canonical = SegmentDolbow::canonical(*ls);
+  int hits = 0, compared = 0, used_blocks = 0, switched = 0;
   for (int i = 0; i < 30; ++i) {
     Vec3f o, d;
     random_ray(rng, o, d);
@@ -471,10 +516,19 @@ TEST_CASE("segment dolbow: an incoherent query's hit does not depend on what the
     trace(false, &coherent, &ch);  // builds the block of every brick the ray samples inside
     const bool hw = trace(true, &warm, &cw);
     REQUIRE(hc == hw);
+    // The same samples at the same places (the values are the same bits,
+    // so the march takes the same steps).
     CHECK(cc.evaluations == cw.evaluations);
-    CHECK(cc.core_samples == cw.core_samples);
-    CHECK(cc.gathers == cw.gathers);
     CHECK(cw.block_builds == 0);  // the warm trace found every block it used
+    if (canonical) {
+      // Where the level set's sums have a block's bits, the warm trace
+      // takes its samples from the cached blocks instead of the level set.
+      CHECK(cw.core_samples <= cc.core_samples);
+      switched += cw.core_samples < cc.core_samples;
+    } else {
+      CHECK(cc.core_samples == cw.core_samples);
+      CHECK(cc.gathers == cw.gathers);
+    }
     used_blocks += cc.gathers > 0;
     ++compared;
     if (hc) {
@@ -485,6 +539,7 @@ TEST_CASE("segment dolbow: an incoherent query's hit does not depend on what the
   CHECK(compared == 30);
   CHECK(hits > 10);
   CHECK(used_blocks > 5);  // rays that sampled a brick more than block_after times
+  if (canonical) CHECK(switched > 10);  // rays whose samples came from cached blocks when warm
 }
 
 TEST_CASE("segment dolbow: PBLS_BLOCK_AFTER sets the default block_after, and a bad value is an error") {
@@ -530,7 +585,9 @@ TEST_CASE("segment dolbow: Scene passes a query's coherence to the level set") {
     Ray ray;
     random_ray(rng, ray.o, ray.d);
     SurfaceHit a, b;
-    const bool ha = scene.intersect(ray, &a, &coh, true), hb = scene.intersect(ray, &b, &inc, false);
+    // The incoherent query first: it would take its samples from the blocks
+    // the coherent one builds (where the level set's sums have their bits).
+    const bool hb = scene.intersect(ray, &b, &inc, false), ha = scene.intersect(ray, &a, &coh, true);
     REQUIRE(ha == hb);
     if (!ha) continue;
     ++hits;

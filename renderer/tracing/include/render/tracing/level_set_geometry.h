@@ -130,8 +130,12 @@ struct LevelSetGeometryParams {
   /// evaluations on a path-traced frame (docs/tracing.md sec. 8), which a
   /// ray that only crosses the brick, as most secondary rays do, never
   /// earns back; coherent camera rays find their neighbours' blocks in the
-  /// cache and always use them. The choice depends only on the ray and the
-  /// brick, so renders stay the same for any thread count. -1: the
+  /// cache and always use them. Where the level set's sums have a block's
+  /// bits (SegmentDolbow::canonical), an incoherent query also uses the
+  /// block whenever this thread's cache holds it, brick faces included,
+  /// and counts only the samples it takes from the level set; elsewhere
+  /// the choice depends only on the ray and the brick. Either way renders
+  /// stay the same for any thread count. -1: the
   /// default, kDefaultBlockAfter, or the environment variable
   /// PBLS_BLOCK_AFTER when set (a switch for measuring in one binary); 0:
   /// every sample from the block (the marcher before the switch).
@@ -256,6 +260,8 @@ class LevelSetGeometry {
   /// intersect_brick), the gradient summed over the brick's block in this
   /// thread's brick cache (the same points with weight at x, so the same
   /// normal up to float summation order).
+  /// The brick's block when this thread's cache holds it, else null.
+  const SegmentDolbowBlock* cached_block(uint32_t brick) const;
   Vec3f normal_in_brick(uint32_t brick, const Vec3f& x, const Vec3f& fallback,
                         MarchCounters* counters = nullptr, bool incoherent = false) const;
   /// Whether a query takes brick faces and normals from the block.
