@@ -102,7 +102,11 @@ grep -q '"missing": \[\]' "$tmp/status1.json" && grep -q '"rendered_more_than_on
 echo "part 1: 8 frames by 2 array tasks, identical to the local render"
 
 # --- 2. a task requeued in the middle of a frame
-opts=(--spp 6 --resolution 96x72)
+# Frames long enough (over a second each on a task's one CPU) that the requeue
+# lands before the claimed frame is done: at 6 spp a frame could finish in
+# the moment between finding the claim and the requeue's signal, and its
+# record was then the killed process's.
+opts=(--spp 48 --resolution 96x72)
 "$pbls" render "$scene" --out "$tmp/ref2" --frames 0-5 "${opts[@]}" --no-claim --quiet || fail "local render 2"
 "$pbls" farm submit "$scene" --out "$tmp/farm2" --frames 0-5 --tasks 2 --cpus-per-task 1 "${opts[@]}" \
   >"$tmp/submit2.txt" || fail "pbls farm submit 2"
