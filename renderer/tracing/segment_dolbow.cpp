@@ -162,6 +162,27 @@ PBLS_TARGET_AVX2_FMA float value_groups_avx2(const Vec3f& x, const SegmentDolbow
   return sw > 0.0f ? sp / sw : kUndefined;
 }
 
+// Adds the terms w, p of the lanes set in m (the terms with weight of one
+// group of 8) to the sums W, P so that the r-th term with weight, r counted
+// over the whole sum in index order (`count` so far), goes to lane r mod 8:
+// the group's terms are compressed to the low lanes (kCompress) and rotated
+// by the count (kRotate). Each lane then adds its terms in index order, and
+// how the terms fell into groups does not matter. face_value_avx2 and
+// core_value_avx2 both add through here, which is what makes their bits
+// equal.
+PBLS_TARGET_AVX2_FMA __attribute__((always_inline)) inline void add_in_order(unsigned m, __m256 w, __m256 p,
+                                                                              __m256& W, __m256& P,
+                                                                              unsigned& count) {
+  const int k = __builtin_popcount(m);
+  const __m256i rot = _mm256_load_si256(reinterpret_cast<const __m256i*>(kRotate[count & 7]));
+  const __m256i pick =
+      _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.idx[m])), rot);
+  const __m256 take = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(k), rot));
+  W = _mm256_add_ps(W, _mm256_and_ps(take, _mm256_permutevar8x32_ps(w, pick)));
+  P = _mm256_add_ps(P, _mm256_and_ps(take, _mm256_permutevar8x32_ps(p, pick)));
+  count += unsigned(k);
+}
+
 // SegmentDolbow::face_value: the terms of value_groups_avx2 over every
 // group of the block (or the selected ones), summed so that the result
 // depends only on the sequence of terms with weight, in the block's order,
@@ -198,19 +219,7 @@ PBLS_TARGET_AVX2_FMA float face_value_avx2(const Vec3f& x, const SegmentDolbow::
     S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[7].data() + i), _mm256_mul_ps(dx, dy), S);
     S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[8].data() + i), _mm256_mul_ps(dy, dz), S);
     S = _mm256_fmadd_ps(_mm256_loadu_ps(b.c[9].data() + i), _mm256_mul_ps(dx, dz), S);
-    // The r-th term with weight (r counted over the whole sum, in the
-    // block's order) goes to lane r mod 8: compress this group's terms to
-    // the low lanes (kCompress) and rotate them by the count so far
-    // (kRotate). Each lane then adds its terms in the block's order, and
-    // which groups the terms came in does not matter.
-    const int k = __builtin_popcount(m);
-    const __m256i rot = _mm256_load_si256(reinterpret_cast<const __m256i*>(kRotate[count & 7]));
-    const __m256i pick =
-        _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.idx[m])), rot);
-    const __m256 take = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(k), rot));
-    W = _mm256_add_ps(W, _mm256_and_ps(take, _mm256_permutevar8x32_ps(w, pick)));
-    P = _mm256_add_ps(P, _mm256_and_ps(take, _mm256_permutevar8x32_ps(_mm256_mul_ps(w, S), pick)));
-    count += unsigned(k);
+    add_in_order(m, w, _mm256_mul_ps(w, S), W, P, count);
   }
   const float sw = hsum(W), sp = hsum(P);
   return sw > 0.0f ? sp / sw : kUndefined;
@@ -281,14 +290,7 @@ PBLS_TARGET_AVX2_FMA float core_value_avx2(const LevelSet<3>& ls, const Vec3f& x
       S = _mm256_fmadd_ps(c7, _mm256_mul_ps(dx, dy), S);
       S = _mm256_fmadd_ps(c8, _mm256_mul_ps(dy, dz), S);
       S = _mm256_fmadd_ps(c9, _mm256_mul_ps(dx, dz), S);
-      const int k = __builtin_popcount(m);
-      const __m256i rot = _mm256_load_si256(reinterpret_cast<const __m256i*>(kRotate[count & 7]));
-      const __m256i pick =
-          _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(kCompress.idx[m])), rot);
-      const __m256 take = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32(k), rot));
-      W = _mm256_add_ps(W, _mm256_and_ps(take, _mm256_permutevar8x32_ps(w, pick)));
-      P = _mm256_add_ps(P, _mm256_and_ps(take, _mm256_permutevar8x32_ps(_mm256_mul_ps(w, S), pick)));
-      count += unsigned(k);
+      add_in_order(m, w, _mm256_mul_ps(w, S), W, P, count);
     }
   }
   const float sw = hsum(W), sp = hsum(P);
