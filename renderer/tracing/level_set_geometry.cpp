@@ -739,6 +739,13 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
       thread_local SegmentDolbow segment;
       bool gathered = false;
       const SegmentDolbow::Block* blk = nullptr;
+      // Selects (copies out) the block's points that reach this run.
+      auto gather_run = [&] {
+        segment.gather_block(*blk, o + t_enter * d, o + run_end * d);
+        gathered = true;
+        ++cnt.gathers;
+        cnt.gathered += segment.size();
+      };
       auto phi = [&](float tt) {
         if (canon && incoherent) {
           const Vec3f x = o + tt * d;
@@ -758,10 +765,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
           }
           if (!gathered) {
             if (face) return SegmentDolbow::face_value(*blk, x);
-            segment.gather_block(*blk, o + t_enter * d, o + run_end * d);
-            gathered = true;
-            ++cnt.gathers;
-            cnt.gathered += segment.size();
+            gather_run();
           }
           return segment.face_value(x);
         }
@@ -781,12 +785,7 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
           // point with weight there: the same bits as the whole block's.
           if (tt == t0 || tt == t1)
             return gathered ? segment.face_value(o + tt * d) : SegmentDolbow::face_value(*blk, o + tt * d);
-          if (!gathered) {
-            segment.gather_block(*blk, o + t_enter * d, o + run_end * d);
-            gathered = true;
-            ++cnt.gathers;
-            cnt.gathered += segment.size();
-          }
+          if (!gathered) gather_run();
           return segment.value(o + tt * d);
         }
         if (tt == t0 || tt == t1) return value(o + tt * d);
@@ -854,9 +853,9 @@ bool LevelSetGeometry::intersect_brick(uint32_t brick, const Vec3f& o, const Vec
 bool LevelSetGeometry::intersect_brute_force(const Vec3f& o, const Vec3f& d, float tnear, float tfar,
                                              float* t_hit, float tau, bool incoherent) const {
   bool hit = false;
+  const bool static_frame = tau == 0.0f || !has_velocity_;
   for (uint32_t b = 0; b < bricks_.size(); ++b) {
     float t;
-    const bool static_frame = tau == 0.0f || !has_velocity_;
     if (static_frame ? intersect_brick(b, o, d, tnear, tfar, &t, nullptr, nullptr, incoherent)
                      : intersect_brick_at(b, tau, o, d, tnear, tfar, &t)) {
       tfar = t;
